@@ -1,0 +1,1 @@
+//! Rosin plugin. STUB (being written).

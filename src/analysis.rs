@@ -1,0 +1,3 @@
+//! Offline analysis of simulated or measured signals (§6). May allocate.
+
+pub mod pitch;

@@ -1,0 +1,1 @@
+//! Pitch and harmonic amplitudes (§6.5, §6.6). STUB.

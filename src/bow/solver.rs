@@ -1,0 +1,174 @@
+//! The exact per-sample bow–string solve with the MSW hysteresis rule (PHYSICS.md §3.3).
+
+use super::friction::FrictionCurve;
+
+/// Root tolerance of the slip solve, m/s (§8.4).
+pub const SLIP_TOLERANCE_MPS: f64 = 1e-12;
+/// Iteration cap of the slip solve (§8.4).
+pub const MAX_SLIP_ITERATIONS: usize = 30;
+
+/// The result of one contact solve.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactSolution {
+    /// Friction force f exerted by the bow on the string, N (positive along +v).
+    pub force_n: f64,
+    /// Sliding velocity Δv = v − v_b, m/s.
+    pub dv_mps: f64,
+    /// True when the string sticks to the bow.
+    pub stuck: bool,
+}
+
+/// Solve the bow-point equation Δv = Δv_h + Y_bow f against a friction curve (§3.3).
+///
+/// - `dvh_mps`: Δv_h = v_h − v_b, the sliding velocity the string would have with f = 0;
+/// - `normal_force_n`: the effective normal force F_b (already scaled by any model factor:
+///   μ_eff(u) = scale·μ(u) is the same as F_b → scale·F_b);
+/// - `y_bow`: bow-point admittance Y_bow, s/kg;
+/// - `was_stuck`: the previous state, for the hysteresis rule.
+///
+/// Stays stuck while the stick force is within μ_s F_b; otherwise takes the largest slip
+/// root (the outer, stable intersection), found by Newton iteration from u = U, which
+/// converges monotonically because g is concave and decreasing there.
+#[inline]
+pub fn solve_curve(
+    curve: &FrictionCurve,
+    dvh_mps: f64,
+    normal_force_n: f64,
+    y_bow: f64,
+    was_stuck: bool,
+) -> ContactSolution {
+    if normal_force_n <= 0.0 {
+        // (1) Bow lifted: no force, free.
+        return ContactSolution {
+            force_n: 0.0,
+            dv_mps: dvh_mps,
+            stuck: false,
+        };
+    }
+    let f_stick = -dvh_mps / y_bow;
+    let limit = curve.mu_static() * normal_force_n;
+    let stick = ContactSolution {
+        force_n: f_stick,
+        dv_mps: 0.0,
+        stuck: true,
+    };
+    // (2) Hysteresis: remain stuck while the stick solution exists.
+    if was_stuck && f_stick.abs() <= limit {
+        return stick;
+    }
+    // (3) Look for slip roots of g(u) = U − u − load μ(u) on (0, U).
+    let big_u = dvh_mps.abs();
+    let s = dvh_mps.signum();
+    let load = y_bow * normal_force_n;
+    let g = |u: f64| big_u - u - load * curve.mu(u);
+    let u_star = curve.peak_speed(load, big_u);
+    if u_star >= big_u || g(u_star) < 0.0 {
+        // No slip root: stick (feasible because g(0⁺) ≤ 0 ⇒ |f_stick| ≤ μ_s F_b).
+        return stick;
+    }
+    // Largest root in [u*, U]: Newton from U, bracketed by [u*, U].
+    let (mut lo, mut hi) = (u_star, big_u);
+    let mut u = big_u;
+    for _ in 0..MAX_SLIP_ITERATIONS {
+        let gu = g(u);
+        if gu == 0.0 {
+            break;
+        }
+        if gu > 0.0 {
+            lo = u;
+        } else {
+            hi = u;
+        }
+        let dg = -1.0 - load * curve.dmu(u);
+        let mut next = if dg < 0.0 {
+            u - gu / dg
+        } else {
+            0.5 * (lo + hi)
+        };
+        if !(next >= lo && next <= hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let step = (next - u).abs();
+        u = next;
+        if step < SLIP_TOLERANCE_MPS {
+            break;
+        }
+    }
+    ContactSolution {
+        force_n: -s * normal_force_n * curve.mu(u),
+        dv_mps: s * u,
+        stuck: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// T-FRIC-2: the 14 tabulated FC-H cases, including the hysteresis pair.
+    #[test]
+    fn t_fric_2_cases() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/data/msw_solver_cases_FC_H.csv"
+        ))
+        .unwrap();
+        let y_bow = 1.191105;
+        let mut count = 0;
+        for line in text.lines().skip(1) {
+            let v: Vec<f64> = line.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            let (dvh, fb, prev, f, dv, stuck) = (v[0], v[1], v[2] != 0.0, v[3], v[4], v[5] != 0.0);
+            let sol = solve_curve(&FrictionCurve::FC_H, dvh, fb, y_bow, prev);
+            assert_eq!(sol.stuck, stuck, "case {line}");
+            assert!(
+                (sol.force_n - f).abs() < 1e-6,
+                "case {line}: f = {}",
+                sol.force_n
+            );
+            assert!(
+                (sol.dv_mps - dv).abs() < 1e-6,
+                "case {line}: dv = {}",
+                sol.dv_mps
+            );
+            // Load line to 1e-12 and the friction law while slipping.
+            assert!((sol.dv_mps - (dvh + y_bow * sol.force_n)).abs() < 1e-12);
+            if !sol.stuck && fb > 0.0 {
+                let mu = FrictionCurve::FC_H.mu(sol.dv_mps.abs());
+                assert!((sol.force_n.abs() - fb * mu).abs() < 1e-12);
+            }
+            count += 1;
+        }
+        assert_eq!(count, 14);
+    }
+
+    /// Random cases on every curve satisfy the load line and the friction bounds.
+    #[test]
+    fn random_cases_consistent() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for curve in [
+            FrictionCurve::FC_H,
+            FrictionCurve::FC_SW,
+            FrictionCurve::FC_WG,
+        ] {
+            for _ in 0..20_000 {
+                let dvh = (rnd() - 0.5) * 4.0;
+                let fb = rnd() * 3.0;
+                let y = 0.5 + rnd();
+                let sol = solve_curve(&curve, dvh, fb, y, rnd() < 0.5);
+                assert!((sol.dv_mps - (dvh + y * sol.force_n)).abs() < 1e-11);
+                assert!(sol.force_n.abs() <= curve.mu_static() * fb + 1e-12);
+                if !sol.stuck && fb > 0.0 {
+                    assert!(sol.dv_mps * dvh >= 0.0, "slip keeps the sign of Δv_h");
+                    let mu = curve.mu(sol.dv_mps.abs());
+                    assert!((sol.force_n.abs() - fb * mu).abs() < 1e-9);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! STUB: instrument (being written).

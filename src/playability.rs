@@ -1,0 +1,1 @@
+//! STUB: playability (being written).

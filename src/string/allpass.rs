@@ -1,0 +1,157 @@
+//! Lossless first-order all-pass sections in normalised-lattice form, used for the
+//! fractional delays (first-order Thiran) and the stiffness dispersion cascade (§5.2).
+//!
+//! The section H(z) = (a + z⁻¹)/(1 + a z⁻¹) is realised as
+//!   s' = −a s + √(1−a²) x,   y = √(1−a²) s + a x,
+//! whose state-space matrix is orthogonal, so s'² + y² = s² + x² exactly: the section
+//! stores energy but never creates or destroys it, even while `a` changes from sample to
+//! sample (a modulated delay cannot blow up). This is what lets a lossless string conserve
+//! energy to rounding error.
+
+use nalgebra::Complex;
+
+/// One normalised-lattice first-order all-pass section.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Allpass1 {
+    /// Coefficient a, |a| < 1.
+    a: f64,
+    /// √(1 − a²).
+    c: f64,
+    /// State s (same units as the signal).
+    s: f64,
+}
+
+impl Allpass1 {
+    /// A section with coefficient `a` (|a| < 1).
+    pub fn new(a: f64) -> Self {
+        let mut ap = Self::default();
+        ap.set_coefficient(a);
+        ap
+    }
+
+    /// A first-order Thiran fractional delay of `delay` samples (best in [0.5, 1.5]):
+    /// a = (1 − D)/(1 + D).
+    pub fn thiran(delay: f64) -> Self {
+        Self::new(thiran_coefficient(delay))
+    }
+
+    /// Change the coefficient, keeping the state.
+    #[inline]
+    pub fn set_coefficient(&mut self, a: f64) {
+        debug_assert!(a.abs() < 1.0);
+        self.a = a;
+        self.c = (1.0 - a * a).max(0.0).sqrt();
+    }
+
+    /// Coefficient a.
+    pub fn coefficient(&self) -> f64 {
+        self.a
+    }
+
+    /// Process one sample.
+    #[inline]
+    pub fn tick(&mut self, x: f64) -> f64 {
+        let y = self.c * self.s + self.a * x;
+        self.s = -self.a * self.s + self.c * x;
+        y
+    }
+
+    /// State energy s² (for energy bookkeeping).
+    pub fn energy(&self) -> f64 {
+        self.s * self.s
+    }
+
+    /// Zero the state.
+    pub fn reset(&mut self) {
+        self.s = 0.0;
+    }
+
+    /// Flush a denormal-range state.
+    #[inline]
+    pub fn flush_denormals(&mut self) {
+        if self.s.abs() < 1e-30 {
+            self.s = 0.0;
+        }
+    }
+
+    /// True when the state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.s.is_finite()
+    }
+}
+
+/// First-order Thiran coefficient for a delay of `delay` samples.
+pub fn thiran_coefficient(delay: f64) -> f64 {
+    (1.0 - delay) / (1.0 + delay)
+}
+
+/// Frequency response of (a + z⁻¹)/(1 + a z⁻¹) at normalised radian frequency `w`.
+pub fn response(a: f64, w: f64) -> Complex<f64> {
+    let z1 = Complex::from_polar(1.0, -w);
+    (z1 + a) / (z1 * a + 1.0)
+}
+
+/// Phase delay −arg H(e^{iw})/w of the section, samples (continuous in `w` for w < π).
+pub fn phase_delay(a: f64, w: f64) -> f64 {
+    // arg H = −w + 2 atan(a sin w/(1 + a cos w)) for the section above.
+    let phase = -w + 2.0 * (a * w.sin()).atan2(1.0 + a * w.cos());
+    -phase / w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phase_delay_matches_response() {
+        for &a in &[-0.9, -0.3, 0.0, 0.2, 0.33] {
+            for &w in &[0.01, 0.3, 1.0, 2.5] {
+                let h = response(a, w);
+                assert!((h.norm() - 1.0).abs() < 1e-12);
+                let pd = -h.arg() / w;
+                let pd2 = phase_delay(a, w);
+                // Equal modulo 2π/w.
+                let k = ((pd2 - pd) * w / (2.0 * std::f64::consts::PI)).round();
+                assert!((pd2 - pd - k * 2.0 * std::f64::consts::PI / w).abs() < 1e-9);
+            }
+        }
+        assert!((phase_delay(thiran_coefficient(0.7), 1e-4) - 0.7).abs() < 1e-6);
+    }
+
+    #[test]
+    fn impulse_response_matches_transfer_function() {
+        let a = -0.4;
+        let mut ap = Allpass1::new(a);
+        let h: Vec<f64> = (0..400)
+            .map(|i| ap.tick(if i == 0 { 1.0 } else { 0.0 }))
+            .collect();
+        for &w in &[0.1, 1.0, 2.0] {
+            let y: Complex<f64> = h
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| Complex::from_polar(x, -w * i as f64))
+                .sum();
+            assert!((y - response(a, w)).norm() < 1e-9);
+        }
+    }
+
+    /// Lossless even with a coefficient changing every sample.
+    #[test]
+    fn conserves_energy_while_modulated() {
+        let mut ap = Allpass1::new(0.1);
+        let mut e_in = 0.0;
+        let mut e_out = 0.0;
+        for i in 0..10_000 {
+            ap.set_coefficient(0.3 * (i as f64 * 0.01).sin());
+            let x = if i < 100 {
+                ((i * 7919) % 13) as f64 - 6.0
+            } else {
+                0.0
+            };
+            let y = ap.tick(x);
+            e_in += x * x;
+            e_out += y * y;
+        }
+        assert!(((e_out + ap.energy()) - e_in).abs() < 1e-10 * e_in);
+    }
+}

@@ -1,0 +1,1 @@
+//! STUB: thermal (being written).

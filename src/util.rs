@@ -1,0 +1,3 @@
+//! Small DSP utilities.
+
+pub mod decimator;

@@ -1,0 +1,2 @@
+//! The rosin command. STUB (being written).
+fn main() {}

@@ -1,0 +1,2 @@
+//! cargo xtask. STUB (being written).
+fn main() {}
