@@ -1,1 +1,454 @@
-//! STUB
+//! Design of the string loop: loss filter, dispersion all-passes and fractional delays
+//! (PHYSICS.md §1.3, §1.4, §5.2).
+//!
+//! [ENG, deviation from §5.2 noted here and in the issue]: the whole Valette loss and the
+//! whole stiffness dispersion of the string are lumped into the finger-side loop, designed
+//! for the full round trip 2L/c. The bridge-side segment is a pure (fractional) delay. This
+//! makes the free string's mode frequencies and Q-factors exact by construction for every
+//! β (the spec's split per segment would need a loss and an all-pass filter inside a
+//! bridge-side segment that is only a few samples long at small β), at the price of
+//! lossless, dispersion-free wave travel on the short bow–bridge segment.
+//!
+//! - Loss: an overall gain G ≤ 1 times K first-order high-cut shelves
+//!   H_k = (1 − p_k)/(1 − q_k) · (1 − q_k z⁻¹)/(1 − p_k z⁻¹), −0.9 ≤ q_k ≤ p_k < 1, with fixed
+//!   log-spaced poles and zeros fitted by damped Gauss–Newton to the per-round-trip loss
+//!   −πn/Q_n at the string's harmonics (relative error). Every shelf has |H| ≤ 1, so the
+//!   loop is passive at every frequency.
+//! - Dispersion: a cascade of M identical first-order all-passes (Van Duyne & Smith 1994)
+//!   whose coefficient and M are chosen so that the partials land on n f_0 √(1 + B n²).
+//! - Delays: the loop's total phase delay at the fundamental is matched exactly, by the
+//!   finger-side integer delay plus a first-order Thiran all-pass; the bridge-side round
+//!   trip 2βL f_s/c is realised exactly at low frequency.
+//!
+//! The design uses fixed-size arrays only: it never allocates, so a note change can
+//! redesign on the audio thread (bounded cost, about 0.1–1 ms for a stiff string).
+
+use super::allpass;
+use super::presets::StringParams;
+use nalgebra::{Complex, SMatrix, SVector};
+use std::f64::consts::PI;
+
+/// Number of loss shelves.
+pub const NUM_SHELVES: usize = 6;
+/// Most dispersion all-pass sections.
+pub const MAX_DISPERSION_SECTIONS: usize = 16;
+/// Most harmonics used in the fits.
+pub const MAX_FIT_HARMONICS: usize = 64;
+/// Harmonics the loss fit uses (the 5 % Q target is for n ≤ 10; higher ones follow).
+const LOSS_FIT_HARMONICS: usize = 24;
+/// Harmonics the dispersion fit is judged on (the 0.5-cent target of §5.2 is for n ≤ 20).
+const DISPERSION_FIT_HARMONICS: usize = 20;
+/// Stop adding dispersion sections once every partial up to n = 20 is within this, cents.
+const DISPERSION_TARGET_CENTS: f64 = 0.1;
+
+/// What the loop must do.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSpec<'a> {
+    /// The string.
+    pub params: &'a StringParams,
+    /// Playing length L, m.
+    pub length_m: f64,
+    /// Internal sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Bending stiffness dispersion on.
+    pub stiffness: bool,
+    /// Finger-stopped damping (η_F × 3).
+    pub finger_stopped: bool,
+    /// No loss at all (energy-conservation tests).
+    pub lossless: bool,
+}
+
+/// One loss shelf: pole p and zero q, −0.9 ≤ q ≤ p < 1 (a cut: |H| falls monotonically
+/// from 1 at DC).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Shelf {
+    /// Pole p.
+    pub pole: f64,
+    /// Zero q.
+    pub zero: f64,
+}
+
+impl Shelf {
+    /// ln|H(e^{iw})| with DC gain 1.
+    fn log_mag(&self, w: f64) -> f64 {
+        let s2 = (w / 2.0).sin().powi(2);
+        let (p, q) = (self.pole, self.zero);
+        // |1 − x e^{−iw}|² = (1 − x)² + 4 x sin²(w/2), free of cancellation near w = 0.
+        ((1.0 - p).ln() - (1.0 - q).ln())
+            + 0.5 * (((1.0 - q).powi(2) + 4.0 * q * s2).ln() - ((1.0 - p).powi(2) + 4.0 * p * s2).ln())
+    }
+
+    /// ∂ ln|H| / ∂q.
+    fn dlog_mag_dq(&self, w: f64) -> f64 {
+        let s2 = (w / 2.0).sin().powi(2);
+        let q = self.zero;
+        let den = (1.0 - q).powi(2) + 4.0 * q * s2;
+        1.0 / (1.0 - q) + (q - w.cos()) / den
+    }
+
+    /// Phase delay −arg H/w, samples.
+    fn phase_delay(&self, w: f64) -> f64 {
+        let arg = |x: f64| (x * w.sin()).atan2(1.0 - x * w.cos());
+        -(arg(self.zero) - arg(self.pole)) / w
+    }
+
+    /// Frequency response (tests).
+    pub fn response(&self, w: f64) -> Complex<f64> {
+        let z1 = Complex::from_polar(1.0, -w);
+        let g = (1.0 - self.pole) / (1.0 - self.zero);
+        (Complex::new(1.0, 0.0) - z1 * self.zero) / (Complex::new(1.0, 0.0) - z1 * self.pole) * g
+    }
+}
+
+/// The designed loop filters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopDesign {
+    /// Overall loss gain G ≤ 1.
+    pub gain: f64,
+    /// Loss shelves (all [`NUM_SHELVES`] used; an unused shelf has q = p).
+    pub shelves: [Shelf; NUM_SHELVES],
+    /// Dispersion all-pass coefficient a (−1 < a ≤ 0).
+    pub dispersion_coefficient: f64,
+    /// Number of dispersion sections M.
+    pub num_dispersion: usize,
+    /// Target loop phase delay at the fundamental, samples (2π/w_1).
+    pub loop_delay_fundamental: f64,
+    /// Phase delay of loss + dispersion filters at the fundamental, samples.
+    pub filter_delay_fundamental: f64,
+    /// Digital radian frequency of the fundamental partial, rad/sample.
+    pub w1: f64,
+    /// Worst partial error of the dispersion fit for n ≤ 20 (rigid ends), cents.
+    pub max_partial_error_cents: f64,
+}
+
+impl LoopDesign {
+    /// Phase delay of the loss shelves at `w`, samples.
+    pub fn loss_phase_delay(&self, w: f64) -> f64 {
+        self.shelves.iter().map(|s| s.phase_delay(w)).sum()
+    }
+
+    /// ln|H_loss(e^{iw})|.
+    pub fn loss_log_mag(&self, w: f64) -> f64 {
+        self.gain.ln() + self.shelves.iter().map(|s| s.log_mag(w)).sum::<f64>()
+    }
+
+    /// Phase delay of the dispersion cascade at `w`, samples.
+    pub fn dispersion_phase_delay(&self, w: f64) -> f64 {
+        self.num_dispersion as f64 * allpass::phase_delay(self.dispersion_coefficient, w)
+    }
+}
+
+/// Radian frequency (rad/s) of partial `n` for the spec: stiff partials when stiffness is
+/// on, harmonic otherwise (§1.3).
+pub fn partial_omega(spec: &LoopSpec, n: usize) -> f64 {
+    let f0 = spec.params.wave_speed_mps() / (2.0 * spec.length_m);
+    let nf = n as f64;
+    let stretch = if spec.stiffness {
+        (1.0 + spec.params.inharmonicity(spec.length_m) * nf * nf).sqrt()
+    } else {
+        1.0
+    };
+    2.0 * PI * nf * f0 * stretch
+}
+
+/// Valette Q of partial `n` (§1.4) at its own frequency, with k from the dispersion
+/// relation (the bending-loss term uses the string's EI whether or not dispersion is on).
+pub fn partial_q(spec: &LoopSpec, n: usize) -> f64 {
+    let omega = partial_omega(spec, n);
+    let p = spec.params;
+    let ei = p.bending_stiffness_nm2;
+    let k = if spec.stiffness { p.wavenumber(omega, ei) } else { omega / p.wave_speed_mps() };
+    p.valette_q_at(omega, k, ei, spec.finger_stopped)
+}
+
+/// Number of harmonics used in the fits: those below min(0.45 f_s, 20 kHz), at most
+/// [`MAX_FIT_HARMONICS`], at least 1.
+fn num_fit_harmonics(spec: &LoopSpec) -> usize {
+    let limit = (0.45 * spec.sample_rate_hz).min(20_000.0) * 2.0 * PI;
+    let mut n = 1;
+    while n < MAX_FIT_HARMONICS && partial_omega(spec, n + 1) < limit {
+        n += 1;
+    }
+    n
+}
+
+/// Design the loss filter (see the module doc).
+fn design_loss(spec: &LoopSpec, w: &[f64], target: &[f64]) -> (f64, [Shelf; NUM_SHELVES]) {
+    let n = w.len();
+    // Corner frequencies log-spaced from w_1/2 to 2 w_N.
+    let (lo, hi) = (0.5 * w[0], (2.0 * w[n - 1]).min(2.5));
+    let mut shelves = [Shelf::default(); NUM_SHELVES];
+    for (k, s) in shelves.iter_mut().enumerate() {
+        let wc = lo * (hi / lo).powf((k as f64 + 0.5) / NUM_SHELVES as f64);
+        s.pole = (-wc).exp();
+        s.zero = s.pole;
+    }
+    let _ = spec;
+    // Parameters θ = (g, u_1..u_K): ln G = −e^g ≤ 0 and q_k = p_k − u_k(1 − p_k). A
+    // positive u_k is a cut, a negative one a boost: a linear loss ∝ ω is a positive
+    // combination of shelves only if corners extend far above the band, so inside the
+    // band the fit needs both signs. Passivity is a property of the product, enforced
+    // after the fit (see below). Residuals are relative: r_n = wt_n (model − target)/
+    // |target|, with n > 10 weighted 0.15 (the 5 % target is for n ≤ 10).
+    const P: usize = NUM_SHELVES + 1;
+    let poles: [f64; NUM_SHELVES] = core::array::from_fn(|k| shelves[k].pole);
+    let build = |theta: &SVector<f64, P>| -> (f64, [Shelf; NUM_SHELVES]) {
+        let mut sh = [Shelf::default(); NUM_SHELVES];
+        for k in 0..NUM_SHELVES {
+            let p = poles[k];
+            let u = theta[k + 1].clamp(-0.95, (p + 0.9) / (1.0 - p));
+            sh[k] = Shelf { pole: p, zero: p - u * (1.0 - p) };
+        }
+        (-theta[0].exp(), sh)
+    };
+    let weight = |i: usize| if i < 10 { 1.0 } else { 0.15 };
+    let cost = |theta: &SVector<f64, P>| -> f64 {
+        let (lg, sh) = build(theta);
+        (0..n)
+            .map(|i| {
+                let m = lg + sh.iter().map(|s| s.log_mag(w[i])).sum::<f64>();
+                (weight(i) * (m - target[i]) / target[i].abs()).powi(2)
+            })
+            .sum()
+    };
+    let mut theta = SVector::<f64, P>::from_element(0.0);
+    theta[0] = (-target[0]).max(1e-12).ln() - 1.0;
+    let mut c = cost(&theta);
+    let mut lambda = 1e-3;
+    for _ in 0..200 {
+        let (lg, sh) = build(&theta);
+        let mut jtj = SMatrix::<f64, P, P>::zeros();
+        let mut jtr = SVector::<f64, P>::zeros();
+        for i in 0..n {
+            let scale = weight(i) / target[i].abs();
+            let m = lg + sh.iter().map(|s| s.log_mag(w[i])).sum::<f64>();
+            let r = scale * (m - target[i]);
+            let mut jrow = SVector::<f64, P>::zeros();
+            jrow[0] = scale * lg; // d(−e^g)/dg = −e^g = ln G
+            for k in 0..NUM_SHELVES {
+                // dq/du = −(1 − p).
+                jrow[k + 1] = -scale * sh[k].dlog_mag_dq(w[i]) * (1.0 - sh[k].pole);
+            }
+            jtj += jrow * jrow.transpose();
+            jtr += jrow * r;
+        }
+        let mut improved = false;
+        for _ in 0..10 {
+            let mut a = jtj;
+            for d in 0..P {
+                a[(d, d)] = a[(d, d)] * (1.0 + lambda) + 1e-15;
+            }
+            let Some(step) = a.lu().solve(&jtr) else { break };
+            let trial = theta - step;
+            let c_new = cost(&trial);
+            if c_new < c {
+                let done = (c - c_new) < 1e-12 * c.max(1e-30);
+                theta = trial;
+                c = c_new;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = !done;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let (mut log_gain, shelves) = build(&theta);
+    // Passivity of the product: |H| ≤ 1 at every frequency. Boost sections can lift the
+    // response between or above the fitted harmonics; lower the gain by any excess.
+    let mut excess = f64::NEG_INFINITY;
+    for j in 0..=PASSIVITY_GRID {
+        let wj = (j as f64 + 0.5) / (PASSIVITY_GRID as f64 + 1.0) * PI;
+        let m = log_gain + shelves.iter().map(|s| s.log_mag(wj)).sum::<f64>();
+        excess = excess.max(m);
+    }
+    if excess > 0.0 {
+        log_gain -= excess;
+    }
+    (log_gain.exp(), shelves)
+}
+
+/// Frequencies checked for passivity of the loss filter.
+const PASSIVITY_GRID: usize = 2048;
+
+/// Cents error of partial `i` for dispersion (M, a): given the required phase delays
+/// `need[i]` of (dispersion + finger delay) and the loop targets `total[i]`, with the pure
+/// delay anchored so the fundamental is exact.
+fn dispersion_errors(m: usize, a: f64, w: &[f64], need: &[f64], total: &[f64], out: &mut [f64]) {
+    let tau = |x: f64| m as f64 * allpass::phase_delay(a, x);
+    // Relative residuals, then the pure delay (offset) that balances the largest errors
+    // (minimax): a phase-delay error δ moves partial n by −δ/D_n, i.e. 1200/ln 2 · δ/D_n
+    // cents.
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..w.len() {
+        let r = 1731.234 * (need[i] - tau(w[i])) / total[i];
+        out[i] = r;
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    let mid = 0.5 * (lo + hi);
+    for o in out.iter_mut().take(w.len()) {
+        *o -= mid;
+    }
+}
+
+fn max_abs(x: &[f64], upto: usize) -> f64 {
+    x.iter().take(upto).fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Design the loop for `spec` (see the module doc). Never allocates.
+pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
+    let n = num_fit_harmonics(spec);
+    let fs = spec.sample_rate_hz;
+    let mut w = [0.0; MAX_FIT_HARMONICS];
+    let mut target = [0.0; MAX_FIT_HARMONICS];
+    let mut total = [0.0; MAX_FIT_HARMONICS];
+    for i in 0..n {
+        let h = i + 1;
+        w[i] = partial_omega(spec, h) / fs;
+        // Per-round-trip log magnitude −πn/Q_n (§5.2: exp(−ω τ/(2Q)) with ω τ = 2πn).
+        target[i] = -PI * h as f64 / partial_q(spec, h);
+        // Loop phase delay 2πn/w_n, samples.
+        total[i] = 2.0 * PI * h as f64 / w[i];
+    }
+    let (gain, shelves) = if spec.lossless {
+        (1.0, [Shelf { pole: 0.0, zero: 0.0 }; NUM_SHELVES])
+    } else {
+        let nl = n.min(LOSS_FIT_HARMONICS);
+        design_loss(spec, &w[..nl], &target[..nl])
+    };
+    let mut design = LoopDesign {
+        gain,
+        shelves,
+        dispersion_coefficient: 0.0,
+        num_dispersion: 0,
+        loop_delay_fundamental: total[0],
+        filter_delay_fundamental: 0.0,
+        w1: w[0],
+        max_partial_error_cents: 0.0,
+    };
+    // What dispersion + pure delay must supply: the loop target less the loss phase.
+    let nd = n.min(DISPERSION_FIT_HARMONICS);
+    let mut need = [0.0; MAX_FIT_HARMONICS];
+    for i in 0..nd {
+        need[i] = total[i] - design.loss_phase_delay(w[i]);
+    }
+    let mut err = [0.0; MAX_FIT_HARMONICS];
+    let judge = nd.min(20);
+    dispersion_errors(0, 0.0, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
+    let mut best = (max_abs(&err, judge), 0usize, 0.0f64);
+    if spec.stiffness && best.0 > DISPERSION_TARGET_CENTS && nd > 1 {
+        for m in 1..=MAX_DISPERSION_SECTIONS {
+            // Coarse scan of a, then golden-section refinement around the best point.
+            let eval = |a: f64, err: &mut [f64]| {
+                dispersion_errors(m, a, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
+                max_abs(err, nd)
+            };
+            let grid = 48;
+            let (mut a_best, mut c_best) = (0.0, f64::INFINITY);
+            for g in 1..grid {
+                let a = -(g as f64 / grid as f64).powf(0.7) * 0.98;
+                let c = eval(a, &mut err);
+                if c < c_best {
+                    (a_best, c_best) = (a, c);
+                }
+            }
+            let step = 0.98 / grid as f64 * 1.5;
+            let (mut lo, mut hi) = ((a_best - step).max(-0.985), (a_best + step).min(-1e-6));
+            let gr = 0.618_033_988_749_895;
+            for _ in 0..40 {
+                let x1 = hi - gr * (hi - lo);
+                let x2 = lo + gr * (hi - lo);
+                if eval(x1, &mut err) < eval(x2, &mut err) {
+                    hi = x2;
+                } else {
+                    lo = x1;
+                }
+            }
+            let a = 0.5 * (lo + hi);
+            eval(a, &mut err);
+            let worst = max_abs(&err, judge);
+            if worst < best.0 {
+                best = (worst, m, a);
+            }
+            if best.0 < DISPERSION_TARGET_CENTS {
+                break;
+            }
+        }
+    }
+    design.max_partial_error_cents = best.0;
+    design.num_dispersion = best.1;
+    design.dispersion_coefficient = best.2;
+    design.filter_delay_fundamental =
+        design.loss_phase_delay(w[0]) + design.dispersion_phase_delay(w[0]);
+    design
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::string::presets::{CELLO_C2, CELLO_D3, VIOLIN_E5};
+
+    fn spec(p: &StringParams, fs: f64, stiffness: bool, stopped: bool) -> LoopSpec<'_> {
+        LoopSpec {
+            params: p,
+            length_m: p.open_length_m(),
+            sample_rate_hz: fs,
+            stiffness,
+            finger_stopped: stopped,
+            lossless: false,
+        }
+    }
+
+    /// The loss fit puts −πn/Q_n within 3 % for n = 1..10 (the string test allows 5 %
+    /// end to end), for several strings, rates and both damping variants.
+    #[test]
+    fn loss_fit_matches_valette() {
+        for p in [&CELLO_C2, &CELLO_D3, &VIOLIN_E5] {
+            for fs in [96_000.0, 132_300.0, 192_000.0] {
+                for stopped in [false, true] {
+                    let s = spec(p, fs, true, stopped);
+                    let d = design_loop(&s);
+                    for n in 1..=10 {
+                        let w = partial_omega(&s, n) / fs;
+                        let want = -PI * n as f64 / partial_q(&s, n);
+                        let got = d.loss_log_mag(w);
+                        assert!(((got - want) / want).abs() < 0.03, "{} fs {fs} n {n}: {got} vs {want}", p.name);
+                    }
+                    // Passive everywhere.
+                    for i in 1..1000 {
+                        assert!(d.loss_log_mag(i as f64 * PI / 1000.0) <= 1e-12);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The dispersion fit is within 0.1 cent for n ≤ 20 on the cello strings.
+    #[test]
+    fn dispersion_fit() {
+        for p in [&CELLO_C2, &CELLO_D3] {
+            for fs in [96_000.0, 192_000.0] {
+                let d = design_loop(&spec(p, fs, true, false));
+                assert!(d.max_partial_error_cents < 0.1, "{} {fs}: {d:?}", p.name);
+                assert!(d.num_dispersion > 0);
+            }
+        }
+    }
+
+    #[test]
+    fn shelf_formulas_match_response() {
+        let s = Shelf { pole: 0.99, zero: 0.95 };
+        for &w in &[0.001, 0.05, 0.7, 3.0] {
+            let h = s.response(w);
+            assert!((h.norm().ln() - s.log_mag(w)).abs() < 1e-10);
+            assert!((-h.arg() / w - s.phase_delay(w)).abs() < 1e-8);
+            let dq = 1e-7;
+            let s2 = Shelf { pole: 0.99, zero: 0.95 + dq };
+            let fd = (s2.log_mag(w) - s.log_mag(w)) / dq;
+            assert!((fd - s.dlog_mag_dq(w)).abs() < 1e-4 * (1.0 + fd.abs()));
+        }
+    }
+}
