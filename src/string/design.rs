@@ -29,7 +29,7 @@ use nalgebra::{Complex, SMatrix, SVector};
 use std::f64::consts::PI;
 
 /// Number of loss shelves.
-pub const NUM_SHELVES: usize = 6;
+pub const NUM_SHELVES: usize = 7;
 /// Most dispersion all-pass sections.
 pub const MAX_DISPERSION_SECTIONS: usize = 16;
 /// Most harmonics used in the fits.
