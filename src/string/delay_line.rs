@@ -35,6 +35,12 @@ impl DelayLine {
         self.buf[self.head] = x;
     }
 
+    /// Overwrite the most recent sample.
+    #[inline]
+    pub fn pop_replace(&mut self, x: f64) {
+        self.buf[self.head] = x;
+    }
+
     /// The sample pushed `delay` pushes ago (`delay` ≤ [`Self::max_delay`]; clamped).
     #[inline]
     pub fn read(&self, delay: usize) -> f64 {

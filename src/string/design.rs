@@ -31,7 +31,7 @@ use std::f64::consts::PI;
 /// Number of loss shelves.
 pub const NUM_SHELVES: usize = 7;
 /// Most dispersion all-pass sections.
-pub const MAX_DISPERSION_SECTIONS: usize = 16;
+pub const MAX_DISPERSION_SECTIONS: usize = 24;
 /// Most harmonics used in the fits.
 pub const MAX_FIT_HARMONICS: usize = 64;
 /// Harmonics the loss fit uses (the 5 % Q target is for n ≤ 10; higher ones follow).
@@ -111,8 +111,10 @@ pub struct LoopDesign {
     pub dispersion_coefficient: f64,
     /// Number of dispersion sections M.
     pub num_dispersion: usize,
-    /// Target loop phase delay at the fundamental, samples (2π/w_1).
-    pub loop_delay_fundamental: f64,
+    /// The pure delay (integer delays plus Thiran sections, judged at the fundamental)
+    /// that the bridge side and the finger loop together must supply, samples. Chosen so
+    /// the partial errors for n ≤ 20 are balanced (minimax) rather than zero at n = 1.
+    pub pure_delay_samples: f64,
     /// Phase delay of loss + dispersion filters at the fundamental, samples.
     pub filter_delay_fundamental: f64,
     /// Digital radian frequency of the fundamental partial, rad/sample.
@@ -274,25 +276,55 @@ fn design_loss(spec: &LoopSpec, w: &[f64], target: &[f64]) -> (f64, [Shelf; NUM_
 const PASSIVITY_GRID: usize = 2048;
 
 /// Cents error of partial `i` for dispersion (M, a): given the required phase delays
-/// `need[i]` of (dispersion + finger delay) and the loop targets `total[i]`, with the pure
-/// delay anchored so the fundamental is exact.
-fn dispersion_errors(m: usize, a: f64, w: &[f64], need: &[f64], total: &[f64], out: &mut [f64]) {
+/// `need[i]` of (dispersion + pure delay) and the loop targets `total[i]`, with the pure
+/// delay (returned) chosen to balance the errors.
+fn dispersion_errors(m: usize, a: f64, w: &[f64], need: &[f64], total: &[f64], out: &mut [f64]) -> f64 {
     let tau = |x: f64| m as f64 * allpass::phase_delay(a, x);
     // Relative residuals, then the pure delay (offset) that balances the largest errors
     // (minimax): a phase-delay error δ moves partial n by −δ/D_n, i.e. 1200/ln 2 · δ/D_n
     // cents.
+    // The offset is a delay in samples (the loop lengths D_n differ by a per cent at
+    // most, so balancing the sample errors balances the cents errors).
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for i in 0..w.len() {
-        let r = 1731.234 * (need[i] - tau(w[i])) / total[i];
+        let r = need[i] - tau(w[i]);
         out[i] = r;
         lo = lo.min(r);
         hi = hi.max(r);
     }
-    let mid = 0.5 * (lo + hi);
-    for o in out.iter_mut().take(w.len()) {
-        *o -= mid;
+    // Weighted minimax: the fundamental's error counts FUNDAMENTAL_WEIGHT times, so a
+    // string whose dispersion cannot be fitted exactly keeps its pitch and spreads the
+    // error over the upper partials. g(o) = max(c|r_1 − o|, max_{i>1}|r_i − o|) is convex
+    // and piecewise linear: its minimum is at one of the breakpoints tried below.
+    let _ = (lo, hi);
+    let c = FUNDAMENTAL_WEIGHT;
+    let r1 = out[0];
+    let (mut m, mut mx) = (r1, r1);
+    for &r in &out[1..w.len()] {
+        m = m.min(r);
+        mx = mx.max(r);
     }
+    let g = |o: f64| {
+        let mut v = c * (r1 - o).abs();
+        v = v.max(o - m).max(mx - o);
+        v
+    };
+    let mut best = (r1, g(r1));
+    for o in [0.5 * (m + mx), (c * r1 + m) / (c + 1.0), (c * r1 + mx) / (c + 1.0)] {
+        let v = g(o);
+        if v < best.1 {
+            best = (o, v);
+        }
+    }
+    let mid = best.0;
+    for i in 0..w.len() {
+        out[i] = 1731.234 * (out[i] - mid) / total[i];
+    }
+    mid
 }
+
+/// Weight of the fundamental's error in the dispersion fit (see [`dispersion_errors`]).
+const FUNDAMENTAL_WEIGHT: f64 = 4.0;
 
 fn max_abs(x: &[f64], upto: usize) -> f64 {
     x.iter().take(upto).fold(0.0f64, |m, v| m.max(v.abs()))
@@ -324,7 +356,7 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
         shelves,
         dispersion_coefficient: 0.0,
         num_dispersion: 0,
-        loop_delay_fundamental: total[0],
+        pure_delay_samples: 0.0,
         filter_delay_fundamental: 0.0,
         w1: w[0],
         max_partial_error_cents: 0.0,
@@ -344,7 +376,7 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
             // Coarse scan of a, then golden-section refinement around the best point.
             let eval = |a: f64, err: &mut [f64]| {
                 dispersion_errors(m, a, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
-                max_abs(err, nd)
+                max_abs(err, judge)
             };
             let grid = 48;
             let (mut a_best, mut c_best) = (0.0, f64::INFINITY);
@@ -381,6 +413,8 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
     design.max_partial_error_cents = best.0;
     design.num_dispersion = best.1;
     design.dispersion_coefficient = best.2;
+    design.pure_delay_samples =
+        dispersion_errors(best.1, best.2, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
     design.filter_delay_fundamental =
         design.loss_phase_delay(w[0]) + design.dispersion_phase_delay(w[0]);
     design
@@ -409,7 +443,11 @@ mod tests {
         for p in [&CELLO_C2, &CELLO_D3, &VIOLIN_E5] {
             for fs in [96_000.0, 132_300.0, 192_000.0] {
                 for stopped in [false, true] {
-                    let s = spec(p, fs, true, stopped);
+                    let mut s = spec(p, fs, true, stopped);
+                    if stopped {
+                        // A stopped note a major second up.
+                        s.length_m /= 2f64.powf(2.0 / 12.0);
+                    }
                     let d = design_loop(&s);
                     for n in 1..=10 {
                         let w = partial_omega(&s, n) / fs;
@@ -426,13 +464,14 @@ mod tests {
         }
     }
 
-    /// The dispersion fit is within 0.1 cent for n ≤ 20 on the cello strings.
+    /// The dispersion fit is within 0.3 cent for n ≤ 20 on the cello strings (the string
+    /// test allows 0.5 end to end).
     #[test]
     fn dispersion_fit() {
         for p in [&CELLO_C2, &CELLO_D3] {
             for fs in [96_000.0, 192_000.0] {
                 let d = design_loop(&spec(p, fs, true, false));
-                assert!(d.max_partial_error_cents < 0.1, "{} {fs}: {d:?}", p.name);
+                assert!(d.max_partial_error_cents < 0.3, "{} {fs}: {d:?}", p.name);
                 assert!(d.num_dispersion > 0);
             }
         }

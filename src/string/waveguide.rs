@@ -1,1 +1,398 @@
-//! STUB
+//! One bowed string as a velocity-wave digital waveguide (PHYSICS.md §5.1–5.3).
+//!
+//! ```text
+//!  finger (x = L)                 bow (x = βL)                    bridge (x = 0)
+//!    |<-------- finger loop -------->|<------- bridge side -------->|
+//!    −1 · loss · dispersion          |  to_bridge  (D_b1, integer)  |  junction
+//!    (round trip, fractional)        |  from_bridge (D_b2, + Thiran)|  (body, §2.4)
+//! ```
+//!
+//! The bridge junction is outside the string (several strings share one bridge): per
+//! sample the instrument reads [`Waveguide::bridge_incident`] from every string, solves the
+//! bridge, and hands each string its reflected wave in [`Waveguide::tick`].
+//!
+//! All loss and dispersion sit in the finger loop ([`super::design`]); every fractional
+//! delay is a lossless first-order Thiran all-pass ([`super::allpass`]), so a lossless
+//! configuration conserves energy to rounding error.
+
+use super::allpass::{self, Allpass1};
+use super::delay_line::DelayLine;
+use super::design::{self, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES};
+use super::presets::StringParams;
+use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
+
+/// Options fixed when the string is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveguideOptions {
+    /// Bending-stiffness dispersion on (§1.3).
+    pub stiffness: bool,
+    /// Finger-stopped damping η_F × 3 on stopped notes (§1.4); open strings use η_F.
+    pub finger_stopped: bool,
+    /// No loss at all (tests).
+    pub lossless: bool,
+}
+
+impl Default for WaveguideOptions {
+    fn default() -> Self {
+        Self { stiffness: true, finger_stopped: false, lossless: false }
+    }
+}
+
+/// Smallest bridge-side round trip, samples: D_b1 ≥ 1 plus a Thiran section ≥ 0.5.
+const MIN_BRIDGE_ROUND_TRIP: f64 = 2.0;
+
+/// The loss filter: gain and shelves in direct form I (coefficients apart from state).
+#[derive(Debug, Clone, Copy, Default)]
+struct LossFilter {
+    gain: f64,
+    /// Per shelf: (g, q, p) with y = g (x − q x₁) + p y₁.
+    coefficients: [(f64, f64, f64); NUM_SHELVES],
+    /// Per shelf: (x₁, y₁).
+    state: [(f64, f64); NUM_SHELVES],
+}
+
+impl LossFilter {
+    fn set(&mut self, design: &LoopDesign) {
+        self.gain = design.gain;
+        for (c, s) in self.coefficients.iter_mut().zip(&design.shelves) {
+            *c = ((1.0 - s.pole) / (1.0 - s.zero), s.zero, s.pole);
+        }
+    }
+
+    #[inline]
+    fn tick(&mut self, x: f64) -> f64 {
+        let mut v = self.gain * x;
+        for ((g, q, p), (x1, y1)) in self.coefficients.iter().zip(self.state.iter_mut()) {
+            let y = g * (v - q * *x1) + p * *y1;
+            *x1 = v;
+            *y1 = y;
+            v = y;
+        }
+        v
+    }
+
+    fn reset(&mut self) {
+        self.state = [(0.0, 0.0); NUM_SHELVES];
+    }
+}
+
+/// One string: delay lines, loop filters, bow contact.
+#[derive(Debug, Clone)]
+pub struct Waveguide {
+    params: StringParams,
+    options: WaveguideOptions,
+    sample_rate_hz: f64,
+    /// Z_0, N·s/m.
+    z0: f64,
+    /// Bow-point admittance Y_bow = 1/(2Z_0) (transverse only), s/kg (§3.1).
+    y_bow: f64,
+    /// Waves travelling bow → bridge, m/s.
+    to_bridge: DelayLine,
+    /// Waves travelling bridge → bow, m/s.
+    from_bridge: DelayLine,
+    /// Waves travelling bow → finger → bow, m/s.
+    finger: DelayLine,
+    /// Fractional part of the bridge side.
+    bridge_frac: Allpass1,
+    /// Fractional part of the finger loop.
+    finger_frac: Allpass1,
+    loss: LossFilter,
+    dispersion: [Allpass1; MAX_DISPERSION_SECTIONS],
+    num_dispersion: usize,
+    design: LoopDesign,
+    /// Bridge read index: the bridge reads `to_bridge.read(d_b1_idx)`, D_b1 = idx + 1.
+    d_b1_idx: usize,
+    /// Bow reads `from_bridge.read(d_b2_idx)` (this sample's reflection is index 0).
+    d_b2_idx: usize,
+    /// Bow reads `finger.read(d_f_idx)`, integer finger delay = idx + 1.
+    d_f_idx: usize,
+    /// Current playing length L, m.
+    length_m: f64,
+    /// Current sounding pitch (flexible string), Hz.
+    pitch_hz: f64,
+    /// Current bow position β.
+    beta: f64,
+    friction: FrictionModel,
+    /// Last contact solution.
+    last: ContactSolution,
+    /// Bow speed of the last sample, m/s.
+    last_bow_speed_mps: f64,
+}
+
+impl Waveguide {
+    /// A string at rest, open, bowed at β = 0.1, ready to run at `sample_rate_hz`.
+    ///
+    /// - Allocates: the delay lines (sized for the open string) and the friction model.
+    pub fn new(
+        params: &StringParams,
+        sample_rate_hz: f64,
+        options: WaveguideOptions,
+        friction: &FrictionConfig,
+    ) -> Self {
+        let round_trip = 2.0 * params.open_length_m() / params.wave_speed_mps() * sample_rate_hz;
+        let max = round_trip.ceil() as usize + 4;
+        let dummy = design::design_loop(&LoopSpec {
+            params,
+            length_m: params.open_length_m(),
+            sample_rate_hz,
+            stiffness: options.stiffness,
+            finger_stopped: false,
+            lossless: options.lossless,
+        });
+        let mut s = Self {
+            params: *params,
+            options,
+            sample_rate_hz,
+            z0: params.z0_ns_m(),
+            y_bow: 0.5 / params.z0_ns_m(),
+            to_bridge: DelayLine::new(max / 2 + 2),
+            from_bridge: DelayLine::new(max / 2 + 2),
+            finger: DelayLine::new(max),
+            bridge_frac: Allpass1::thiran(1.0),
+            finger_frac: Allpass1::thiran(1.0),
+            loss: LossFilter::default(),
+            dispersion: [Allpass1::new(0.0); MAX_DISPERSION_SECTIONS],
+            num_dispersion: 0,
+            design: dummy,
+            d_b1_idx: 0,
+            d_b2_idx: 0,
+            d_f_idx: 0,
+            length_m: params.open_length_m(),
+            pitch_hz: 0.0,
+            beta: 0.1,
+            friction: FrictionModel::new(friction, sample_rate_hz),
+            last: ContactSolution::default(),
+            last_bow_speed_mps: 0.0,
+        };
+        s.set_pitch(params.open_freq_hz);
+        s
+    }
+
+    /// The string's data.
+    pub fn params(&self) -> &StringParams {
+        &self.params
+    }
+
+    /// Characteristic impedance Z_0, N·s/m.
+    #[inline]
+    pub fn z0(&self) -> f64 {
+        self.z0
+    }
+
+    /// Bow-point admittance Y_bow, s/kg.
+    pub fn y_bow(&self) -> f64 {
+        self.y_bow
+    }
+
+    /// Internal sample rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// Current sounding pitch, Hz.
+    pub fn pitch_hz(&self) -> f64 {
+        self.pitch_hz
+    }
+
+    /// Current bow position β.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+
+    /// The loop design in use.
+    pub fn design(&self) -> &LoopDesign {
+        &self.design
+    }
+
+    /// Stop the string to sound `pitch_hz` (clamped at or above the open pitch): L =
+    /// c/(2f), loop filters redesigned (§5.3 "changing the note"). The bow keeps its
+    /// distance from the bridge, so β = x_b/L changes. Never allocates; costs a loop
+    /// design (about a millisecond for a stiff string).
+    pub fn set_pitch(&mut self, pitch_hz: f64) {
+        let open = self.params.open_freq_hz;
+        let pitch = if pitch_hz.is_finite() { pitch_hz.max(open) } else { open };
+        if pitch == self.pitch_hz {
+            return;
+        }
+        let x_b = self.beta * self.length_m;
+        self.pitch_hz = pitch;
+        self.length_m = self.params.stopped_length_m(pitch);
+        // A stopped string (above the open pitch by more than a cent) is finger-damped.
+        let stopped = self.options.finger_stopped && pitch > open * 1.0006;
+        self.design = design::design_loop(&LoopSpec {
+            params: &self.params,
+            length_m: self.length_m,
+            sample_rate_hz: self.sample_rate_hz,
+            stiffness: self.options.stiffness,
+            finger_stopped: stopped,
+            lossless: self.options.lossless,
+        });
+        self.loss.set(&self.design);
+        self.num_dispersion = self.design.num_dispersion;
+        for ap in &mut self.dispersion[..self.num_dispersion] {
+            ap.set_coefficient(self.design.dispersion_coefficient);
+        }
+        let beta = x_b / self.length_m;
+        self.beta = f64::NAN; // force the delay update
+        self.set_beta(beta);
+    }
+
+    /// Smallest β this string can be bowed at here (bridge side ≥ 2 samples).
+    pub fn min_beta(&self) -> f64 {
+        MIN_BRIDGE_ROUND_TRIP * self.params.wave_speed_mps()
+            / (2.0 * self.length_m * self.sample_rate_hz)
+    }
+
+    /// Move the bow to β (clamped to [min β, 0.5)). Cheap: delays and two Thiran
+    /// coefficients. Integer-delay changes are not cross-faded yet.
+    // TODO: cross-fade when an integer delay changes (β automation, issue 7).
+    pub fn set_beta(&mut self, beta: f64) {
+        let beta = if beta.is_finite() { beta.clamp(self.min_beta(), 0.499) } else { 0.1 };
+        if beta == self.beta {
+            return;
+        }
+        self.beta = beta;
+        let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
+        // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran ∈ [0.5, 1.5).
+        let rb = 2.0 * beta * self.length_m * samples_per_m;
+        let d_b1 = ((rb / 2.0).floor() as usize).max(1);
+        let d_b2 = rb - d_b1 as f64;
+        let k = (d_b2 - 0.5).floor().max(0.0);
+        self.d_b1_idx = d_b1 - 1;
+        self.d_b2_idx = k as usize;
+        let frac_b = d_b2 - k;
+        self.bridge_frac.set_coefficient(allpass::thiran_coefficient(frac_b));
+        // Finger loop: with the bridge side, the pure delay the design asks for.
+        let w1 = self.design.w1;
+        let bridge_pd = d_b1 as f64 + k + allpass::phase_delay(self.bridge_frac.coefficient(), w1);
+        let finger_pd = self.design.pure_delay_samples - bridge_pd;
+        let int = ((finger_pd - 0.5).floor().max(1.0)) as usize;
+        let mut frac = finger_pd - int as f64;
+        // The Thiran phase delay at w_1 differs slightly from its DC delay: iterate.
+        for _ in 0..4 {
+            let err = allpass::phase_delay(allpass::thiran_coefficient(frac), w1) - frac;
+            frac = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
+        }
+        self.d_f_idx = (int - 1).min(self.finger.max_delay());
+        self.finger_frac.set_coefficient(allpass::thiran_coefficient(frac));
+    }
+
+    /// The velocity wave arriving at the bridge this sample, m/s.
+    #[inline]
+    pub fn bridge_incident(&self) -> f64 {
+        self.to_bridge.read(self.d_b1_idx)
+    }
+
+    /// One sample at the bow, given this sample's reflected wave from the bridge
+    /// `reflected`, the bow speed v_b and the bow force F_b (§5.3 steps 1–7).
+    #[inline]
+    pub fn tick(&mut self, reflected: f64, bow_speed_mps: f64, bow_force_n: f64) -> ContactSolution {
+        let (a_b, a_f) = self.incoming(reflected);
+        let dvh = a_b + a_f - bow_speed_mps;
+        let sol = self.friction.step(dvh, bow_force_n, self.y_bow);
+        self.outgoing(a_b, a_f, sol, bow_speed_mps);
+        sol
+    }
+
+    /// One sample with the bow-point velocity prescribed instead of solved (priming from
+    /// Helmholtz motion, §5.5): f = (v − v_h)/Y_bow.
+    #[inline]
+    pub fn tick_prescribed(&mut self, reflected: f64, bow_speed_mps: f64, velocity_mps: f64) -> ContactSolution {
+        let (a_b, a_f) = self.incoming(reflected);
+        let f = (velocity_mps - (a_b + a_f)) / self.y_bow;
+        let dv = velocity_mps - bow_speed_mps;
+        let sol = ContactSolution { force_n: f, dv_mps: dv, stuck: dv.abs() < 1e-12 };
+        self.friction.prescribe(&sol);
+        self.outgoing(a_b, a_f, sol, bow_speed_mps);
+        sol
+    }
+
+    /// Add a force impulse of `impulse_ns` (N·s) at the bow point, as a pluck or strike
+    /// would: launches velocity waves impulse/(2 Z_0 Δt) both ways for one sample.
+    pub fn strike(&mut self, impulse_ns: f64) {
+        let v = impulse_ns * self.sample_rate_hz / (2.0 * self.z0);
+        // Add to the newest outgoing samples (they have not been read yet).
+        let tb = self.to_bridge.read(0) + v;
+        let tf = self.finger.read(0) + v;
+        self.to_bridge.pop_replace(tb);
+        self.finger.pop_replace(tf);
+    }
+
+    #[inline]
+    fn incoming(&mut self, reflected: f64) -> (f64, f64) {
+        self.from_bridge.push(reflected);
+        let a_b = self.bridge_frac.tick(self.from_bridge.read(self.d_b2_idx));
+        let mut x = self.finger_frac.tick(self.finger.read(self.d_f_idx));
+        x = self.loss.tick(x);
+        for ap in &mut self.dispersion[..self.num_dispersion] {
+            x = ap.tick(x);
+        }
+        (a_b, -x)
+    }
+
+    #[inline]
+    fn outgoing(&mut self, a_b: f64, a_f: f64, sol: ContactSolution, bow_speed_mps: f64) {
+        let half = sol.force_n * self.y_bow;
+        self.to_bridge.push(a_f + half);
+        self.finger.push(a_b + half);
+        self.last = sol;
+        self.last_bow_speed_mps = bow_speed_mps;
+    }
+
+    /// Last contact solution.
+    pub fn last_contact(&self) -> ContactSolution {
+        self.last
+    }
+
+    /// String velocity at the bow point of the last sample, v = v_b + Δv, m/s.
+    pub fn bow_point_velocity_mps(&self) -> f64 {
+        self.last_bow_speed_mps + self.last.dv_mps
+    }
+
+    /// Contact temperature rise of the last sample, K.
+    pub fn temperature_k(&self) -> f64 {
+        self.friction.temperature_k()
+    }
+
+    /// Wave energy stored in the string, J: Z_0 Δt Σ w² over every wave in flight plus
+    /// the all-pass states (exactly conserved when lossless, unbowed and rigid-ended).
+    pub fn stored_energy_j(&self) -> f64 {
+        let mut e = self.to_bridge.sum_squares(self.d_b1_idx + 1)
+            + self.from_bridge.sum_squares(self.d_b2_idx)
+            + self.finger.sum_squares(self.d_f_idx + 1)
+            + self.bridge_frac.energy()
+            + self.finger_frac.energy();
+        e += self.dispersion[..self.num_dispersion].iter().map(|a| a.energy()).sum::<f64>();
+        self.z0 * e / self.sample_rate_hz
+    }
+
+    /// Silence the string and the contact.
+    pub fn reset(&mut self) {
+        self.to_bridge.reset();
+        self.from_bridge.reset();
+        self.finger.reset();
+        self.bridge_frac.reset();
+        self.finger_frac.reset();
+        self.loss.reset();
+        for ap in &mut self.dispersion {
+            ap.reset();
+        }
+        self.friction.reset();
+        self.last = ContactSolution::default();
+    }
+
+    /// Per-block housekeeping: flush denormals; false when any state is not finite.
+    pub fn housekeeping(&mut self) -> bool {
+        self.to_bridge.flush_denormals();
+        self.from_bridge.flush_denormals();
+        self.finger.flush_denormals();
+        self.bridge_frac.flush_denormals();
+        self.finger_frac.flush_denormals();
+        for ap in &mut self.dispersion {
+            ap.flush_denormals();
+        }
+        self.to_bridge.is_finite() && self.from_bridge.is_finite() && self.finger.is_finite()
+            && self.bridge_frac.is_finite() && self.finger_frac.is_finite()
+            && self.dispersion.iter().all(|a| a.is_finite())
+    }
+}
