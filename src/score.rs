@@ -1,11 +1,33 @@
 //! The offline score format (TOML) and its validation.
 //!
-//! STUB: the parser is being written; the types below are the agreed interface.
+//! A score is read in two passes. First serde turns the TOML into raw structs whose every
+//! value is a [`toml::Spanned`], with `deny_unknown_fields` everywhere, so unknown keys and
+//! wrong types are caught by the deserializer (its error carries a byte span, from which
+//! the line and the dotted key are recovered). Then [`parse_score`] checks ranges, resolves
+//! preset names, note names and string choices, and builds a [`Score`]; each check knows
+//! its key and the value's span. Every failure is a [`ScoreError`] naming the file, the
+//! 1-based line and the key. The format is documented in `docs/score-format.md`.
+//!
+//! ### Example
+//! ```
+//! use std::path::Path;
+//! let score = rosin::score::parse_score(
+//!     "duration_s = 1.0\n[[notes]]\nstart_s = 0.0\nend_s = 1.0\npitch = \"D3\"\n",
+//!     Path::new("inline.toml"),
+//! )
+//! .unwrap();
+//! assert_eq!(score.sample_rate_hz, 48_000.0);
+//! assert_eq!(score.instrument.strings.strings[score.notes[0].string_idx].name, "D");
+//! ```
 
-use crate::body::Mode;
-use crate::bow::FrictionConfig;
-use crate::string::StringSet;
+use crate::body::{BODY_PRESETS, Mode, body_preset};
+use crate::bow::{FrictionConfig, FrictionCurve, FrictionKind};
+use crate::string::{STRING_SETS, StringSet, string_set};
+use serde::Deserialize;
+use std::fmt;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
 
 /// A piecewise-linear control lane: (time s, value) points, sorted by time; constant
 /// before the first and after the last point.
@@ -108,12 +130,1308 @@ pub struct ScoreError {
     pub message: String,
 }
 
-/// Parse and validate score text read from `path` (used in error messages).
-pub fn parse_score(_text: &str, path: &Path) -> Result<Score, ScoreError> {
-    Err(ScoreError {
-        path: path.into(),
+impl fmt::Display for ScoreError {
+    /// `FILE:LINE: key `x.y`: message`, leaving out the parts that are unknown.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if let Some(key) = &self.key {
+            write!(f, ": key `{key}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ScoreError {}
+
+// ---------------------------------------------------------------------------------------
+// Limits and defaults
+// ---------------------------------------------------------------------------------------
+
+/// Default output sample rate, Hz.
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 48_000.0;
+/// Accepted output sample rates, Hz.
+pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (8_000.0, 384_000.0);
+/// Longest render, s.
+pub const MAX_DURATION_S: f64 = 600.0;
+/// Default string set.
+pub const DEFAULT_STRINGS: &str = "cello";
+/// Default body preset.
+pub const DEFAULT_BODY: &str = "cello";
+/// Default friction model.
+pub const DEFAULT_FRICTION: &str = "friction-curve";
+/// Default friction curve.
+pub const DEFAULT_FRICTION_CURVE: &str = "fc-h";
+/// The friction-curve names accepted by [`FrictionCurve::by_name`].
+pub const FRICTION_CURVE_NAMES: &[&str] = &["fc-h", "fc-sw", "fc-wg"];
+
+/// The friction models a score can name, with the law each selects. The one place to add
+/// the thermal models (`thermal-original`, `thermal-enhanced`) when they land.
+pub const FRICTION_MODELS: &[(&str, FrictionKind)] = &[("friction-curve", FrictionKind::Curve)];
+
+/// Default bow force, N.
+pub const DEFAULT_BOW_FORCE_N: f64 = 0.8;
+/// Default bow speed, m/s.
+pub const DEFAULT_BOW_SPEED_MPS: f64 = 0.1;
+/// Default bow position β.
+pub const DEFAULT_BETA: f64 = 0.1;
+/// Accepted bow force, N (inclusive).
+pub const BOW_FORCE_RANGE_N: (f64, f64) = (0.0, 20.0);
+/// Accepted bow speed, m/s (inclusive; negative is an up-bow).
+pub const BOW_SPEED_RANGE_MPS: (f64, f64) = (-5.0, 5.0);
+/// Accepted β: from 0.005 inclusive up to 0.5 exclusive (the bow must not sit at or past
+/// the middle of the string).
+pub const BETA_RANGE: (f64, f64) = (0.005, 0.5);
+/// Highest pitch a note may ask for, Hz.
+pub const MAX_PITCH_HZ: f64 = 20_000.0;
+/// Tolerance on "at or above the open string": 1 cent, as a frequency ratio 2^(1/1200).
+const ONE_CENT: f64 = 1.000_577_789_506_554_9;
+
+/// The friction law named `name` (case-insensitive), from [`FRICTION_MODELS`].
+pub fn friction_kind_by_name(name: &str) -> Option<FrictionKind> {
+    FRICTION_MODELS
+        .iter()
+        .find(|(n, _)| n.eq_ignore_ascii_case(name))
+        .map(|&(_, k)| k)
+}
+
+// ---------------------------------------------------------------------------------------
+// Note names
+// ---------------------------------------------------------------------------------------
+
+/// Frequency of MIDI note `midi` in 12-tone equal temperament with A4 (MIDI 69) = 440 Hz.
+pub fn midi_to_hz(midi: f64) -> f64 {
+    440.0 * ((midi - 69.0) / 12.0).exp2()
+}
+
+/// The MIDI number of a note name: a letter `A`..`G` (either case), any number of
+/// accidentals `#`/`♯` (sharp) or `b`/`♭` (flat), and an octave number in scientific pitch
+/// notation (C4 = middle C = 60, A4 = 69; `C-1` = 0). Returns `None` if malformed.
+///
+/// ### Example
+/// ```
+/// use rosin::score::note_name_to_midi;
+/// assert_eq!(note_name_to_midi("D3"), Some(50));
+/// assert_eq!(note_name_to_midi("F#3"), Some(54));
+/// assert_eq!(note_name_to_midi("Bb2"), Some(46));
+/// ```
+pub fn note_name_to_midi(name: &str) -> Option<i32> {
+    let mut chars = name.trim().chars().peekable();
+    let letter = chars.next()?.to_ascii_uppercase();
+    let mut semitone: i32 = match letter {
+        'C' => 0,
+        'D' => 2,
+        'E' => 4,
+        'F' => 5,
+        'G' => 7,
+        'A' => 9,
+        'B' => 11,
+        _ => return None,
+    };
+    while let Some(&c) = chars.peek() {
+        match c {
+            '#' | '♯' => semitone += 1,
+            'b' | '♭' => semitone -= 1,
+            _ => break,
+        }
+        chars.next();
+    }
+    let octave_text: String = chars.collect();
+    // Only an optional minus and digits: no '+', no spaces, no empty octave.
+    let digits = octave_text.strip_prefix('-').unwrap_or(&octave_text);
+    if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) || digits.len() > 2 {
+        return None;
+    }
+    let octave: i32 = octave_text.parse().ok()?;
+    Some(12 * (octave + 1) + semitone)
+}
+
+/// Frequency of a note name (see [`note_name_to_midi`]), Hz.
+pub fn note_name_to_hz(name: &str) -> Option<f64> {
+    note_name_to_midi(name).map(|m| midi_to_hz(m as f64))
+}
+
+// ---------------------------------------------------------------------------------------
+// Raw (deserialized, unvalidated) score
+// ---------------------------------------------------------------------------------------
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScore {
+    sample_rate: Option<Spanned<f64>>,
+    duration_s: Option<Spanned<f64>>,
+    instrument: Option<RawInstrument>,
+    notes: Option<Vec<Spanned<RawNote>>>,
+    controls: Option<RawControls>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInstrument {
+    strings: Option<Spanned<String>>,
+    body: Option<Spanned<String>>,
+    friction: Option<Spanned<String>>,
+    friction_curve: Option<Spanned<String>>,
+    stiffness: Option<bool>,
+    finger_stopped: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNote {
+    start_s: Option<Spanned<f64>>,
+    end_s: Option<Spanned<f64>>,
+    pitch: Option<Spanned<RawPitch>>,
+    string: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControls {
+    bow_force_n: Option<Spanned<RawLane>>,
+    bow_speed_mps: Option<Spanned<RawLane>>,
+    beta: Option<Spanned<RawLane>>,
+}
+
+/// A pitch as written: note name, MIDI number or Hz.
+enum RawPitch {
+    Name(String),
+    Midi(i64),
+    Hz(f64),
+}
+
+impl<'de> Deserialize<'de> for RawPitch {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = RawPitch;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a note name like \"D3\", a MIDI number or a frequency in Hz")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawPitch, E> {
+                Ok(RawPitch::Name(v.to_owned()))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawPitch, E> {
+                Ok(RawPitch::Midi(v))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawPitch, E> {
+                Ok(RawPitch::Midi(i64::try_from(v).unwrap_or(i64::MAX)))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawPitch, E> {
+                Ok(RawPitch::Hz(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A control as written: a constant or a list of `[t_s, value]` points.
+enum RawLane {
+    Constant(f64),
+    Points(Vec<Spanned<Vec<f64>>>),
+}
+
+impl<'de> Deserialize<'de> for RawLane {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RawLane;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or a lane [[t_s, value], ...]")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawLane, E> {
+                Ok(RawLane::Constant(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawLane, E> {
+                Ok(RawLane::Constant(v as f64))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawLane, E> {
+                Ok(RawLane::Constant(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<RawLane, A::Error> {
+                let mut points = Vec::new();
+                while let Some(p) = seq.next_element::<Spanned<Vec<f64>>>()? {
+                    points.push(p);
+                }
+                Ok(RawLane::Points(points))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Error location helpers
+// ---------------------------------------------------------------------------------------
+
+/// 1-based line of byte `offset` in `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The dotted key path (`notes[2].pitch`) of the innermost key or value whose span holds
+/// byte `offset`, found by walking the spanned document tree. Arrays of tables get an
+/// index; arrays of plain values (lanes) stop at their key.
+fn key_path_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+
+    fn walk(table: &DeTable<'_>, offset: usize, path: &mut String) -> bool {
+        for (k, v) in table.iter() {
+            let in_key = k.span().contains(&offset);
+            let in_value = v.span().contains(&offset);
+            let mut child = path.clone();
+            if !child.is_empty() {
+                child.push('.');
+            }
+            child.push_str(k.get_ref());
+            // Containers are searched even when their own span misses the offset: the
+            // spans of `[table]` headers do not always cover the table's body.
+            let found = match v.get_ref() {
+                DeValue::Table(t) => walk(t, offset, &mut child),
+                DeValue::Array(a) => {
+                    let mut hit = false;
+                    for (i, item) in a.iter().enumerate() {
+                        if let DeValue::Table(t) = item.get_ref() {
+                            let mut indexed = format!("{child}[{i}]");
+                            if walk(t, offset, &mut indexed) || item.span().contains(&offset) {
+                                child = indexed;
+                                hit = true;
+                                break;
+                            }
+                        }
+                    }
+                    hit
+                }
+                _ => false,
+            };
+            if found || in_key || in_value {
+                *path = child;
+                return true;
+            }
+        }
+        false
+    }
+
+    let doc = DeTable::parse(text).ok()?;
+    let mut path = String::new();
+    walk(doc.get_ref(), offset, &mut path).then_some(path)
+}
+
+/// A best guess at the key of a line that failed to parse: the `[table]` or `[[table]]`
+/// header above it and the `key =` on it.
+fn key_guess_at_line(text: &str, line: usize) -> Option<String> {
+    let mut table = String::new();
+    let mut key = None;
+    for (i, l) in text.lines().enumerate().take(line) {
+        let t = l.trim();
+        if t.starts_with('[') {
+            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_owned();
+        }
+        if i + 1 == line {
+            key = t
+                .split_once('=')
+                .map(|(k, _)| k.trim().trim_matches('"').to_owned())
+                .filter(|k| !k.is_empty() && !k.starts_with('['));
+        }
+    }
+    match (table.is_empty(), key) {
+        (_, None) if !table.is_empty() => Some(table),
+        (_, None) => None,
+        (true, Some(k)) => Some(k),
+        (false, Some(k)) => Some(format!("{table}.{k}")),
+    }
+}
+
+/// Tidy a serde message for humans.
+fn tidy_message(msg: &str) -> String {
+    msg.trim()
+        .replace("expected f64", "expected a number")
+        .replace("expected a string", "expected a string in quotes")
+        .replace("expected a boolean", "expected true or false")
+        .replace("expected a sequence", "expected a list [...]")
+        .replace(
+            "expected struct RawInstrument",
+            "expected a table [instrument]",
+        )
+        .replace("expected struct RawControls", "expected a table [controls]")
+        .replace("expected struct RawNote", "expected a table [[notes]]")
+}
+
+/// Builds errors for one file.
+struct Ctx<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Ctx<'_> {
+    fn err(
+        &self,
+        span: Option<Range<usize>>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ScoreError {
+        ScoreError {
+            path: self.path.to_path_buf(),
+            line: span.map(|s| line_of(self.text, s.start)),
+            key: Some(key.into()),
+            message: message.into(),
+        }
+    }
+
+    /// Translate a deserializer error (unknown key, wrong type, TOML syntax).
+    fn from_toml(&self, e: &toml::de::Error) -> ScoreError {
+        let line = e.span().map(|s| line_of(self.text, s.start));
+        let key = e
+            .span()
+            .and_then(|s| key_path_at(self.text, s.start))
+            .or_else(|| line.and_then(|l| key_guess_at_line(self.text, l)));
+        ScoreError {
+            path: self.path.to_path_buf(),
+            line,
+            key,
+            message: tidy_message(e.message()),
+        }
+    }
+
+    /// A required number in `lo..=hi` (`hi_exclusive` makes the upper bound strict).
+    fn number_in(
+        &self,
+        v: &Spanned<f64>,
+        key: &str,
+        (lo, hi): (f64, f64),
+        hi_exclusive: bool,
+        unit: &str,
+    ) -> Result<f64, ScoreError> {
+        let x = *v.get_ref();
+        let ok = x >= lo && if hi_exclusive { x < hi } else { x <= hi };
+        if ok {
+            Ok(x)
+        } else {
+            let upper = if hi_exclusive { "below" } else { "at most" };
+            Err(self.err(
+                Some(v.span()),
+                key,
+                format!(
+                    "{x}{unit} is out of range: must be at least {lo}{unit} and {upper} {hi}{unit}"
+                ),
+            ))
+        }
+    }
+}
+
+/// Unit suffix for messages.
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Parsing and validation
+// ---------------------------------------------------------------------------------------
+
+/// Read the score file at `path` and parse it with [`parse_score`]. A file that cannot be
+/// read gives a [`ScoreError`] with no line or key (callers that must tell I/O failures
+/// from bad scores, like `rosin render`, read the file themselves).
+pub fn load_score(path: &Path) -> Result<Score, ScoreError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScoreError {
+        path: path.to_path_buf(),
         line: None,
         key: None,
-        message: "not implemented".into(),
+        message: format!("cannot read the score: {e}"),
+    })?;
+    parse_score(&text, path)
+}
+
+/// Parse and validate score text read from `path` (used in error messages).
+pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
+    let cx = Ctx { text, path };
+    let raw: RawScore = toml::from_str(text).map_err(|e| cx.from_toml(&e))?;
+
+    // Top level.
+    let sample_rate_hz = match &raw.sample_rate {
+        None => DEFAULT_SAMPLE_RATE_HZ,
+        Some(v) => {
+            let sr = cx.number_in(v, "sample_rate", SAMPLE_RATE_RANGE_HZ, false, " Hz")?;
+            if sr.fract() != 0.0 {
+                return Err(cx.err(
+                    Some(v.span()),
+                    "sample_rate",
+                    format!("{sr} Hz is not a whole number of Hz"),
+                ));
+            }
+            sr
+        }
+    };
+    let duration_s = match &raw.duration_s {
+        None => {
+            return Err(cx.err(
+                Some(0..0),
+                "duration_s",
+                "missing: give the length of the render in seconds",
+            ));
+        }
+        Some(v) => {
+            let d = *v.get_ref();
+            if !(d > 0.0 && d <= MAX_DURATION_S) {
+                return Err(cx.err(
+                    Some(v.span()),
+                    "duration_s",
+                    format!(
+                        "{d} s is out of range: must be above 0 s and at most {MAX_DURATION_S} s"
+                    ),
+                ));
+            }
+            d
+        }
+    };
+
+    let instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
+    let notes = parse_notes(
+        &cx,
+        raw.notes.as_deref().unwrap_or(&[]),
+        instrument.strings,
+        duration_s,
+    )?;
+    let controls = parse_controls(&cx, raw.controls.as_ref())?;
+
+    Ok(Score {
+        sample_rate_hz,
+        duration_s,
+        instrument,
+        notes,
+        controls,
     })
+}
+
+/// "a, b, c" from a list of names.
+fn list(names: impl Iterator<Item = &'static str>) -> String {
+    names.collect::<Vec<_>>().join(", ")
+}
+
+fn parse_instrument(
+    cx: &Ctx<'_>,
+    raw: Option<&RawInstrument>,
+) -> Result<InstrumentSpec, ScoreError> {
+    let get =
+        |v: Option<&Spanned<String>>, default: &'static str| -> (String, Option<Range<usize>>) {
+            match v {
+                Some(s) => (s.get_ref().clone(), Some(s.span())),
+                None => (default.to_owned(), None),
+            }
+        };
+
+    let (strings_name, span) = get(raw.and_then(|r| r.strings.as_ref()), DEFAULT_STRINGS);
+    let strings = string_set(&strings_name).ok_or_else(|| {
+        cx.err(
+            span,
+            "instrument.strings",
+            format!(
+                "unknown string set `{strings_name}`; valid: {}",
+                list(STRING_SETS.iter().map(|s| s.name))
+            ),
+        )
+    })?;
+
+    let (body_name, span) = get(raw.and_then(|r| r.body.as_ref()), DEFAULT_BODY);
+    let body = body_preset(&body_name).ok_or_else(|| {
+        cx.err(
+            span,
+            "instrument.body",
+            format!(
+                "unknown body `{body_name}`; valid: {}",
+                list(BODY_PRESETS.iter().map(|b| b.name))
+            ),
+        )
+    })?;
+
+    let (friction_name, span) = get(raw.and_then(|r| r.friction.as_ref()), DEFAULT_FRICTION);
+    let kind = friction_kind_by_name(&friction_name).ok_or_else(|| {
+        cx.err(
+            span,
+            "instrument.friction",
+            format!(
+                "unknown friction model `{friction_name}`; valid: {}",
+                list(FRICTION_MODELS.iter().map(|(n, _)| *n))
+            ),
+        )
+    })?;
+
+    let (curve_name, span) = get(
+        raw.and_then(|r| r.friction_curve.as_ref()),
+        DEFAULT_FRICTION_CURVE,
+    );
+    let curve = FrictionCurve::by_name(&curve_name).ok_or_else(|| {
+        cx.err(
+            span,
+            "instrument.friction_curve",
+            format!(
+                "unknown friction curve `{curve_name}`; valid: {}",
+                list(FRICTION_CURVE_NAMES.iter().copied())
+            ),
+        )
+    })?;
+
+    Ok(InstrumentSpec {
+        strings,
+        body_name: body.name.to_owned(),
+        body_modes: body.modes.to_vec(),
+        friction: FrictionConfig {
+            kind,
+            curve,
+            ..FrictionConfig::default()
+        },
+        stiffness: raw.and_then(|r| r.stiffness).unwrap_or(true),
+        finger_stopped: raw.and_then(|r| r.finger_stopped).unwrap_or(false),
+    })
+}
+
+/// Describe a pitch for messages: `D2 (73.42 Hz)`, `MIDI 38 (73.42 Hz)` or `73.42 Hz`.
+fn describe_pitch(raw: &RawPitch, hz: f64) -> String {
+    match raw {
+        RawPitch::Name(n) => format!("{} ({hz:.2} Hz)", n.trim()),
+        RawPitch::Midi(m) => format!("MIDI {m} ({hz:.2} Hz)"),
+        RawPitch::Hz(_) => format!("{hz:.2} Hz"),
+    }
+}
+
+fn parse_notes(
+    cx: &Ctx<'_>,
+    raw: &[Spanned<RawNote>],
+    set: &'static StringSet,
+    duration_s: f64,
+) -> Result<Vec<Note>, ScoreError> {
+    // (note, index in the file, span of the note's table) for the overlap check.
+    let mut notes: Vec<(Note, usize, Range<usize>)> = Vec::with_capacity(raw.len());
+    for (i, sn) in raw.iter().enumerate() {
+        let n = sn.get_ref();
+        let key = |k: &str| format!("notes[{i}].{k}");
+        let missing =
+            |k: &str, what: &str| cx.err(Some(sn.span()), key(k), format!("missing: {what}"));
+
+        let start = n
+            .start_s
+            .as_ref()
+            .ok_or_else(|| missing("start_s", "give the note's start in seconds"))?;
+        let start_s = *start.get_ref();
+        if !(start_s >= 0.0 && start_s < duration_s) {
+            return Err(cx.err(
+                Some(start.span()),
+                key("start_s"),
+                format!("{start_s} s is out of range: a note must start at or after 0 s and before the end of the score ({duration_s} s)"),
+            ));
+        }
+        let end = n
+            .end_s
+            .as_ref()
+            .ok_or_else(|| missing("end_s", "give the note's end in seconds"))?;
+        let end_s = *end.get_ref();
+        if !(end_s > start_s && end_s.is_finite()) {
+            return Err(cx.err(
+                Some(end.span()),
+                key("end_s"),
+                format!("{end_s} s must be after the note's start ({start_s} s)"),
+            ));
+        }
+
+        let pitch = n
+            .pitch
+            .as_ref()
+            .ok_or_else(|| missing("pitch", "give a note name like \"D3\", a MIDI number or Hz"))?;
+        let pitch_err = |m: String| cx.err(Some(pitch.span()), key("pitch"), m);
+        let pitch_hz = match pitch.get_ref() {
+            RawPitch::Name(name) => note_name_to_hz(name).ok_or_else(|| {
+                pitch_err(format!(
+                    "`{name}` is not a note name: write a letter A-G, optional # or b, and an octave, like \"D3\", \"F#3\" or \"Bb2\""
+                ))
+            })?,
+            RawPitch::Midi(m) => {
+                if !(0..=127).contains(m) {
+                    return Err(pitch_err(format!("MIDI note {m} is out of range 0..=127")));
+                }
+                midi_to_hz(*m as f64)
+            }
+            RawPitch::Hz(f) => *f,
+        };
+        if !(pitch_hz > 0.0 && pitch_hz <= MAX_PITCH_HZ) {
+            return Err(pitch_err(format!(
+                "{} is out of range: must be above 0 Hz and at most {MAX_PITCH_HZ} Hz",
+                describe_pitch(pitch.get_ref(), pitch_hz)
+            )));
+        }
+        let described = describe_pitch(pitch.get_ref(), pitch_hz);
+
+        let string_idx = match &n.string {
+            Some(s) => {
+                let (idx, params) = set.find(s.get_ref()).ok_or_else(|| {
+                    cx.err(
+                        Some(s.span()),
+                        key("string"),
+                        format!(
+                            "no string `{}` in the {} set; valid: {}",
+                            s.get_ref(),
+                            set.name,
+                            list(set.strings.iter().map(|p| p.name))
+                        ),
+                    )
+                })?;
+                if pitch_hz * ONE_CENT < params.open_freq_hz {
+                    return Err(pitch_err(format!(
+                        "{described} is below the open {} string ({:.2} Hz)",
+                        params.name, params.open_freq_hz
+                    )));
+                }
+                idx
+            }
+            None => set
+                .strings
+                .iter()
+                .rposition(|p| p.open_freq_hz <= pitch_hz * ONE_CENT)
+                .ok_or_else(|| {
+                    let low = set.lowest();
+                    pitch_err(format!(
+                        "{described} is below the lowest string of the {} set (open {} = {:.2} Hz)",
+                        set.name, low.name, low.open_freq_hz
+                    ))
+                })?,
+        };
+
+        notes.push((
+            Note {
+                start_s,
+                end_s,
+                pitch_hz,
+                string_idx,
+            },
+            i,
+            start.span(),
+        ));
+    }
+
+    // Stable: notes with equal starts keep their order in the file.
+    notes.sort_by(|a, b| a.0.start_s.total_cmp(&b.0.start_s));
+    for (later_pos, (later, later_idx, later_span)) in notes.iter().enumerate() {
+        let earlier = notes[..later_pos]
+            .iter()
+            .rev()
+            .find(|(n, _, _)| n.string_idx == later.string_idx);
+        if let Some((prev, _, prev_span)) = earlier
+            && later.start_s < prev.end_s
+        {
+            return Err(cx.err(
+                Some(later_span.clone()),
+                format!("notes[{later_idx}].start_s"),
+                format!(
+                    "this note starts at {} s, before the note at line {} on the same {} string ends ({} s); \
+                     end that note earlier or give this one another `string`",
+                    later.start_s,
+                    line_of(cx.text, prev_span.start),
+                    set.strings[later.string_idx].name,
+                    prev.end_s
+                ),
+            ));
+        }
+    }
+    Ok(notes.into_iter().map(|(n, _, _)| n).collect())
+}
+
+fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLanes, ScoreError> {
+    let lane = |v: Option<&Spanned<RawLane>>,
+                key: &str,
+                default: f64,
+                range: (f64, f64),
+                hi_exclusive: bool,
+                unit: &str|
+     -> Result<Lane, ScoreError> {
+        let unit = unit_suffix(unit);
+        let Some(v) = v else {
+            return Ok(Lane::constant(default));
+        };
+        match v.get_ref() {
+            RawLane::Constant(x) => {
+                let x =
+                    cx.number_in(&Spanned::new(v.span(), *x), key, range, hi_exclusive, &unit)?;
+                Ok(Lane::constant(x))
+            }
+            RawLane::Points(points) => {
+                if points.is_empty() {
+                    return Err(cx.err(
+                        Some(v.span()),
+                        key,
+                        "an empty lane: give at least one [t_s, value] point",
+                    ));
+                }
+                let mut out: Vec<(f64, f64)> = Vec::with_capacity(points.len());
+                for p in points {
+                    let [t, x] = p.get_ref()[..] else {
+                        return Err(cx.err(
+                            Some(p.span()),
+                            key,
+                            format!(
+                                "a lane point must be [t_s, value], not {} numbers",
+                                p.get_ref().len()
+                            ),
+                        ));
+                    };
+                    if !(t >= 0.0 && t.is_finite()) {
+                        return Err(cx.err(
+                            Some(p.span()),
+                            key,
+                            format!("lane time {t} s must be at or after 0 s"),
+                        ));
+                    }
+                    if let Some(&(t_prev, _)) = out.last()
+                        && t <= t_prev
+                    {
+                        return Err(cx.err(
+                            Some(p.span()),
+                            key,
+                            format!("lane times must increase strictly: {t} s follows {t_prev} s"),
+                        ));
+                    }
+                    let x =
+                        cx.number_in(&Spanned::new(p.span(), x), key, range, hi_exclusive, &unit)?;
+                    out.push((t, x));
+                }
+                Ok(Lane { points: out })
+            }
+        }
+    };
+    Ok(ControlLanes {
+        bow_force_n: lane(
+            raw.and_then(|r| r.bow_force_n.as_ref()),
+            "controls.bow_force_n",
+            DEFAULT_BOW_FORCE_N,
+            BOW_FORCE_RANGE_N,
+            false,
+            "N",
+        )?,
+        bow_speed_mps: lane(
+            raw.and_then(|r| r.bow_speed_mps.as_ref()),
+            "controls.bow_speed_mps",
+            DEFAULT_BOW_SPEED_MPS,
+            BOW_SPEED_RANGE_MPS,
+            false,
+            "m/s",
+        )?,
+        beta: lane(
+            raw.and_then(|r| r.beta.as_ref()),
+            "controls.beta",
+            DEFAULT_BETA,
+            BETA_RANGE,
+            true,
+            "",
+        )?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+sample_rate = 44100
+duration_s = 2.0
+
+[instrument]
+strings = "cello"
+body = "rigid"
+friction = "friction-curve"
+friction_curve = "fc-sw"
+stiffness = false
+finger_stopped = true
+
+[[notes]]
+start_s = 1.0
+end_s = 1.5
+pitch = "A3"
+
+[[notes]]
+start_s = 0.0
+end_s = 1.0
+pitch = 50
+string = "d"
+
+[[notes]]
+start_s = 0.5
+end_s = 1.0
+pitch = 330.0
+
+[controls]
+bow_force_n = 0.7
+bow_speed_mps = [[0.0, 0.05], [1.0, -0.2]]
+beta = [
+    [0.0, 0.1],
+    [2.0, 0.2],
+]
+"#;
+
+    fn parse(text: &str) -> Result<Score, ScoreError> {
+        parse_score(text, Path::new("test.toml"))
+    }
+
+    /// Parse `text`, expect an error, and check its line and key.
+    fn expect_err(text: &str, line: usize, key: &str) -> ScoreError {
+        let e = parse(text).expect_err("score should be rejected");
+        assert_eq!(e.path, Path::new("test.toml"));
+        assert_eq!(e.line, Some(line), "{e}");
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        e
+    }
+
+    const MIN: &str = "duration_s = 1.0\n";
+
+    mod parse_score {
+        use super::*;
+
+        #[test]
+        fn good_score() {
+            let s = parse(GOOD).unwrap();
+            assert_eq!(s.sample_rate_hz, 44_100.0);
+            assert_eq!(s.duration_s, 2.0);
+            assert_eq!(s.instrument.strings.name, "cello");
+            assert_eq!(s.instrument.body_name, "rigid");
+            assert!(s.instrument.body_modes.is_empty());
+            assert_eq!(s.instrument.friction.kind, FrictionKind::Curve);
+            assert_eq!(s.instrument.friction.curve, FrictionCurve::FC_SW);
+            assert!(!s.instrument.stiffness);
+            assert!(s.instrument.finger_stopped);
+            // Sorted by start; string choice.
+            let starts: Vec<f64> = s.notes.iter().map(|n| n.start_s).collect();
+            assert_eq!(starts, [0.0, 0.5, 1.0]);
+            let names: Vec<&str> = s
+                .notes
+                .iter()
+                .map(|n| s.instrument.strings.strings[n.string_idx].name)
+                .collect();
+            assert_eq!(names, ["D", "A", "A"]);
+            assert!((s.notes[0].pitch_hz - 146.832).abs() < 1e-3);
+            assert_eq!(s.notes[1].pitch_hz, 330.0);
+            assert!((s.notes[2].pitch_hz - 220.0).abs() < 1e-9);
+            assert_eq!(s.controls.bow_force_n, Lane::constant(0.7));
+            assert_eq!(s.controls.bow_speed_mps.points, [(0.0, 0.05), (1.0, -0.2)]);
+            assert!((s.controls.beta.value_at(1.0) - 0.15).abs() < 1e-12);
+        }
+
+        #[test]
+        fn defaults() {
+            let s = parse(MIN).unwrap();
+            assert_eq!(s.sample_rate_hz, DEFAULT_SAMPLE_RATE_HZ);
+            assert_eq!(s.instrument.strings.name, "cello");
+            assert_eq!(s.instrument.body_name, "cello");
+            assert!(!s.instrument.body_modes.is_empty());
+            assert_eq!(s.instrument.friction, FrictionConfig::default());
+            assert!(s.instrument.stiffness);
+            assert!(!s.instrument.finger_stopped);
+            assert!(s.notes.is_empty());
+            assert_eq!(s.controls.bow_force_n, Lane::constant(0.8));
+            assert_eq!(s.controls.bow_speed_mps, Lane::constant(0.1));
+            assert_eq!(s.controls.beta, Lane::constant(0.1));
+        }
+
+        #[test]
+        fn string_choice_is_highest_at_or_below() {
+            let note = |p: &str| format!("{MIN}[[notes]]\nstart_s = 0\nend_s = 1\npitch = {p}\n");
+            let name = |p: &str| {
+                let s = parse(&note(p)).unwrap();
+                s.instrument.strings.strings[s.notes[0].string_idx].name
+            };
+            assert_eq!(name("\"C2\""), "C");
+            assert_eq!(name("\"F#2\""), "C");
+            assert_eq!(name("\"G2\""), "G");
+            assert_eq!(name("\"D3\""), "D");
+            assert_eq!(name("\"Bb3\""), "A");
+            assert_eq!(name("\"A3\""), "A");
+            // Open D3 is 146.8 Hz in the preset: 146.75 Hz is within 1 cent, so still D.
+            assert_eq!(name("146.75"), "D");
+            assert_eq!(name("146.6"), "G");
+        }
+
+        #[test]
+        fn explicit_string_and_sort_stability() {
+            let text = format!(
+                "{MIN}[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\nstring = \"D\"\n\
+                 [[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\n"
+            );
+            let s = parse(&text).unwrap();
+            assert_eq!(s.notes[0].string_idx, 2);
+            assert_eq!(s.notes[1].string_idx, 3);
+        }
+
+        #[test]
+        fn back_to_back_notes_do_not_overlap() {
+            let text = format!(
+                "{MIN}[[notes]]\nstart_s = 0\nend_s = 0.5\npitch = \"D3\"\n\
+                 [[notes]]\nstart_s = 0.5\nend_s = 1\npitch = \"E3\"\n"
+            );
+            assert_eq!(parse(&text).unwrap().notes.len(), 2);
+        }
+    }
+
+    mod errors {
+        use super::*;
+
+        #[test]
+        fn display_format() {
+            let e = ScoreError {
+                path: "a/b.toml".into(),
+                line: Some(7),
+                key: Some("controls.beta".into()),
+                message: "too big".into(),
+            };
+            assert_eq!(e.to_string(), "a/b.toml:7: key `controls.beta`: too big");
+            let e = ScoreError {
+                line: None,
+                key: None,
+                ..e
+            };
+            assert_eq!(e.to_string(), "a/b.toml: too big");
+        }
+
+        #[test]
+        fn syntax_error() {
+            let e = expect_err(
+                "duration_s = 1.0\nsample_rate = 48000 48000\n",
+                2,
+                "sample_rate",
+            );
+            assert!(!e.message.is_empty());
+        }
+
+        #[test]
+        fn unknown_top_level_key() {
+            let e = expect_err("duration_s = 1.0\ntempo = 120\n", 2, "tempo");
+            assert!(e.message.contains("unknown field"), "{e}");
+        }
+
+        #[test]
+        fn unknown_instrument_key() {
+            expect_err(
+                "duration_s = 1.0\n[instrument]\nbody = \"rigid\"\ncolour = \"red\"\n",
+                4,
+                "instrument.colour",
+            );
+        }
+
+        #[test]
+        fn unknown_note_key() {
+            let text = "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\n\
+                        [[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\nvelocity = 3\n";
+            expect_err(text, 10, "notes[1].velocity");
+        }
+
+        #[test]
+        fn unknown_control_key() {
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbow_pressure = 1\n",
+                3,
+                "controls.bow_pressure",
+            );
+        }
+
+        #[test]
+        fn wrong_type() {
+            let e = expect_err("duration_s = \"long\"\n", 1, "duration_s");
+            assert!(e.message.contains("expected a number"), "{e}");
+            expect_err(
+                "duration_s = 1.0\n[instrument]\nstiffness = \"yes\"\n",
+                3,
+                "instrument.stiffness",
+            );
+            expect_err(
+                "duration_s = 1.0\n[instrument]\nbody = 3\n",
+                3,
+                "instrument.body",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = \"near\"\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [[0, 0.1],\n [1, \"x\"]]\n",
+                4,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = true\n",
+                5,
+                "notes[0].pitch",
+            );
+            expect_err("duration_s = 1.0\ninstrument = 3\n", 2, "instrument");
+        }
+
+        #[test]
+        fn missing_keys() {
+            expect_err("sample_rate = 48000\n", 1, "duration_s");
+            expect_err(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\n",
+                2,
+                "notes[0].pitch",
+            );
+            expect_err(
+                "duration_s = 1.0\n[[notes]]\nend_s = 1\npitch = 50\n",
+                2,
+                "notes[0].start_s",
+            );
+        }
+
+        #[test]
+        fn out_of_range_top_level() {
+            expect_err("duration_s = 1.0\nsample_rate = 4000\n", 2, "sample_rate");
+            expect_err("duration_s = 1.0\nsample_rate = 500000\n", 2, "sample_rate");
+            expect_err(
+                "duration_s = 1.0\nsample_rate = 44100.5\n",
+                2,
+                "sample_rate",
+            );
+            expect_err("duration_s = 0\n", 1, "duration_s");
+            expect_err("duration_s = 601\n", 1, "duration_s");
+            expect_err("duration_s = nan\n", 1, "duration_s");
+            assert!(parse("duration_s = 600\nsample_rate = 8000\n").is_ok());
+            assert!(parse("duration_s = 1\nsample_rate = 384000.0\n").is_ok());
+        }
+
+        #[test]
+        fn out_of_range_controls() {
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbow_force_n = -0.1\n",
+                3,
+                "controls.bow_force_n",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbow_force_n = 20.5\n",
+                3,
+                "controls.bow_force_n",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbow_speed_mps = -6\n",
+                3,
+                "controls.bow_speed_mps",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = 0.5\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = 0.004\n",
+                3,
+                "controls.beta",
+            );
+            let e = expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [\n [0, 0.1],\n [1, 0.6],\n]\n",
+                5,
+                "controls.beta",
+            );
+            assert!(e.message.contains("out of range"), "{e}");
+            let ok = "duration_s = 1.0\n[controls]\nbow_force_n = 20\nbow_speed_mps = -5\nbeta = 0.005\n";
+            assert!(parse(ok).is_ok());
+        }
+
+        #[test]
+        fn bad_lanes() {
+            let e = expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [\n [0, 0.1],\n [0, 0.2],\n]\n",
+                5,
+                "controls.beta",
+            );
+            assert!(e.message.contains("increase"), "{e}");
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [[1, 0.1], [0.5, 0.2]]\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = []\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [[0, 0.1, 3]]\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [[-1, 0.1]]\n",
+                3,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [0.1, 0.2]\n",
+                3,
+                "controls.beta",
+            );
+        }
+
+        #[test]
+        fn unknown_presets() {
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nstrings = \"viola\"\n",
+                3,
+                "instrument.strings",
+            );
+            assert!(
+                e.message.contains("cello") && e.message.contains("violin"),
+                "{e}"
+            );
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nbody = \"guitar\"\n",
+                3,
+                "instrument.body",
+            );
+            assert!(e.message.contains("wolf-mild"), "{e}");
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n",
+                3,
+                "instrument.friction",
+            );
+            assert!(
+                e.message.contains("unknown friction model")
+                    && e.message.contains("friction-curve"),
+                "{e}"
+            );
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nfriction_curve = \"fc-x\"\n",
+                3,
+                "instrument.friction_curve",
+            );
+            assert!(e.message.contains("fc-wg"), "{e}");
+            let e = expect_err(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\nstring = \"E\"\n",
+                6,
+                "notes[0].string",
+            );
+            assert!(e.message.contains("C, G, D, A"), "{e}");
+        }
+
+        #[test]
+        fn pitch_below_the_string() {
+            let e = expect_err(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"C3\"\nstring = \"D\"\n",
+                5,
+                "notes[0].pitch",
+            );
+            assert!(e.message.contains("below the open D string"), "{e}");
+            let e = expect_err(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"B1\"\n",
+                5,
+                "notes[0].pitch",
+            );
+            assert!(e.message.contains("below the lowest string"), "{e}");
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nstrings = \"violin\"\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = 40.0\n",
+                7,
+                "notes[0].pitch",
+            );
+            assert!(e.message.contains("violin"), "{e}");
+        }
+
+        #[test]
+        fn bad_pitch_values() {
+            let n = |p: &str| {
+                format!("duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = {p}\n")
+            };
+            expect_err(&n("\"H3\""), 5, "notes[0].pitch");
+            expect_err(&n("\"D\""), 5, "notes[0].pitch");
+            expect_err(&n("128"), 5, "notes[0].pitch");
+            expect_err(&n("-1"), 5, "notes[0].pitch");
+            expect_err(&n("-220.0"), 5, "notes[0].pitch");
+            expect_err(&n("30000.0"), 5, "notes[0].pitch");
+        }
+
+        #[test]
+        fn bad_note_times() {
+            let n = |s: &str, e: &str| {
+                format!("duration_s = 2.0\n[[notes]]\nstart_s = {s}\nend_s = {e}\npitch = 50\n")
+            };
+            expect_err(&n("1.0", "1.0"), 4, "notes[0].end_s");
+            expect_err(&n("1.0", "0.5"), 4, "notes[0].end_s");
+            expect_err(&n("-0.1", "0.5"), 3, "notes[0].start_s");
+            expect_err(&n("2.0", "2.5"), 3, "notes[0].start_s");
+            // A note may run past the end of the score (it is cut off).
+            assert!(parse(&n("1.0", "3.0")).is_ok());
+        }
+
+        #[test]
+        fn overlapping_notes_on_one_string() {
+            let text = "duration_s = 2.0\n\
+                        [[notes]]\nstart_s = 0.5\nend_s = 1.5\npitch = \"E3\"\n\
+                        [[notes]]\nstart_s = 0.0\nend_s = 0.8\npitch = \"D3\"\n";
+            let e = expect_err(text, 3, "notes[0].start_s");
+            assert!(
+                e.message.contains("line 7") && e.message.contains("D string"),
+                "{e}"
+            );
+            // The same times on different strings are a double stop, which is fine.
+            let ok = "duration_s = 2.0\n\
+                      [[notes]]\nstart_s = 0.5\nend_s = 1.5\npitch = \"A3\"\n\
+                      [[notes]]\nstart_s = 0.0\nend_s = 0.8\npitch = \"D3\"\n";
+            assert!(parse(ok).is_ok());
+        }
+
+        #[test]
+        fn load_score_reports_missing_file() {
+            let e = load_score(Path::new("/nonexistent/rosin/score.toml")).unwrap_err();
+            assert_eq!(e.line, None);
+            assert!(
+                e.to_string()
+                    .starts_with("/nonexistent/rosin/score.toml: cannot read"),
+                "{e}"
+            );
+        }
+    }
+
+    mod note_name_to_midi {
+        use super::*;
+
+        #[test]
+        fn naturals_sharps_flats() {
+            assert_eq!(note_name_to_midi("A4"), Some(69));
+            assert_eq!(note_name_to_midi("C4"), Some(60));
+            assert_eq!(note_name_to_midi("C-1"), Some(0));
+            assert_eq!(note_name_to_midi("G9"), Some(127));
+            assert_eq!(note_name_to_midi("D3"), Some(50));
+            assert_eq!(note_name_to_midi("d3"), Some(50));
+            assert_eq!(note_name_to_midi("F#3"), Some(54));
+            assert_eq!(note_name_to_midi("F♯3"), Some(54));
+            assert_eq!(note_name_to_midi("Bb2"), Some(46));
+            assert_eq!(note_name_to_midi("bb2"), Some(46));
+            assert_eq!(note_name_to_midi("B♭2"), Some(46));
+            assert_eq!(note_name_to_midi("Cb3"), Some(47));
+            assert_eq!(note_name_to_midi("B#2"), Some(48));
+            assert_eq!(note_name_to_midi("E##3"), Some(54));
+            assert_eq!(note_name_to_midi(" C2 "), Some(36));
+        }
+
+        #[test]
+        fn rejects_malformed() {
+            for bad in [
+                "", "H3", "D", "D+3", "D 3", "3D", "Dx3", "D3.5", "D123", "#3",
+            ] {
+                assert_eq!(note_name_to_midi(bad), None, "{bad:?}");
+            }
+        }
+
+        #[test]
+        fn equal_temperament_a440() {
+            assert!((note_name_to_hz("A4").unwrap() - 440.0).abs() < 1e-12);
+            assert!((note_name_to_hz("A3").unwrap() - 220.0).abs() < 1e-12);
+            assert!((note_name_to_hz("C2").unwrap() - 65.406_391_3).abs() < 1e-6);
+            assert!((note_name_to_hz("D3").unwrap() - 146.832_383_9).abs() < 1e-6);
+            assert!((midi_to_hz(60.0) - 261.625_565_3).abs() < 1e-6);
+        }
+    }
 }
