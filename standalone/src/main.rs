@@ -1,2 +1,53 @@
-//! The rosin command. STUB (being written).
-fn main() {}
+//! The `rosin` command: offline rendering now; live play and the research tools
+//! (`play`, `minforce`, `admittance`, `qfactors`, `guettler`, `schelleng`, `merge`) slot in
+//! as one module and one [`Command`] variant each.
+//!
+//! Exit codes: 0 on success, 2 for a malformed score or command line (the message names
+//! the file, line and key), 1 for any other failure (I/O, a failed render).
+
+mod output;
+mod render;
+
+use clap::{Parser, Subcommand};
+use rosin::score::ScoreError;
+use std::process::ExitCode;
+
+/// Rosin: a physically modelled bowed string.
+#[derive(Debug, Parser)]
+#[command(name = "rosin", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands; each runs from its own module.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Render a score (TOML) offline to a 32-bit float WAV, optionally with probe channels.
+    Render(render::RenderArgs),
+}
+
+/// Exit code for a malformed score (clap uses the same for a bad command line).
+const EXIT_BAD_SCORE: u8 = 2;
+/// Exit code for every other failure.
+const EXIT_FAILURE: u8 = 1;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(args) => render::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // A score error's Display is already `FILE:LINE: key `x`: message`.
+            if let Some(score_err) = err.downcast_ref::<ScoreError>() {
+                eprintln!("error: {score_err}");
+                ExitCode::from(EXIT_BAD_SCORE)
+            } else {
+                eprintln!("error: {err:#}");
+                ExitCode::from(EXIT_FAILURE)
+            }
+        }
+    }
+}
