@@ -28,8 +28,13 @@ impl PendingFile {
         let mut temp_name = file_name.to_os_string();
         temp_name.push(format!(".tmp-{}", std::process::id()));
         let temp = target.with_file_name(temp_name);
-        let file = File::create(&temp)
-            .with_context(|| format!("cannot create `{}`", temp.display()))?;
+        let file = File::create(&temp).with_context(|| {
+            format!(
+                "cannot create the output `{}` (writing to `{}` first)",
+                target.display(),
+                temp.display()
+            )
+        })?;
         let pending = Self {
             target: target.to_path_buf(),
             temp: Some(temp),

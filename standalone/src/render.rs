@@ -116,7 +116,8 @@ fn write_wav(
 }
 
 /// Write the probe CSV, one row per audio sample, to a temporary beside `path`. A probe
-/// channel shorter than the audio leaves its later cells empty (with a warning).
+/// channel shorter than the audio leaves its later cells empty (with a warning). Times are
+/// written to the nanosecond, the probe values in Rust's shortest round-trip form.
 fn write_probes(
     path: &Path,
     rendered: &Rendered,
@@ -146,7 +147,7 @@ fn write_probes(
         let stuck = p.stuck.get(i).map(|&s| if s { "1" } else { "0" }).unwrap_or("");
         writeln!(
             w,
-            "{},{},{},{},{},{}",
+            "{:.9},{},{},{},{},{}",
             i as f64 * dt,
             cell(p.bridge_force_n.get(i)),
             cell(p.bow_velocity_mps.get(i)),
