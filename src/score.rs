@@ -489,7 +489,7 @@ impl Ctx<'_> {
     }
 
     /// Translate a deserializer error (unknown key, wrong type, TOML syntax).
-    fn from_toml(&self, e: &toml::de::Error) -> ScoreError {
+    fn toml_error(&self, e: &toml::de::Error) -> ScoreError {
         let line = e.span().map(|s| line_of(self.text, s.start));
         let key = e
             .span()
@@ -558,7 +558,7 @@ pub fn load_score(path: &Path) -> Result<Score, ScoreError> {
 /// Parse and validate score text read from `path` (used in error messages).
 pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     let cx = Ctx { text, path };
-    let raw: RawScore = toml::from_str(text).map_err(|e| cx.from_toml(&e))?;
+    let raw: RawScore = toml::from_str(text).map_err(|e| cx.toml_error(&e))?;
 
     // Top level.
     let sample_rate_hz = match &raw.sample_rate {

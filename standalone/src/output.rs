@@ -59,7 +59,11 @@ impl PendingFile {
             .with_context(|| format!("cannot write `{}`", temp.display()))?;
         drop(file);
         std::fs::rename(&temp, &self.target).with_context(|| {
-            format!("cannot move `{}` to `{}`", temp.display(), self.target.display())
+            format!(
+                "cannot move `{}` to `{}`",
+                temp.display(),
+                self.target.display()
+            )
         })?;
         self.temp = None;
         Ok(())

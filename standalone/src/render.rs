@@ -69,11 +69,15 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 /// Read and parse the score: an unreadable file is an I/O error (exit 1); text that is
 /// not UTF-8 or not a valid score is a [`ScoreError`] (exit 2).
 fn read_score(path: &Path) -> Result<Score> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read the score `{}`", path.display()))?;
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("cannot read the score `{}`", path.display()))?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let valid = e.utf8_error().valid_up_to();
-        let line = e.as_bytes()[..valid].iter().filter(|&&b| b == b'\n').count() + 1;
+        let line = e.as_bytes()[..valid]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
         ScoreError {
             path: path.to_path_buf(),
             line: Some(line),
@@ -144,7 +148,11 @@ fn write_probes(
     let dt = 1.0 / rendered.sample_rate_hz;
     let cell = |v: Option<&f64>| v.map(|x| x.to_string()).unwrap_or_default();
     for i in 0..n {
-        let stuck = p.stuck.get(i).map(|&s| if s { "1" } else { "0" }).unwrap_or("");
+        let stuck = p
+            .stuck
+            .get(i)
+            .map(|&s| if s { "1" } else { "0" })
+            .unwrap_or("");
         writeln!(
             w,
             "{:.9},{},{},{},{},{}",

@@ -42,12 +42,14 @@ fn render(dir: &Path, score: &Path, extra: &[&str]) -> Output {
         "--probes".as_ref(),
         csv.as_os_str(),
     ];
-    args.extend(extra.iter().map(|s| std::ffi::OsStr::new(s)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     rosin(&args)
 }
 
 fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples")
+        .join(name)
 }
 
 /// Check a WAV: mono 32-bit float at `rate`, `len` samples, all finite.
@@ -94,7 +96,11 @@ fn good_score_writes_wav_and_probes() {
     )
     .unwrap();
     let out = render(&dir, &score, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     check_wav(&dir.join("out.wav"), 44_100, 22_050);
     check_csv(&dir.join("out.csv"), 44_100.0, 22_050);
     // Only the score and the two outputs: no temporaries left.
@@ -107,7 +113,11 @@ fn wav_length_is_duration_times_rate() {
     for (name, len) in [("helmholtz_d3.toml", 48_000), ("demo.toml", 201_600)] {
         let dir = scratch(&format!("len-{name}"));
         let out = render(&dir, &example(name), &[]);
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         check_wav(&dir.join("out.wav"), 48_000, len);
         check_csv(&dir.join("out.csv"), 48_000.0, len);
     }
@@ -117,11 +127,18 @@ fn wav_length_is_duration_times_rate() {
 fn normalize_keeps_the_peak_at_or_below_minus_1_dbfs() {
     let dir = scratch("normalize");
     let out = render(&dir, &example("helmholtz_d3.toml"), &["--normalize"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let samples = check_wav(&dir.join("out.wav"), 48_000, 48_000);
     let peak = samples.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
     // Silence (the renderer stub) stays silent; a real render peaks at −1 dBFS.
-    assert!(peak == 0.0 || (20.0 * peak.log10() + 1.0).abs() < 1e-3, "peak {peak}");
+    assert!(
+        peak == 0.0 || (20.0 * peak.log10() + 1.0).abs() < 1e-3,
+        "peak {peak}"
+    );
 }
 
 #[test]
@@ -134,7 +151,11 @@ fn wav_only_without_probes() {
         "-o".as_ref(),
         wav.as_os_str(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(files_in(&dir), ["only.wav"]);
 }
 
@@ -221,9 +242,22 @@ fn malformed_scores_exit_2_with_file_line_key_and_write_nothing() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", bad.name);
         assert!(stderr.contains(&file_name), "{}: {stderr}", bad.name);
-        assert!(stderr.contains(&format!(":{}:", bad.line)), "{}: {stderr}", bad.name);
-        assert!(stderr.contains(&format!("`{}`", bad.key)), "{}: {stderr}", bad.name);
-        assert_eq!(files_in(&dir), [file_name], "{}: output left behind", bad.name);
+        assert!(
+            stderr.contains(&format!(":{}:", bad.line)),
+            "{}: {stderr}",
+            bad.name
+        );
+        assert!(
+            stderr.contains(&format!("`{}`", bad.key)),
+            "{}: {stderr}",
+            bad.name
+        );
+        assert_eq!(
+            files_in(&dir),
+            [file_name],
+            "{}: output left behind",
+            bad.name
+        );
     }
 }
 
@@ -258,7 +292,10 @@ fn missing_score_is_an_io_error() {
     let out = render(&dir, &dir.join("nope.toml"), &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("nope.toml") && stderr.contains("cannot read"), "{stderr}");
+    assert!(
+        stderr.contains("nope.toml") && stderr.contains("cannot read"),
+        "{stderr}"
+    );
     assert!(files_in(&dir).is_empty());
 }
 
