@@ -55,7 +55,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     // Write everything to temporaries first, then rename: either all outputs appear or none.
     let wav = write_wav(&args.output, &audio, sample_rate)?;
     let csv = match &args.probes {
-        Some(path) => Some(write_probes(path, &rendered)?),
+        Some(path) => Some(write_probes(path, &rendered, score.sample_rate_hz)?),
         None => None,
     };
     let (pending, writer) = wav;
@@ -63,6 +63,22 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let Some((pending, writer)) = csv {
         pending.commit(writer)?;
     }
+
+    let peak = audio.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
+    let level = if peak > 0.0 {
+        format!("peak {:.1} dBFS", 20.0 * peak.log10())
+    } else {
+        "silent".to_owned()
+    };
+    println!(
+        "rendered {} s at {sample_rate} Hz to {} ({level}){}",
+        score.duration_s,
+        args.output.display(),
+        args.probes
+            .as_ref()
+            .map(|p| format!(", probes to {}", p.display()))
+            .unwrap_or_default()
+    );
     Ok(())
 }
 
@@ -125,6 +141,7 @@ fn write_wav(
 fn write_probes(
     path: &Path,
     rendered: &Rendered,
+    sample_rate_hz: f64,
 ) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
     let (pending, mut w) = PendingFile::create(path)?;
     let n = rendered.audio.len();
@@ -145,7 +162,7 @@ fn write_probes(
     }
     let context = || format!("cannot write the probes `{}`", path.display());
     writeln!(w, "{PROBES_HEADER}").with_context(context)?;
-    let dt = 1.0 / rendered.sample_rate_hz;
+    let dt = 1.0 / sample_rate_hz;
     let cell = |v: Option<&f64>| v.map(|x| x.to_string()).unwrap_or_default();
     for i in 0..n {
         let stuck = p
