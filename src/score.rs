@@ -428,25 +428,50 @@ fn key_path_at(text: &str, offset: usize) -> Option<String> {
 }
 
 /// A best guess at the key of a line that failed to parse: the `[table]` or `[[table]]`
-/// header above it and the `key =` on it.
+/// header above it (`[[notes]]` counted, as `notes[2]`) and the last `key =` at or above
+/// it in that table (so a bad point of a multi-line lane names the lane).
 fn key_guess_at_line(text: &str, line: usize) -> Option<String> {
     let mut table = String::new();
-    let mut key = None;
-    for (i, l) in text.lines().enumerate().take(line) {
+    let mut array_counts: Vec<(String, usize)> = Vec::new();
+    let mut key: Option<String> = None;
+    // A header's name starts like a bare or quoted key; a lane point (`[0.5, 0.1],` on a
+    // line of its own) starts with a number.
+    let names_a_table = |rest: &str| {
+        rest.trim_start()
+            .starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
+    };
+    for l in text.lines().take(line) {
         let t = l.trim();
-        if t.starts_with('[') {
-            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_owned();
+        if t.starts_with('#') {
+            continue;
         }
-        if i + 1 == line {
-            key = t
-                .split_once('=')
-                .map(|(k, _)| k.trim().trim_matches('"').to_owned())
-                .filter(|k| !k.is_empty() && !k.starts_with('['));
+        if let Some(rest) = t.strip_prefix("[[").filter(|r| names_a_table(r)) {
+            let name = rest.split("]]").next().unwrap_or("").trim().to_owned();
+            let idx = match array_counts.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, count)) => {
+                    *count += 1;
+                    *count - 1
+                }
+                None => {
+                    array_counts.push((name.clone(), 1));
+                    0
+                }
+            };
+            table = format!("{name}[{idx}]");
+            key = None;
+        } else if let Some(rest) = t.strip_prefix('[').filter(|r| names_a_table(r)) {
+            table = rest.split(']').next().unwrap_or("").trim().to_owned();
+            key = None;
+        } else if let Some((k, _)) = t.split_once('=').filter(|_| !t.starts_with('[')) {
+            let k = k.trim().trim_matches('"');
+            if !k.is_empty() && !k.starts_with('[') {
+                key = Some(k.to_owned());
+            }
         }
     }
     match (table.is_empty(), key) {
-        (_, None) if !table.is_empty() => Some(table),
-        (_, None) => None,
+        (true, None) => None,
+        (false, None) => Some(table),
         (true, Some(k)) => Some(k),
         (false, Some(k)) => Some(format!("{table}.{k}")),
     }
@@ -1108,6 +1133,21 @@ beta = [
                 "sample_rate",
             );
             assert!(!e.message.is_empty());
+        }
+
+        #[test]
+        fn syntax_error_keys_are_guessed_from_the_text() {
+            expect_err("duration_s = 1.0\n[instrument\n", 2, "instrument");
+            expect_err(
+                "duration_s = 1.0\n[controls]\nbeta = [\n  [0.0, 0.1],\n  [1.0 0.2],\n]\n",
+                5,
+                "controls.beta",
+            );
+            expect_err(
+                "duration_s = 1.0\n[[notes]]\npitch = 50\n[[notes]]\n# x = 1\npitch = \"D3\n",
+                6,
+                "notes[1].pitch",
+            );
         }
 
         #[test]
