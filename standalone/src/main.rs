@@ -14,7 +14,7 @@ use std::process::ExitCode;
 
 /// Rosin: a physically modelled bowed string.
 #[derive(Debug, Parser)]
-#[command(name = "rosin", version, about, propagate_version = true)]
+#[command(name = "rosin", version, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
