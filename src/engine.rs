@@ -1,14 +1,26 @@
-//! The real-time engine: `new` (prepare) once, then `process` per block.
+//! The real-time engine: `new` (prepare) once, then `process` per block (DESIGN.md data
+//! flow, real-time rules).
 //!
-//! STUB: the API below is fixed; the body is being written.
+//! The engine runs the [`Instrument`] at an internal rate of an integer multiple of the
+//! output rate (at least [`EngineConfig::min_internal_rate_hz`], §5.4), ramps and smooths
+//! the controls per internal sample, and decimates the bridge force to the output rate.
+//! `process` never allocates, locks or logs; a non-finite state is detected per block, the
+//! instrument is reset and the event counted, and the output stays finite.
 
 use crate::body::Mode;
-use crate::bow::FrictionConfig;
-use crate::controls::BowControls;
+use crate::bow::{ContactSolution, FrictionConfig};
+use crate::controls::{BowControls, MAX_STRINGS, StringControls};
+use crate::instrument::{BowState, Instrument};
+use crate::string::waveguide::WaveguideOptions;
 use crate::string::{StringSet, string_set};
+use crate::util::decimator::Decimator;
 
 /// Gain from bridge force (N) to the audio sample value: full scale at 4 N.
 pub const OUTPUT_GAIN_PER_N: f32 = 0.25;
+
+/// Default lowest internal rate without torsion (§5.4: 96 kHz covers β ≥ 0.01 for cello
+/// strings), Hz.
+pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,10 +37,13 @@ pub struct EngineConfig {
     pub stiffness: bool,
     /// Finger-stopped damping (η_F × 3) on stopped notes.
     pub finger_stopped: bool,
-    /// Control smoothing time constant, ms (0 = only per-block linear ramps).
+    /// Control smoothing time constant, ms (0 = only the per-block linear ramps).
     pub smoothing_ms: f64,
     /// Largest block `process` is called with.
     pub max_block: usize,
+    /// The internal rate is the smallest integer multiple of the output rate at or above
+    /// this, Hz.
+    pub min_internal_rate_hz: f64,
 }
 
 impl EngineConfig {
@@ -44,34 +59,234 @@ impl EngineConfig {
             finger_stopped: false,
             smoothing_ms: 5.0,
             max_block: 4096,
+            min_internal_rate_hz: DEFAULT_MIN_INTERNAL_RATE_HZ,
         }
     }
+
+    /// The oversampling factor this configuration runs at.
+    pub fn oversampling(&self) -> usize {
+        ((self.min_internal_rate_hz / self.output_rate_hz).ceil() as usize).max(1)
+    }
+}
+
+/// Probe values of one output sample (the last internal sample of its period, except the
+/// bridge force, which is the decimated signal).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Probe {
+    /// Force of all strings on the bridge (anti-aliased), N.
+    pub bridge_force_n: f64,
+    /// Bow-point velocity v of the probed string, m/s.
+    pub bow_velocity_mps: f64,
+    /// Friction force f on the probed string, N.
+    pub friction_force_n: f64,
+    /// Stick state of the probed string.
+    pub stuck: bool,
+    /// Contact temperature rise of the probed string, K.
+    pub temperature_k: f64,
+}
+
+/// Smoothed control state of one string.
+#[derive(Debug, Clone, Copy, Default)]
+struct Smoothed {
+    /// Ramp start (previous block's target).
+    from: StringControls,
+    /// This block's target.
+    to: StringControls,
+    /// Smoothed values (force, speed, β).
+    force_n: f64,
+    speed_mps: f64,
+    beta: f64,
 }
 
 /// The engine.
 #[derive(Debug)]
 pub struct Engine {
     config: EngineConfig,
+    factor: usize,
+    instrument: Instrument,
+    decimator: Decimator,
+    smoothed: [Smoothed; MAX_STRINGS],
+    /// One-pole smoothing coefficient per internal sample (0 = none).
+    smoothing_coeff: f64,
+    /// Index of the string the probes follow.
+    probe_string: usize,
+    /// Number of non-finite resets so far.
+    reset_events: u64,
+    started: bool,
 }
 
 impl Engine {
     /// Prepare an engine. Allocates everything `process` needs.
     pub fn new(config: &EngineConfig) -> Self {
-        Self { config: config.clone() }
+        let factor = config.oversampling();
+        let internal = config.output_rate_hz * factor as f64;
+        let options = WaveguideOptions {
+            stiffness: config.stiffness,
+            finger_stopped: config.finger_stopped,
+            lossless: false,
+        };
+        let instrument =
+            Instrument::new(config.string_set.strings, &config.body_modes, internal, options, &config.friction);
+        let smoothing_coeff = if config.smoothing_ms > 0.0 {
+            (-1.0 / (config.smoothing_ms * 1e-3 * internal)).exp()
+        } else {
+            0.0
+        };
+        let mut smoothed = [Smoothed::default(); MAX_STRINGS];
+        for (s, w) in smoothed.iter_mut().zip(instrument.strings()) {
+            s.beta = w.beta();
+            s.from.beta = w.beta();
+            s.to.beta = w.beta();
+        }
+        Self {
+            config: config.clone(),
+            factor,
+            instrument,
+            decimator: Decimator::new(factor),
+            smoothed,
+            smoothing_coeff,
+            probe_string: 0,
+            reset_events: 0,
+            started: false,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// Internal (simulation) sample rate, Hz.
+    pub fn internal_rate_hz(&self) -> f64 {
+        self.instrument.sample_rate_hz()
+    }
+
+    /// Oversampling factor.
+    pub fn oversampling(&self) -> usize {
+        self.factor
+    }
+
+    /// The instrument (for tests and analysis).
+    pub fn instrument(&self) -> &Instrument {
+        &self.instrument
+    }
+
+    /// The instrument, mutably (strikes, priming in analysis).
+    pub fn instrument_mut(&mut self) -> &mut Instrument {
+        &mut self.instrument
+    }
+
+    /// How often a non-finite state forced a reset.
+    pub fn reset_events(&self) -> u64 {
+        self.reset_events
     }
 
     /// Render `out.len()` mono samples (bridge force × [`OUTPUT_GAIN_PER_N`]), with the
     /// controls ramped from the previous block's targets to `controls`. Never allocates.
     pub fn process(&mut self, controls: &BowControls, out: &mut [f32]) {
-        let _ = (controls, &self.config);
-        out.fill(0.0);
+        self.process_inner(controls, out, None);
+    }
+
+    /// As [`Self::process`], also filling `probes` (same length as `out`).
+    pub fn process_with_probes(&mut self, controls: &BowControls, out: &mut [f32], probes: &mut [Probe]) {
+        debug_assert_eq!(out.len(), probes.len());
+        self.process_inner(controls, out, Some(probes));
+    }
+
+    fn begin_block(&mut self, controls: &BowControls) {
+        let n = self.instrument.num_strings();
+        let mut loudest = (0, -1.0);
+        for i in 0..n {
+            let mut c = controls.strings[i];
+            c.bow_force_n = if c.bow_force_n.is_finite() { c.bow_force_n.max(0.0) } else { 0.0 };
+            c.bow_speed_mps = if c.bow_speed_mps.is_finite() { c.bow_speed_mps } else { 0.0 };
+            if !c.beta.is_finite() {
+                c.beta = self.smoothed[i].to.beta;
+            }
+            let s = &mut self.smoothed[i];
+            s.from = if self.started { s.to } else { c };
+            s.to = c;
+            if !self.started {
+                s.force_n = c.bow_force_n;
+                s.speed_mps = c.bow_speed_mps;
+                s.beta = c.beta;
+            }
+            // A new note: stop the string (bounded redesign, no allocation).
+            let w = &mut self.instrument.strings_mut()[i];
+            let pitch = if c.pitch_hz > 0.0 { c.pitch_hz } else { w.params().open_freq_hz };
+            w.set_pitch(pitch);
+            if c.bow_force_n > loudest.1 {
+                loudest = (i, c.bow_force_n);
+            }
+        }
+        self.probe_string = loudest.0;
+        self.started = true;
+    }
+
+    fn process_inner(&mut self, controls: &BowControls, out: &mut [f32], mut probes: Option<&mut [Probe]>) {
+        self.begin_block(controls);
+        let n_strings = self.instrument.num_strings();
+        let total = (out.len() * self.factor).max(1) as f64;
+        let a = self.smoothing_coeff;
+        let mut bows = [BowState::default(); MAX_STRINGS];
+        let mut contacts = [ContactSolution::default(); MAX_STRINGS];
+        let mut k = 0usize;
+        for (j, o) in out.iter_mut().enumerate() {
+            let mut y = 0.0;
+            for _ in 0..self.factor {
+                k += 1;
+                let t = k as f64 / total;
+                for i in 0..n_strings {
+                    let s = &mut self.smoothed[i];
+                    let ramp = |from: f64, to: f64| from + (to - from) * t;
+                    let force = ramp(s.from.bow_force_n, s.to.bow_force_n);
+                    let speed = ramp(s.from.bow_speed_mps, s.to.bow_speed_mps);
+                    let beta = ramp(s.from.beta, s.to.beta);
+                    s.force_n = force + a * (s.force_n - force);
+                    s.speed_mps = speed + a * (s.speed_mps - speed);
+                    s.beta = beta + a * (s.beta - beta);
+                    bows[i] = BowState { speed_mps: s.speed_mps, force_n: s.force_n.max(0.0) };
+                }
+                let f = self.instrument.tick(&bows, &mut contacts);
+                if let Some(v) = self.decimator.push(f) {
+                    y = v;
+                }
+            }
+            // β moves at most once per output sample (cheap, §5.3).
+            for i in 0..n_strings {
+                let beta = self.smoothed[i].beta;
+                self.instrument.strings_mut()[i].set_beta(beta);
+            }
+            *o = (y as f32) * OUTPUT_GAIN_PER_N;
+            if let Some(p) = probes.as_deref_mut() {
+                let w = &self.instrument.strings()[self.probe_string];
+                let c = w.last_contact();
+                p[j] = Probe {
+                    bridge_force_n: y,
+                    bow_velocity_mps: w.bow_point_velocity_mps(),
+                    friction_force_n: c.force_n,
+                    stuck: c.stuck,
+                    temperature_k: w.temperature_k(),
+                };
+            }
+        }
+        if !self.instrument.housekeeping() || out.iter().any(|x| !x.is_finite()) {
+            self.instrument.reset();
+            self.decimator.reset();
+            out.fill(0.0);
+            self.reset_events += 1;
+        }
     }
 
     /// Return to silence (strings at rest, bow lifted).
-    pub fn reset(&mut self) {}
+    pub fn reset(&mut self) {
+        self.instrument.reset();
+        self.decimator.reset();
+        self.started = false;
+    }
 
     /// Output latency of the decimation filter, in output samples.
     pub fn latency_samples(&self) -> usize {
-        0
+        self.decimator.latency_output_samples()
     }
 }

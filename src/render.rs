@@ -1,11 +1,22 @@
 //! The offline renderer: a [`Score`] to audio and probe channels, through the same
-//! [`crate::engine::Engine::process`] the plugin calls.
+//! [`Engine::process`] the plugin calls (DESIGN.md: "the offline renderer is a core
+//! function so tests call exactly what the standalone calls").
 //!
-//! STUB: being written.
+//! Controls are evaluated at block boundaries (blocks of at most [`RENDER_BLOCK`] samples,
+//! split at every note start and end so notes are sample-accurate) and ramped linearly by
+//! the engine inside each block, so piecewise-linear lanes are followed exactly at the
+//! breakpoints and to within a block elsewhere. No extra smoothing is applied: the score's
+//! lanes are the gesture. During a note its string is stopped at the note's pitch and bowed
+//! with the lanes; outside notes every bow is lifted (F_b = 0) and the strings ring.
 
+use crate::controls::{BowControls, MAX_STRINGS};
+use crate::engine::{Engine, EngineConfig, Probe};
 use crate::score::Score;
 
-/// Probe channels at the audio rate (§DESIGN data flow), one entry per output sample.
+/// Longest block the renderer hands the engine, samples.
+pub const RENDER_BLOCK: usize = 32;
+
+/// Probe channels at the audio rate, one entry per output sample.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Probes {
     /// Force of the strings on the bridge, N.
@@ -29,14 +40,92 @@ pub struct Rendered {
     pub audio: Vec<f32>,
     /// Probe channels.
     pub probes: Probes,
+    /// Decimation latency of the audio and bridge-force probe, samples.
+    pub latency_samples: usize,
+    /// Non-finite resets during the render (0 for a healthy run).
+    pub reset_events: u64,
 }
 
-/// Render `score`.
+/// The engine configuration a score asks for.
+pub fn engine_config(score: &Score) -> EngineConfig {
+    let inst = &score.instrument;
+    EngineConfig {
+        output_rate_hz: score.sample_rate_hz,
+        string_set: inst.strings,
+        body_modes: inst.body_modes.clone(),
+        friction: inst.friction,
+        stiffness: inst.stiffness,
+        finger_stopped: inst.finger_stopped,
+        smoothing_ms: 0.0,
+        max_block: RENDER_BLOCK,
+        ..EngineConfig::new(score.sample_rate_hz)
+    }
+}
+
+/// The controls at time `t_s`: lanes for the strings with an active note, bows lifted
+/// elsewhere; `pitches` keeps each string's last stopped pitch.
+fn controls_at(score: &Score, t_s: f64, pitches: &mut [f64; MAX_STRINGS]) -> BowControls {
+    let mut c = BowControls::default();
+    let lanes = &score.controls;
+    for (i, s) in c.strings.iter_mut().enumerate() {
+        s.beta = lanes.beta.value_at(t_s);
+        s.pitch_hz = pitches[i];
+    }
+    for note in &score.notes {
+        if note.start_s <= t_s && t_s < note.end_s {
+            let s = &mut c.strings[note.string_idx];
+            pitches[note.string_idx] = note.pitch_hz;
+            s.pitch_hz = note.pitch_hz;
+            s.bow_force_n = lanes.bow_force_n.value_at(t_s);
+            s.bow_speed_mps = lanes.bow_speed_mps.value_at(t_s);
+        }
+    }
+    c
+}
+
+/// Render `score`. Deterministic: the same score gives bit-identical output.
 pub fn render(score: &Score) -> Rendered {
-    let n = (score.duration_s * score.sample_rate_hz).round() as usize;
+    let config = engine_config(score);
+    let mut engine = Engine::new(&config);
+    let fs = score.sample_rate_hz;
+    let total = (score.duration_s * fs).round() as usize;
+    // Sample indices where something starts or stops.
+    let mut events: Vec<usize> = score
+        .notes
+        .iter()
+        .flat_map(|n| [(n.start_s * fs).round() as usize, (n.end_s * fs).round() as usize])
+        .filter(|&i| i < total)
+        .collect();
+    events.sort_unstable();
+    events.dedup();
+    let mut audio = vec![0.0f32; total];
+    let mut probes = vec![Probe::default(); total];
+    let mut pitches = [0.0; MAX_STRINGS];
+    let mut pos = 0;
+    let mut ev = 0;
+    while pos < total {
+        while ev < events.len() && events[ev] <= pos {
+            ev += 1;
+        }
+        let next_event = events.get(ev).copied().unwrap_or(total);
+        let end = (pos + RENDER_BLOCK).min(next_event).min(total);
+        // Targets at the block's last sample; the engine ramps to them.
+        let t = (end - 1) as f64 / fs;
+        let controls = controls_at(score, t, &mut pitches);
+        engine.process_with_probes(&controls, &mut audio[pos..end], &mut probes[pos..end]);
+        pos = end;
+    }
     Rendered {
-        sample_rate_hz: score.sample_rate_hz,
-        audio: vec![0.0; n],
-        probes: Probes::default(),
+        sample_rate_hz: fs,
+        audio,
+        probes: Probes {
+            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
+            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
+            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
+            stuck: probes.iter().map(|p| p.stuck).collect(),
+            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
+        },
+        latency_samples: engine.latency_samples(),
+        reset_events: engine.reset_events(),
     }
 }

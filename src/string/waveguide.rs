@@ -17,7 +17,7 @@
 
 use super::allpass::{self, Allpass1};
 use super::delay_line::DelayLine;
-use super::design::{self, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES};
+use super::design::{self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES};
 use super::presets::StringParams;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
 
@@ -37,6 +37,9 @@ impl Default for WaveguideOptions {
         Self { stiffness: true, finger_stopped: false, lossless: false }
     }
 }
+
+/// Relative β change beyond which [`Waveguide::set_beta`] redesigns the whole loop.
+pub const BETA_REDESIGN_TOLERANCE: f64 = 0.02;
 
 /// Smallest bridge-side round trip, samples: D_b1 ≥ 1 plus a Thiran section ≥ 0.5.
 const MIN_BRIDGE_ROUND_TRIP: f64 = 2.0;
@@ -96,6 +99,13 @@ pub struct Waveguide {
     bridge_frac: Allpass1,
     /// Fractional part of the finger loop.
     finger_frac: Allpass1,
+    /// Bridge-side loss shelf and its state (x₁, y₁).
+    bridge_loss: BridgeLoss,
+    bridge_loss_state: (f64, f64),
+    /// Whether the current design is finger-stopped.
+    design_stopped: bool,
+    /// β the current design was made for.
+    design_beta: f64,
     loss: LossFilter,
     dispersion: [Allpass1; MAX_DISPERSION_SECTIONS],
     num_dispersion: usize,
@@ -138,6 +148,7 @@ impl Waveguide {
             stiffness: options.stiffness,
             finger_stopped: false,
             lossless: options.lossless,
+            beta: 0.1,
         });
         let mut s = Self {
             params: *params,
@@ -150,6 +161,10 @@ impl Waveguide {
             finger: DelayLine::new(max),
             bridge_frac: Allpass1::thiran(1.0),
             finger_frac: Allpass1::thiran(1.0),
+            bridge_loss: BridgeLoss::NONE,
+            bridge_loss_state: (0.0, 0.0),
+            design_stopped: false,
+            design_beta: 0.1,
             loss: LossFilter::default(),
             dispersion: [Allpass1::new(0.0); MAX_DISPERSION_SECTIONS],
             num_dispersion: 0,
@@ -217,8 +232,18 @@ impl Waveguide {
         let x_b = self.beta * self.length_m;
         self.pitch_hz = pitch;
         self.length_m = self.params.stopped_length_m(pitch);
+        self.beta = (x_b / self.length_m).clamp(self.min_beta(), 0.499);
+        self.redesign();
+        let beta = self.beta;
+        self.beta = f64::NAN; // force the delay update
+        self.set_beta(beta);
+    }
+
+    /// Design the loop for the current length and β.
+    fn redesign(&mut self) {
+        let open = self.params.open_freq_hz;
         // A stopped string (above the open pitch by more than a cent) is finger-damped.
-        let stopped = self.options.finger_stopped && pitch > open * 1.0006;
+        let stopped = self.options.finger_stopped && self.pitch_hz > open * 1.0006;
         self.design = design::design_loop(&LoopSpec {
             params: &self.params,
             length_m: self.length_m,
@@ -226,15 +251,15 @@ impl Waveguide {
             stiffness: self.options.stiffness,
             finger_stopped: stopped,
             lossless: self.options.lossless,
+            beta: self.beta,
         });
+        self.design_beta = self.beta;
+        self.design_stopped = stopped;
         self.loss.set(&self.design);
         self.num_dispersion = self.design.num_dispersion;
         for ap in &mut self.dispersion[..self.num_dispersion] {
             ap.set_coefficient(self.design.dispersion_coefficient);
         }
-        let beta = x_b / self.length_m;
-        self.beta = f64::NAN; // force the delay update
-        self.set_beta(beta);
     }
 
     /// Smallest β this string can be bowed at here (bridge side ≥ 2 samples).
@@ -251,7 +276,27 @@ impl Waveguide {
         if beta == self.beta {
             return;
         }
+        // Far from the β the loop was designed for, redesign it (the loss split and the
+        // pure delay depend on β); nearby, only the bridge shelf follows.
+        // TODO: move the redesign off the audio thread for β automation (issue 7).
+        if self.beta.is_finite() && (beta / self.design_beta - 1.0).abs() > BETA_REDESIGN_TOLERANCE {
+            self.beta = beta;
+            self.redesign();
+            self.beta = f64::NAN;
+        }
         self.beta = beta;
+        // The bridge side's share of the loss follows β (cheap).
+        self.bridge_loss = BridgeLoss::design(
+            &LoopSpec {
+                params: &self.params,
+                length_m: self.length_m,
+                sample_rate_hz: self.sample_rate_hz,
+                stiffness: self.options.stiffness,
+                finger_stopped: self.design_stopped,
+                lossless: self.options.lossless,
+                beta,
+            },
+        );
         let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
         // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran ∈ [0.5, 1.5).
         let rb = 2.0 * beta * self.length_m * samples_per_m;
@@ -264,7 +309,13 @@ impl Waveguide {
         self.bridge_frac.set_coefficient(allpass::thiran_coefficient(frac_b));
         // Finger loop: with the bridge side, the pure delay the design asks for.
         let w1 = self.design.w1;
-        let bridge_pd = d_b1 as f64 + k + allpass::phase_delay(self.bridge_frac.coefficient(), w1);
+        let bridge_pd = d_b1 as f64
+            + k
+            + allpass::phase_delay(self.bridge_frac.coefficient(), w1)
+            // The design's pure delay already allows for its own bridge filter; count only
+            // the change since (β moved).
+            + self.bridge_loss.phase_delay(w1)
+            - self.design.bridge_loss.phase_delay(w1);
         let finger_pd = self.design.pure_delay_samples - bridge_pd;
         let int = ((finger_pd - 0.5).floor().max(1.0)) as usize;
         let mut frac = finger_pd - int as f64;
@@ -320,7 +371,12 @@ impl Waveguide {
 
     #[inline]
     fn incoming(&mut self, reflected: f64) -> (f64, f64) {
-        self.from_bridge.push(reflected);
+        // Bridge-side loss shelf on the reflected wave.
+        let (p, q) = (self.bridge_loss.shelf.pole, self.bridge_loss.shelf.zero);
+        let (x1, y1) = self.bridge_loss_state;
+        let y = (1.0 - p) / (1.0 - q) * (reflected - q * x1) + p * y1;
+        self.bridge_loss_state = (reflected, y);
+        self.from_bridge.push(y);
         let a_b = self.bridge_frac.tick(self.from_bridge.read(self.d_b2_idx));
         let mut x = self.finger_frac.tick(self.finger.read(self.d_f_idx));
         x = self.loss.tick(x);
@@ -373,6 +429,7 @@ impl Waveguide {
         self.finger.reset();
         self.bridge_frac.reset();
         self.finger_frac.reset();
+        self.bridge_loss_state = (0.0, 0.0);
         self.loss.reset();
         for ap in &mut self.dispersion {
             ap.reset();
