@@ -7,6 +7,7 @@
 
 use super::friction::FrictionCurve;
 use super::solver::{ContactSolution, solve_curve};
+use crate::thermal::{ThermalContact, ThermalLaw, ThermalParams, TierB};
 
 /// Which friction law a string is bowed with.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -14,6 +15,11 @@ pub enum FrictionKind {
     /// A friction curve μ(u) (§3.2) with the MSW hysteresis rule (§3.3).
     #[default]
     Curve,
+    /// The original thermal model (§4.4): friction limit κ F_b μ_orig(T), T from the heat
+    /// balance (Tier B, §4.7); contact from [`FrictionConfig::contact`].
+    ThermalOriginal,
+    /// The enhanced thermal model (§4.5): μ = κ h(u) φ(T), held at T_0 until the first slip.
+    ThermalEnhanced,
 }
 
 /// Contact-footprint scaling law (§3.4), used by the thermal models.
@@ -55,9 +61,11 @@ impl Default for ContactParams {
 pub struct FrictionConfig {
     /// The law.
     pub kind: FrictionKind,
-    /// The curve used by [`FrictionKind::Curve`].
+    /// The curve used by [`FrictionKind::Curve`]. The thermal kinds ignore it: their
+    /// steady-sliding data μ_ss and h(u) come from [`ThermalParams`] (§4.3, §4.5).
     pub curve: FrictionCurve,
-    /// Contact geometry for the thermal models.
+    /// Contact geometry for the thermal models (all four fields are used: `law`,
+    /// `area_scale`, `aspect_ratio`, `rosin_thickness_m`).
     pub contact: ContactParams,
 }
 
@@ -84,19 +92,45 @@ pub struct CurveContact {
 pub enum FrictionModel {
     /// Friction curve with the MSW hysteresis rule.
     Curve(CurveContact),
+    /// Original thermal model (§4.4), Tier B heat balance.
+    ThermalOriginal(Box<ThermalContact<TierB>>),
+    /// Enhanced thermal model (§4.5), Tier B heat balance.
+    ThermalEnhanced(Box<ThermalContact<TierB>>),
 }
 
 impl FrictionModel {
     /// Build the model for `config` at the internal sample rate `sample_rate_hz`.
     ///
+    /// - Thermal kinds use the default [`ThermalParams`] (§8.3); see [`Self::new_thermal`].
     /// - Allocates: thermal models build their tables here.
     pub fn new(config: &FrictionConfig, sample_rate_hz: f64) -> Self {
-        let _ = sample_rate_hz;
+        Self::new_thermal(config, &ThermalParams::default(), sample_rate_hz)
+    }
+
+    /// As [`Self::new`], with explicit thermal constants and laws (§10) for the thermal
+    /// kinds; `params` is ignored by [`FrictionKind::Curve`].
+    ///
+    /// - Allocates: thermal models build their calibration tables and Tier B fit here.
+    pub fn new_thermal(
+        config: &FrictionConfig,
+        params: &ThermalParams,
+        sample_rate_hz: f64,
+    ) -> Self {
+        let thermal = |law| {
+            Box::new(ThermalContact::new(
+                law,
+                &config.contact,
+                params,
+                sample_rate_hz,
+            ))
+        };
         match config.kind {
             FrictionKind::Curve => Self::Curve(CurveContact {
                 curve: config.curve,
                 stuck: false,
             }),
+            FrictionKind::ThermalOriginal => Self::ThermalOriginal(thermal(ThermalLaw::Original)),
+            FrictionKind::ThermalEnhanced => Self::ThermalEnhanced(thermal(ThermalLaw::Enhanced)),
         }
     }
 
@@ -111,15 +145,29 @@ impl FrictionModel {
                 c.stuck = sol.stuck;
                 sol
             }
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.step(dvh_mps, force_n, y_bow),
         }
     }
 
     /// Prescribe the contact instead of solving it (priming from Helmholtz motion, §5.5):
-    /// the state follows the given solution.
+    /// the state follows the given solution. Thermal models also heat with its |f Δv|, on
+    /// the footprint of the last bow force seen by [`Self::step`] or
+    /// [`Self::set_bow_force_n`] (see [`ThermalContact::prescribe`]).
     #[inline]
     pub fn prescribe(&mut self, sol: &ContactSolution) {
         match self {
             Self::Curve(c) => c.stuck = sol.stuck,
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.prescribe(sol),
+        }
+    }
+
+    /// Tell a thermal model the bow force while the contact is prescribed (priming, §5.5);
+    /// no effect on a friction curve.
+    #[inline]
+    pub fn set_bow_force_n(&mut self, force_n: f64) {
+        match self {
+            Self::Curve(_) => {}
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.set_bow_force_n(force_n),
         }
     }
 
@@ -128,6 +176,7 @@ impl FrictionModel {
     pub fn temperature_k(&self) -> f64 {
         match self {
             Self::Curve(_) => 0.0,
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.temperature_k(),
         }
     }
 
@@ -136,13 +185,16 @@ impl FrictionModel {
     pub fn is_stuck(&self) -> bool {
         match self {
             Self::Curve(c) => c.stuck,
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.is_stuck(),
         }
     }
 
-    /// Return to the initial state (slipping/free, ambient temperature).
+    /// Return to the initial state (slipping/free; ambient temperature, or T_0 held for the
+    /// enhanced model, §4.5).
     pub fn reset(&mut self) {
         match self {
             Self::Curve(c) => c.stuck = false,
+            Self::ThermalOriginal(c) | Self::ThermalEnhanced(c) => c.reset(),
         }
     }
 }

@@ -1,0 +1,264 @@
+//! The original and enhanced thermal friction laws on one contact (PHYSICS.md §4.4–4.7).
+//!
+//! Per sample (§4.7, §5.3 steps 5–6): the friction law uses the lagged temperature
+//! T_{n−1}; then Q_gen = |f Δv| and u = |Δv| update the heat balance to T_n.
+
+use super::ThermalParams;
+use super::calibration::Calibration;
+use super::geometry::{ContactGeometry, ContactShape};
+use super::heat::{HeatIntegrator, TierA, TierB};
+use crate::bow::{ContactParams, ContactSolution, solve_curve};
+
+/// Which thermal friction law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThermalLaw {
+    /// §4.4: plastic yield, F_lim = A(F_b) σ_y(T) = κ F_b μ_orig(T); starts at T = 0.
+    Original,
+    /// §4.5: f = A h(u) σ_y(T), μ_enh = κ h(u) φ(T); held at T_0 until the first slip.
+    Enhanced,
+}
+
+/// A bow–string contact with thermal friction: footprint, calibration tables, heat
+/// integrator `I` ([`TierB`] plays, [`TierA`] is the reference) and the contact state.
+///
+/// The Coulomb/Hertz choice (§4.6) enters only through the footprint area A(F_b): the
+/// effective normal force is κ(F_b) F_b = A(F_b)/K_ss for both laws.
+#[derive(Debug, Clone)]
+pub struct ThermalContact<I> {
+    /// The friction law.
+    law: ThermalLaw,
+    /// Footprint versus bow force (§3.4).
+    shape: ContactShape,
+    /// μ_orig(T), φ(T), T_0 (§4.3–4.5).
+    calibration: Calibration,
+    /// The uncertain laws and constants (§10).
+    params: ThermalParams,
+    /// 1/K_ss, N/m².
+    inv_k_ss: f64,
+    /// Heat-balance integrator.
+    integrator: I,
+    /// Contact temperature rise T_{n} after the last step (the T_{n−1} of the next), K.
+    temperature_k: f64,
+    /// Stick/slip state of the last step.
+    stuck: bool,
+    /// Enhanced model: true once the first slip has happened (thermal update running).
+    started: bool,
+    /// Bow force of the last `step`, N (used by `prescribe` for the footprint).
+    last_force_n: f64,
+}
+
+impl ThermalContact<TierB> {
+    /// The real-time contact (Tier B heat balance, §4.7) at `sample_rate_hz`.
+    ///
+    /// - Allocates: the calibration tables.
+    pub fn new(
+        law: ThermalLaw,
+        contact: &ContactParams,
+        params: &ThermalParams,
+        sample_rate_hz: f64,
+    ) -> Self {
+        Self::with_integrator(law, contact, params, TierB::new(params, sample_rate_hz))
+    }
+}
+
+impl ThermalContact<TierA> {
+    /// The reference contact (Tier A heat balance, §4.7), for tests and offline work.
+    ///
+    /// - Allocates: the calibration tables and the Tier A history.
+    pub fn new_reference(
+        law: ThermalLaw,
+        contact: &ContactParams,
+        params: &ThermalParams,
+        sample_rate_hz: f64,
+    ) -> Self {
+        Self::with_integrator(law, contact, params, TierA::new(params, sample_rate_hz))
+    }
+}
+
+impl<I: HeatIntegrator> ThermalContact<I> {
+    /// A contact on a given integrator (which is restarted at the initial temperature).
+    pub fn with_integrator(
+        law: ThermalLaw,
+        contact: &ContactParams,
+        params: &ThermalParams,
+        integrator: I,
+    ) -> Self {
+        let calibration = Calibration::new(params);
+        let mut c = Self {
+            law,
+            shape: ContactShape::from_params(contact),
+            inv_k_ss: 1.0 / calibration.k_ss_m2_n(),
+            calibration,
+            params: *params,
+            integrator,
+            temperature_k: 0.0,
+            stuck: false,
+            started: false,
+            last_force_n: 0.0,
+        };
+        c.reset();
+        c
+    }
+
+    /// The law.
+    pub fn law(&self) -> ThermalLaw {
+        self.law
+    }
+
+    /// The calibration tables (§4.3).
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// The footprint law (§3.4).
+    pub fn shape(&self) -> &ContactShape {
+        &self.shape
+    }
+
+    /// Initial temperature: 0 (original, §4.4) or T_0 (enhanced, held until first slip, §4.5).
+    pub fn initial_temperature_k(&self) -> f64 {
+        match self.law {
+            ThermalLaw::Original => 0.0,
+            ThermalLaw::Enhanced => self.calibration.crossing_temperature_k(),
+        }
+    }
+
+    /// Effective normal force κ(F_b) F_b = A(F_b)/K_ss, N (§3.4, §4.4–4.6): the force that
+    /// multiplies μ_orig(T) or h(u) φ(T). Coulomb: 0.8112 F_b; Hertz: κ F_ref^{1/3} F_b^{2/3}.
+    #[inline]
+    pub fn effective_normal_force_n(&self, geometry: &ContactGeometry) -> f64 {
+        geometry.area_m2 * self.inv_k_ss
+    }
+
+    /// Largest static friction force at bow force `force_n` and the current temperature, N:
+    /// κ F_b μ_orig(T) (original, §4.4) or κ F_b h(0) φ(T) (enhanced, §4.5).
+    pub fn static_limit_n(&self, force_n: f64) -> f64 {
+        if !(force_n > 0.0) {
+            return 0.0;
+        }
+        let fn_eff = self.effective_normal_force_n(&self.shape.at_force(force_n));
+        match self.law {
+            ThermalLaw::Original => fn_eff * self.calibration.mu_orig(self.temperature_k),
+            ThermalLaw::Enhanced => {
+                fn_eff * self.params.h_law.mu(0.0) * self.calibration.phi(self.temperature_k)
+            }
+        }
+    }
+
+    /// One sample (§4.4/§4.5 friction with T_{n−1}, then the §4.7 heat update).
+    ///
+    /// - `dvh_mps`: Δv_h = v_h − v_b, m/s; `force_n`: bow force F_b ≥ 0, N;
+    ///   `y_bow`: bow-point admittance, s/kg (> 0).
+    /// - Bow lifted (F_b = 0, or non-finite inputs): f = 0, Δv = Δv_h, no thermal update
+    ///   (§3.4 guard).
+    #[inline]
+    pub fn step(&mut self, dvh_mps: f64, force_n: f64, y_bow: f64) -> ContactSolution {
+        debug_assert!(y_bow > 0.0, "bow-point admittance must be positive");
+        if !(force_n > 0.0 && force_n.is_finite() && dvh_mps.is_finite()) {
+            self.stuck = false;
+            return ContactSolution {
+                force_n: 0.0,
+                dv_mps: if dvh_mps.is_finite() { dvh_mps } else { 0.0 },
+                stuck: false,
+            };
+        }
+        self.last_force_n = force_n;
+        let geometry = self.shape.at_force(force_n);
+        let fn_eff = self.effective_normal_force_n(&geometry);
+        let t_lag = self.temperature_k;
+        let sol = match self.law {
+            ThermalLaw::Original => {
+                // §4.4: flat "curve" at F_lim(T_{n−1}); stick if the stick force fits.
+                let f_lim = fn_eff * self.calibration.mu_orig(t_lag);
+                let f_stick = -dvh_mps / y_bow;
+                if f_stick.abs() <= f_lim {
+                    ContactSolution {
+                        force_n: f_stick,
+                        dv_mps: 0.0,
+                        stuck: true,
+                    }
+                } else {
+                    let f = -dvh_mps.signum() * f_lim;
+                    ContactSolution {
+                        force_n: f,
+                        dv_mps: dvh_mps + y_bow * f,
+                        stuck: false,
+                    }
+                }
+            }
+            ThermalLaw::Enhanced => {
+                // §4.5: μ(u) = κ φ(T_{n−1}) h(u), solved by §3.3 with F_b → κ F_b φ(T).
+                let fn_phi = fn_eff * self.calibration.phi(t_lag);
+                solve_curve(&self.params.h_law, dvh_mps, fn_phi, y_bow, self.stuck)
+            }
+        };
+        self.stuck = sol.stuck;
+        self.update_temperature(&sol, &geometry);
+        sol
+    }
+
+    /// Heat update (§4.7 step 2; §5.3 step 6): original always, enhanced after first slip.
+    #[inline]
+    fn update_temperature(&mut self, sol: &ContactSolution, geometry: &ContactGeometry) {
+        let speed_mps = sol.dv_mps.abs();
+        let heat_w = (sol.force_n * sol.dv_mps).abs();
+        if self.law == ThermalLaw::Enhanced && !self.started {
+            if sol.stuck || speed_mps == 0.0 {
+                return; // Held at T_0 (§4.5).
+            }
+            // First slip: constant past at T_0 (Tier B: z = 0, T = T_0).
+            self.started = true;
+            self.integrator.restart(self.temperature_k);
+        }
+        self.temperature_k = self.integrator.step(heat_w, speed_mps, geometry);
+    }
+
+    /// Follow a prescribed contact solution (priming, §5.5): the stick flag follows `sol`
+    /// and the heat balance is driven by its |f Δv| on the footprint of the last bow force
+    /// passed to [`Self::step`] or [`Self::set_bow_force_n`] (no update while that is 0).
+    /// For the enhanced model a prescribed slip counts as the first slip.
+    pub fn prescribe(&mut self, sol: &ContactSolution) {
+        self.stuck = sol.stuck;
+        if self.last_force_n > 0.0 && sol.force_n.is_finite() && sol.dv_mps.is_finite() {
+            let geometry = self.shape.at_force(self.last_force_n);
+            self.update_temperature(sol, &geometry);
+        }
+    }
+
+    /// Set the bow force used by [`Self::prescribe`] for the footprint, N.
+    pub fn set_bow_force_n(&mut self, force_n: f64) {
+        self.last_force_n = if force_n.is_finite() {
+            force_n.max(0.0)
+        } else {
+            0.0
+        };
+    }
+
+    /// Contact temperature rise T above ambient after the last step, K.
+    #[inline]
+    pub fn temperature_k(&self) -> f64 {
+        self.temperature_k
+    }
+
+    /// True while the string sticks to the bow.
+    #[inline]
+    pub fn is_stuck(&self) -> bool {
+        self.stuck
+    }
+
+    /// True once the enhanced model's thermal update has started (always true for the
+    /// original model).
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    /// Back to the initial state: slipping/free, T = 0 (original) or T_0 held (enhanced).
+    pub fn reset(&mut self) {
+        let t = self.initial_temperature_k();
+        self.integrator.restart(t);
+        self.temperature_k = t;
+        self.stuck = false;
+        self.started = self.law == ThermalLaw::Original;
+        // NOTE: `last_force_n` is a control, not state: kept so priming can follow a reset.
+    }
+}

@@ -1,0 +1,341 @@
+//! Heat balance of the rosin in the contact: Tier A (exact) and Tier B (real time)
+//! integrators (PHYSICS.md §4.1, §4.2, §4.7).
+//!
+//! Both solve Q_gen = Q_cond + Q_adv + Q_abs ([S0 Eq. 5]) by backward Euler, with the
+//! conduction self-term implicit (the absorption time constant, 11–36 µs, is comparable to
+//! the sample period: the balance is stiff, §4.7):
+//!
+//!   T_n = [C T_{n−1}/Δt + Q_gen − c_e·(history)] / [C/Δt + G_adv + c_e·(self weight)]
+//!
+//! with C = A δ ρ_r c_r, G_adv = u b δ ρ_r c_r and c_e = A e/√π, all from the current
+//! footprint (recomputed per sample from the current bow force, §4.7).
+
+use super::ThermalParams;
+use super::geometry::ContactGeometry;
+use super::kernel::{conduction_coefficient, product_weight, windowed_target};
+use super::nnls::nnls_normal;
+use nalgebra::{DMatrix, DVector};
+
+/// A contact-temperature integrator (§4.7). `step` never allocates.
+pub trait HeatIntegrator {
+    /// Advance one sample with heat input `heat_w` = |f u| (W) at sliding speed
+    /// `speed_mps` = u on the footprint `geometry`; returns the new temperature T_n, K.
+    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64;
+    /// Restart from a "constant past" at `temperature_k` (§4.5 initialisation).
+    fn restart(&mut self, temperature_k: f64);
+    /// The latest temperature T_n, K.
+    fn temperature_k(&self) -> f64;
+}
+
+/// Constants shared by the integrators.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HeatConstants {
+    /// Sample period Δt, s.
+    dt_s: f64,
+    /// 1/Δt, 1/s.
+    inv_dt: f64,
+    /// ρ_r c_r, J/(m³·K).
+    rho_c: f64,
+    /// Effusivity e, W·s^{1/2}/(m²·K).
+    effusivity: f64,
+    /// τ_max, s.
+    tau_max_s: f64,
+}
+
+impl HeatConstants {
+    fn new(params: &ThermalParams, sample_rate_hz: f64) -> Self {
+        assert!(
+            sample_rate_hz.is_finite() && sample_rate_hz > 0.0,
+            "sample rate must be positive"
+        );
+        assert!(params.tau_max_s > 0.0, "tau_max must be positive");
+        Self {
+            dt_s: 1.0 / sample_rate_hz,
+            inv_dt: sample_rate_hz,
+            rho_c: params.rho_c_j_m3k(),
+            effusivity: params.effusivity,
+            tau_max_s: params.tau_max_s,
+        }
+    }
+
+    /// K_max = round(τ_max/Δt) ≥ 1 (§4.7).
+    fn k_max(&self) -> usize {
+        ((self.tau_max_s / self.dt_s).round() as usize).max(1)
+    }
+
+    /// The implicit backward-Euler update (§4.7) given the conduction self weight `lin`
+    /// and history `hist` (both in units of the kernel, s^{−1/2}·K and s^{−1/2}).
+    #[inline]
+    fn solve(
+        &self,
+        t_prev: f64,
+        heat_w: f64,
+        speed_mps: f64,
+        geometry: &ContactGeometry,
+        lin: f64,
+        hist: f64,
+    ) -> f64 {
+        let c = geometry.heat_capacity_j_k(self.rho_c) * self.inv_dt;
+        let g = geometry.advection_conductance_w_k(speed_mps, self.rho_c);
+        let ce = conduction_coefficient(geometry.area_m2, self.effusivity);
+        (c * t_prev + heat_w - ce * hist) / (c + g + ce * lin)
+    }
+}
+
+/// Tier A: exact product integration of the windowed Duhamel kernel (§4.2, §4.7).
+/// The reference; O(K) per sample (up to 3840 taps at 192 kHz).
+///
+/// - Allocates: the weights and the temperature history (K_max + 1 values), in `new`.
+#[derive(Debug, Clone)]
+pub struct TierA {
+    consts: HeatConstants,
+    /// w_j, j = 0..K_max, s^{−1/2}.
+    weights: Vec<f64>,
+    /// 1/√(KΔt), indexed by K = 0..=K_max (index 0 unused), s^{−1/2}.
+    inv_sqrt_window: Vec<f64>,
+    /// Ring of past temperatures; `history[newest]` = T_{n−1}, K.
+    history: Vec<f64>,
+    /// Index of T_{n−1} in `history`.
+    newest: usize,
+}
+
+impl TierA {
+    /// Build for `params` at `sample_rate_hz`, starting at T = 0 with a zero past.
+    pub fn new(params: &ThermalParams, sample_rate_hz: f64) -> Self {
+        let consts = HeatConstants::new(params, sample_rate_hz);
+        let k_max = consts.k_max();
+        let weights = (0..=k_max)
+            .map(|j| product_weight(j, consts.dt_s))
+            .collect();
+        let inv_sqrt_window = (0..=k_max)
+            .map(|k| {
+                if k == 0 {
+                    0.0
+                } else {
+                    1.0 / ((k as f64) * consts.dt_s).sqrt()
+                }
+            })
+            .collect();
+        Self {
+            consts,
+            weights,
+            inv_sqrt_window,
+            history: vec![0.0; k_max + 1],
+            newest: 0,
+        }
+    }
+
+    /// T_{n−j} for j ≥ 1 (j ≤ K_max + 1).
+    #[inline]
+    fn past(&self, j: usize) -> f64 {
+        let len = self.history.len();
+        self.history[(self.newest + len - (j - 1)) % len]
+    }
+}
+
+impl HeatIntegrator for TierA {
+    /// §4.7 Tier A: K = clamp(round(τ/Δt), 1, K_max),
+    /// R_n = −w_0 T_{n−1} + T_{n−K}/√(KΔt) + Σ_{j=1}^{K−1} w_j (T_{n−j} − T_{n−j−1}).
+    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
+        let c = &self.consts;
+        let tau = geometry.conduction_window_s(speed_mps, c.tau_max_s);
+        let k_max = self.weights.len() - 1;
+        let k = ((tau * c.inv_dt).round() as usize).clamp(1, k_max);
+        let t_prev = self.past(1);
+        let mut r = -self.weights[0] * t_prev + self.past(k) * self.inv_sqrt_window[k];
+        for j in 1..k {
+            r += self.weights[j] * (self.past(j) - self.past(j + 1));
+        }
+        let t = c.solve(t_prev, heat_w, speed_mps, geometry, self.weights[0], r);
+        self.newest = (self.newest + 1) % self.history.len();
+        self.history[self.newest] = t;
+        t
+    }
+
+    fn restart(&mut self, temperature_k: f64) {
+        self.history.fill(temperature_k);
+    }
+
+    fn temperature_k(&self) -> f64 {
+        self.past(1)
+    }
+}
+
+/// Number of Tier B poles M (§4.7).
+pub const NUM_POLES: usize = 12;
+/// Number of tabulated conduction windows τ for the Tier B weights (§4.7).
+pub const NUM_WINDOWS: usize = 40;
+
+/// Tier B: the finite-support kernel k_τ(s) = s^{−1/2} − τ^{−1/2} approximated by
+/// Σ_m c_m(τ) e^{−s/τ_m} with 12 fixed poles and NNLS-fitted weights (§4.7).
+/// Cost per sample ≈ 12×4 + 20 flops, one `ln` and one `sqrt`; no allocation at all.
+#[derive(Debug, Clone)]
+pub struct TierB {
+    consts: HeatConstants,
+    /// ρ_m = e^{−Δt/τ_m}, indexed by pole.
+    rho: [f64; NUM_POLES],
+    /// g_m = (τ_m/Δt)(1 − ρ_m), the average of e^{−s/τ_m} over one sample.
+    gain: [f64; NUM_POLES],
+    /// c_m(τ_i), indexed `[window_idx][pole_idx]`, s^{−1/2}.
+    weights: [[f64; NUM_POLES]; NUM_WINDOWS],
+    /// ln τ_0 = ln Δt, the first tabulated window.
+    ln_tau_lo: f64,
+    /// 1/(ln τ_{i+1} − ln τ_i).
+    inv_dln_tau: f64,
+    /// Pole states z_m, K.
+    z: [f64; NUM_POLES],
+    /// T_{n−1}, K.
+    t_prev: f64,
+}
+
+impl TierB {
+    /// Build for `params` at `sample_rate_hz` (§4.7): poles log-spaced Δt/2 … τ_max,
+    /// weights fitted by NNLS at 40 log-spaced τ ∈ [Δt, τ_max]. Starts at T = 0.
+    ///
+    /// - Allocates: temporaries of the fit only (the struct itself holds none).
+    pub fn new(params: &ThermalParams, sample_rate_hz: f64) -> Self {
+        let consts = HeatConstants::new(params, sample_rate_hz);
+        let dt = consts.dt_s;
+        let tau_max = consts.tau_max_s.max(dt);
+        let k_max = consts.k_max();
+        let mut rho = [0.0; NUM_POLES];
+        let mut gain = [0.0; NUM_POLES];
+        let (lo, hi) = ((0.5 * dt).ln(), tau_max.ln());
+        for m in 0..NUM_POLES {
+            let tau_m = (lo + (hi - lo) * m as f64 / (NUM_POLES - 1) as f64).exp();
+            rho[m] = (-dt / tau_m).exp();
+            gain[m] = tau_m / dt * (1.0 - rho[m]);
+        }
+        // Gram matrix of the basis g_m ρ_m^j over j = 0..∞ (closed form, geometric series).
+        let gram = DMatrix::from_fn(NUM_POLES, NUM_POLES, |a, b| {
+            gain[a] * gain[b] / (1.0 - rho[a] * rho[b])
+        });
+        let ln_tau_lo = dt.ln();
+        let dln = (tau_max.ln() - ln_tau_lo) / (NUM_WINDOWS - 1) as f64;
+        let mut weights = [[0.0; NUM_POLES]; NUM_WINDOWS];
+        for (i, row) in weights.iter_mut().enumerate() {
+            let tau_i = (ln_tau_lo + dln * i as f64).exp();
+            let k = ((tau_i / dt).round() as usize).clamp(1, k_max);
+            let mut atb = DVector::<f64>::zeros(NUM_POLES);
+            for m in 0..NUM_POLES {
+                let mut p = gain[m];
+                let mut acc = 0.0;
+                for j in 0..k {
+                    acc += windowed_target(j, k, dt) * p;
+                    p *= rho[m];
+                }
+                atb[m] = acc;
+            }
+            let c = nnls_normal(&gram, &atb);
+            for m in 0..NUM_POLES {
+                row[m] = c[m];
+            }
+        }
+        Self {
+            consts,
+            rho,
+            gain,
+            weights,
+            ln_tau_lo,
+            inv_dln_tau: if dln > 0.0 { 1.0 / dln } else { 0.0 },
+            z: [0.0; NUM_POLES],
+            t_prev: 0.0,
+        }
+    }
+
+    /// The fitted kernel Σ_m c_m(τ) g_m ρ_m^j at lag `j` samples for window `tau_s`
+    /// (interpolated as in `step`), s^{−1/2}; for tests against W_j.
+    pub fn fitted_kernel(&self, tau_s: f64, j: usize) -> f64 {
+        let c = self.interpolated_weights(tau_s);
+        (0..NUM_POLES)
+            .map(|m| c[m] * self.gain[m] * self.rho[m].powi(j as i32))
+            .sum()
+    }
+
+    /// c_m(τ) by linear interpolation in ln τ, τ clamped to [Δt, τ_max] (§4.7).
+    #[inline]
+    fn interpolated_weights(&self, tau_s: f64) -> [f64; NUM_POLES] {
+        let x =
+            ((tau_s.ln() - self.ln_tau_lo) * self.inv_dln_tau).clamp(0.0, (NUM_WINDOWS - 1) as f64);
+        let i = (x as usize).min(NUM_WINDOWS - 2);
+        let fr = x - i as f64;
+        let (w0, w1) = (&self.weights[i], &self.weights[i + 1]);
+        let mut c = [0.0; NUM_POLES];
+        for m in 0..NUM_POLES {
+            c[m] = w0[m] + fr * (w1[m] - w0[m]);
+        }
+        c
+    }
+}
+
+impl HeatIntegrator for TierB {
+    /// §4.7 Tier B: q_c = (e/√π)[T_n/√τ + Σ c_m z_m], z_m ← ρ_m z_m + g_m (T_n − T_{n−1});
+    /// linear coefficient 1/√τ + Σ c_m g_m, history Σ c_m ρ_m z_m − (Σ c_m g_m) T_{n−1}.
+    #[inline]
+    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
+        let consts = &self.consts;
+        let tau = geometry
+            .conduction_window_s(speed_mps, consts.tau_max_s)
+            .max(consts.dt_s);
+        let c = self.interpolated_weights(tau);
+        let mut sum_cg = 0.0;
+        let mut hist = 0.0;
+        for m in 0..NUM_POLES {
+            self.z[m] *= self.rho[m];
+            sum_cg += c[m] * self.gain[m];
+            hist += c[m] * self.z[m];
+        }
+        let t_prev = self.t_prev;
+        let lin = 1.0 / tau.sqrt() + sum_cg;
+        hist -= sum_cg * t_prev;
+        let t = consts.solve(t_prev, heat_w, speed_mps, geometry, lin, hist);
+        let dt_k = t - t_prev;
+        for m in 0..NUM_POLES {
+            self.z[m] += self.gain[m] * dt_k;
+        }
+        self.t_prev = t;
+        t
+    }
+
+    fn restart(&mut self, temperature_k: f64) {
+        self.z = [0.0; NUM_POLES];
+        self.t_prev = temperature_k;
+    }
+
+    fn temperature_k(&self) -> f64 {
+        self.t_prev
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The NNLS fit reproduces the Tier A kernel: the flux response to a unit step in T,
+    /// Σ_j W_j, within 2 % at every tabulated window (§4.7).
+    #[test]
+    fn tier_b_fit_matches_kernel_integral() {
+        let fs = 192_000.0;
+        let p = ThermalParams::default();
+        let b = TierB::new(&p, fs);
+        let dt = 1.0 / fs;
+        for &tau in &[dt, 1e-4, 2.45e-4, 1e-3, 8.5e-3, 0.02] {
+            let k = ((tau / dt).round() as usize).max(1);
+            let target: f64 = (0..k).map(|j| windowed_target(j, k, dt)).sum();
+            let fitted: f64 = (0..4 * k + 10).map(|j| b.fitted_kernel(tau, j)).sum();
+            assert!(
+                ((fitted - target) / target).abs() < 0.02,
+                "tau {tau}: {fitted} vs {target}"
+            );
+            // The self weight W_0 is the dominant term of the implicit solve.
+            let w0 = windowed_target(0, k, dt);
+            if k > 1 {
+                assert!(
+                    ((b.fitted_kernel(tau, 0) - w0) / w0).abs() < 0.02,
+                    "W0 at {tau}"
+                );
+            }
+        }
+        assert!(b.weights.iter().flatten().all(|&c| c >= 0.0));
+    }
+}
