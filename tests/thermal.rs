@@ -1,0 +1,314 @@
+//! Thermal friction models against the §9.4 reference responses (PHYSICS.md §4, §9.4).
+//!
+//! Reference numbers are those of `test_vectors.json` (keys named per test); tolerances
+//! are the §9.4 ones.
+
+use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionKind, FrictionModel};
+use rosin::thermal::{
+    ContactGeometry, ContactShape, HeatIntegrator, SteadyTestContact, ThermalContact, ThermalLaw,
+    ThermalParams, TierA, TierB,
+};
+
+/// Internal rate of every §9.4 reference run, Hz.
+const FS_HZ: f64 = 192_000.0;
+
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+/// Run an open-loop constant-speed heating (T-THERM-4 setup: steady-test contact, μ = μ_ss(u)
+/// prescribed, T(0) = 0) and return T_n for n = 0..=n_max (T_0 = 0 at t = 0, T_n at nΔt).
+fn step_response<I: HeatIntegrator>(mut integ: I, speed_mps: f64, n_max: usize) -> Vec<f64> {
+    let p = ThermalParams::default();
+    let st = SteadyTestContact::default();
+    let g = st.geometry();
+    let heat_w = st.force_n * p.mu_ss.mu(speed_mps) * speed_mps;
+    let mut out = Vec::with_capacity(n_max + 1);
+    out.push(integ.temperature_k());
+    for _ in 0..n_max {
+        out.push(integ.step(heat_w, speed_mps, &g));
+    }
+    out
+}
+
+/// The reference's reading of "T at time t" (§9.4 T-THERM-4): its generator stores the
+/// temperature after step i + 1 at array index i and reads index round(t·f_s), i.e. our
+/// T_n with n = round(t·f_s) + 1. (Matters at 0.1 ms only, where T rises as √t: one sample
+/// is 2.2 % there; the mid-sample interpolation is printed for comparison.)
+fn at_time(series: &[f64], t_s: f64) -> f64 {
+    series[(t_s * FS_HZ).round() as usize + 1]
+}
+
+/// T(t) by linear interpolation between samples (T_n at t = nΔt), for the log only.
+fn interpolated(series: &[f64], t_s: f64) -> f64 {
+    let x = t_s * FS_HZ;
+    let i = x.floor() as usize;
+    let fr = x - i as f64;
+    series[i] + fr * (series[i + 1] - series[i])
+}
+
+/// T-THERM-4 [`thermal_reference_responses.steady_sliding_step`]: Tier A within 0.5 %,
+/// Tier B within 2 %.
+#[test]
+fn t_therm_4_step_response() {
+    let p = ThermalParams::default();
+    let times = [1e-4, 1e-3, 1e-2, 0.2];
+    let cases = [
+        (0.1, [3.30076, 10.8946, 31.6921, 35.8922]),
+        (0.5, [8.94507, 29.3157, 43.2386, 43.2407]),
+    ];
+    let n_max = (0.2 * FS_HZ) as usize + 2;
+    for (u, refs) in cases {
+        let a = step_response(TierA::new(&p, FS_HZ), u, n_max);
+        let b = step_response(TierB::new(&p, FS_HZ), u, n_max);
+        for (t, r) in times.iter().zip(refs) {
+            let (ta, tb) = (at_time(&a, *t), at_time(&b, *t));
+            eprintln!(
+                "   (interpolated at t: A {:.5} B {:.5})",
+                interpolated(&a, *t),
+                interpolated(&b, *t)
+            );
+            eprintln!(
+                "T-THERM-4 u={u} t={t}: ref {r} A {ta:.5} ({:+.3} %) B {tb:.5} ({:+.3} %)",
+                100.0 * (ta - r) / r,
+                100.0 * (tb - r) / r
+            );
+            assert!(rel(ta, r) < 5e-3, "Tier A u={u} t={t}: {ta} vs {r}");
+            assert!(rel(tb, r) < 2e-2, "Tier B u={u} t={t}: {tb} vs {r}");
+        }
+    }
+}
+
+/// Periodic slip heating (T-THERM-5 setup): datum 1 N contact (a = b = 0.26 mm, δ = 1 µm),
+/// f_0 = 146.8 Hz, slip during the first 10 % of each period at 0.9 m/s with 0.5 N friction,
+/// no heat and u = 0 during stick; 100 ms. Returns T_n, n = 0..N.
+fn periodic_slip<I: HeatIntegrator>(mut integ: I) -> Vec<f64> {
+    let g: ContactGeometry = ContactShape::from_params(&ContactParams::default()).at_force(1.0);
+    let (f0_hz, slip_fraction, slip_speed_mps, friction_n) = (146.8, 0.1, 0.9, 0.5);
+    let n_total = (0.1 * FS_HZ).round() as usize;
+    let mut out = Vec::with_capacity(n_total + 1);
+    out.push(integ.temperature_k());
+    for n in 0..n_total {
+        // Sample n covers [nΔt, (n+1)Δt); slip while the period phase is below 10 %.
+        let phase = (n as f64 / FS_HZ * f0_hz).fract();
+        let (q, u) = if phase < slip_fraction {
+            (friction_n * slip_speed_mps, slip_speed_mps)
+        } else {
+            (0.0, 0.0)
+        };
+        out.push(integ.step(q, u, &g));
+    }
+    out
+}
+
+fn mean_max_min(x: &[f64]) -> [f64; 3] {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let max = x.iter().cloned().fold(f64::MIN, f64::max);
+    let min = x.iter().cloned().fold(f64::MAX, f64::min);
+    [mean, max, min]
+}
+
+/// T-THERM-5 [`thermal_reference_responses.periodic_slip_heating`]: Tier A mean/max/min
+/// over the last 20 ms = 51.72/93.45/38.23 K (0.5 %, the Tier A tolerance of §9.4);
+/// Tier B within 1 K of Tier A at every sample of that window.
+#[test]
+fn t_therm_5_periodic_slip_heating() {
+    let p = ThermalParams::default();
+    let a = periodic_slip(TierA::new(&p, FS_HZ));
+    let b = periodic_slip(TierB::new(&p, FS_HZ));
+    let start = (0.08 * FS_HZ).round() as usize + 1;
+    let (wa, wb) = (&a[start..], &b[start..]);
+    let sa = mean_max_min(wa);
+    let sb = mean_max_min(wb);
+    let err = wa
+        .iter()
+        .zip(wb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    eprintln!("T-THERM-5 Tier A {sa:?}  Tier B {sb:?}  max |B - A| = {err:.4} K");
+    let refs = [51.7229, 93.4497, 38.2334];
+    for i in 0..3 {
+        assert!(rel(sa[i], refs[i]) < 5e-3, "Tier A stat {i}: {} vs {}", sa[i], refs[i]);
+        assert!((sb[i] - sa[i]).abs() < 1.0, "Tier B stat {i}");
+    }
+    assert!(err < 1.0, "Tier B vs Tier A: {err} K");
+}
+
+/// The steady-test contact as bowing-contact parameters: a = b = 0.5 mm at 3 N (Coulomb),
+/// δ = 2 µm, hence κ = 1.
+fn steady_test_contact() -> ContactParams {
+    let a1 = 0.5e-3 / 3f64.sqrt();
+    ContactParams {
+        law: ContactLaw::Coulomb,
+        area_scale: (a1 / 0.26e-3).powi(2),
+        aspect_ratio: 1.0,
+        rosin_thickness_m: 2e-6,
+    }
+}
+
+/// T-THERM-7 [`thermal_closed_loop_consistency`]: the original model on the steady-test
+/// contact, string forced to slide at constant u (a vanishing bow-point admittance makes
+/// Δv = Δv_h), converges to μ = μ_ss(u) within 1 % after 0.3 s; Tier A and Tier B (the
+/// latter through `FrictionModel`).
+#[test]
+fn t_therm_7_closed_loop_consistency() {
+    let p = ThermalParams::default();
+    let contact = steady_test_contact();
+    let force_n = 3.0;
+    let y_bow = 1e-12;
+    let cases = [(0.05, 0.612175), (0.1, 0.481811), (0.5, 0.261599)];
+    let n = (0.3 * FS_HZ).round() as usize;
+    for (u, mu_ref_tier_a) in cases {
+        let mu_ss = p.mu_ss.mu(u);
+        let mut a = ThermalContact::new_reference(ThermalLaw::Original, &contact, &p, FS_HZ);
+        let kappa = a.effective_normal_force_n(&a.shape().at_force(force_n)) / force_n;
+        assert!(rel(kappa, 1.0) < 1e-9);
+        let mut m = FrictionModel::new(
+            &FrictionConfig {
+                kind: FrictionKind::ThermalOriginal,
+                contact,
+                ..FrictionConfig::default()
+            },
+            FS_HZ,
+        );
+        let (mut fa, mut fb) = (0.0, 0.0);
+        for _ in 0..n {
+            let sa = a.step(-u, force_n, y_bow);
+            let sb = m.step(-u, force_n, y_bow);
+            assert!(!sa.stuck && !sb.stuck);
+            assert!((sa.dv_mps + u).abs() < 1e-9);
+            fa = sa.force_n;
+            fb = sb.force_n;
+        }
+        let (mua, mub) = (fa / force_n, fb / force_n);
+        eprintln!("T-THERM-7 u={u}: mu_ss {mu_ss:.6} ref(A) {mu_ref_tier_a} A {mua:.6} B {mub:.6}");
+        assert!(rel(mua, mu_ss) < 0.01, "Tier A u={u}: {mua} vs {mu_ss}");
+        assert!(rel(mub, mu_ss) < 0.01, "Tier B u={u}: {mub} vs {mu_ss}");
+    }
+}
+
+fn model(kind: FrictionKind, law: ContactLaw) -> FrictionModel {
+    FrictionModel::new(
+        &FrictionConfig {
+            kind,
+            contact: ContactParams {
+                law,
+                ..ContactParams::default()
+            },
+            ..FrictionConfig::default()
+        },
+        FS_HZ,
+    )
+}
+
+/// Enhanced model (§4.5): T is held at T_0 = 26.2 K through sticking, the static limit at
+/// first slip is κ h(0) φ(T_0) F_b = 0.685 F_b, and the temperature moves after the slip.
+#[test]
+fn enhanced_holds_t0_until_first_slip() {
+    let y_bow = 1.0;
+    let force_n = 1.0;
+    for law in [ContactLaw::Coulomb, ContactLaw::Hertz] {
+        let mut m = model(FrictionKind::ThermalEnhanced, law);
+        let t0 = m.temperature_k();
+        assert!((t0 - 26.2).abs() < 1e-3, "T0 = {t0}");
+        // Stick just below the static limit (Hertz at 1 N equals Coulomb).
+        let limit = 0.68478 * force_n;
+        for i in 0..20_000 {
+            let f_stick = limit * (1.0 - 2e-3) * (i as f64 / 20_000.0);
+            let sol = m.step(-f_stick * y_bow, force_n, y_bow);
+            assert!(sol.stuck, "{law:?} sample {i}");
+            assert_eq!(m.temperature_k(), t0);
+        }
+        // Just above: first slip; the temperature then leaves T_0.
+        let sol = m.step(-limit * (1.0 + 2e-3) * y_bow, force_n, y_bow);
+        assert!(!sol.stuck, "{law:?}: no slip above the static limit");
+        assert_ne!(m.temperature_k(), t0);
+        // Keep slipping hard (|Δv_h| = 1.5 m/s > Y_bow × the static limit): the contact
+        // heats up beyond T_0.
+        for _ in 0..2000 {
+            assert!(!m.step(-1.5, force_n, y_bow).stuck);
+        }
+        assert!(m.temperature_k() > t0 + 1.0, "{}", m.temperature_k());
+        // Reset holds T_0 again.
+        m.reset();
+        assert_eq!(m.temperature_k(), t0);
+    }
+}
+
+/// Original model (§4.4): starts at T = 0, static limit κ μ_orig(0) F_b = 0.985 F_b, heats
+/// while slipping and relaxes while sticking.
+#[test]
+fn original_heats_in_slip_and_relaxes_in_stick() {
+    let y_bow = 1.0;
+    for law in [ContactLaw::Coulomb, ContactLaw::Hertz] {
+        let mut m = model(FrictionKind::ThermalOriginal, law);
+        assert_eq!(m.temperature_k(), 0.0);
+        assert!(m.step(-0.98 * y_bow, 1.0, y_bow).stuck);
+        assert_eq!(m.temperature_k(), 0.0);
+        assert!(!m.step(-0.99 * y_bow, 1.0, y_bow).stuck);
+        for _ in 0..500 {
+            m.step(-1.5, 1.0, y_bow);
+        }
+        let hot = m.temperature_k();
+        assert!(hot > 10.0, "{law:?}: {hot}");
+        for _ in 0..2000 {
+            assert!(m.step(-0.01, 1.0, y_bow).stuck);
+        }
+        assert!(m.temperature_k() < 0.7 * hot, "{law:?}: {}", m.temperature_k());
+    }
+}
+
+/// Bow lifted (§3.4 guard): F_b = 0 gives f = 0, Δv = Δv_h and no thermal update, for both
+/// models and both laws; nothing becomes NaN.
+#[test]
+fn lifted_bow_is_free_and_finite() {
+    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+        for law in [ContactLaw::Coulomb, ContactLaw::Hertz] {
+            let mut m = model(kind, law);
+            for _ in 0..300 {
+                m.step(-0.8, 1.0, 1.0);
+            }
+            let t = m.temperature_k();
+            for k in 0..1000 {
+                let sol = m.step(-0.3 + 1e-3 * k as f64, 0.0, 1.0);
+                assert_eq!(sol.force_n, 0.0);
+                assert_eq!(sol.dv_mps, -0.3 + 1e-3 * k as f64);
+                assert!(!sol.stuck);
+                assert_eq!(m.temperature_k(), t);
+            }
+            // Tiny, zero and odd inputs stay finite.
+            for &(dvh, f) in &[(0.0, 1e-9), (1e3, 1e-6), (-0.2, 3.0), (0.0, 0.0), (f64::NAN, 1.0)] {
+                let sol = m.step(dvh, f, 1.0);
+                assert!(sol.force_n.is_finite() && sol.dv_mps.is_finite());
+                assert!(m.temperature_k().is_finite());
+            }
+        }
+    }
+}
+
+/// Tier B and Tier A agree within 1 K on a bowing-like drive through `ThermalContact`
+/// (alternating stick and slip of varying speed and force, both laws, both models).
+#[test]
+fn tier_b_tracks_tier_a_in_contact() {
+    let p = ThermalParams::default();
+    for law in [ThermalLaw::Original, ThermalLaw::Enhanced] {
+        let contact = ContactParams::default();
+        let mut a = ThermalContact::new_reference(law, &contact, &p, FS_HZ);
+        let mut b: ThermalContact<TierB> = ThermalContact::new(law, &contact, &p, FS_HZ);
+        let mut worst: f64 = 0.0;
+        for n in 0..(0.06 * FS_HZ) as usize {
+            let t = n as f64 / FS_HZ;
+            let phase = (t * 146.8).fract();
+            let dvh = if phase < 0.12 { -1.6 } else { -0.2 };
+            let force_n = 1.0 + 0.3 * (t * 40.0).sin();
+            let sa = a.step(dvh, force_n, 1.0);
+            let sb = b.step(dvh, force_n, 1.0);
+            // Solutions may differ by a sample near stick/slip thresholds; temperatures
+            // stay within 1 K of each other.
+            let _ = (sa, sb);
+            worst = worst.max((a.temperature_k() - b.temperature_k()).abs());
+        }
+        eprintln!("{law:?}: max |T_B - T_A| = {worst:.4} K");
+        assert!(worst < 1.0, "{law:?}: {worst}");
+    }
+}
