@@ -128,7 +128,12 @@ fn t_therm_5_periodic_slip_heating() {
     eprintln!("T-THERM-5 Tier A {sa:?}  Tier B {sb:?}  max |B - A| = {err:.4} K");
     let refs = [51.7229, 93.4497, 38.2334];
     for i in 0..3 {
-        assert!(rel(sa[i], refs[i]) < 5e-3, "Tier A stat {i}: {} vs {}", sa[i], refs[i]);
+        assert!(
+            rel(sa[i], refs[i]) < 5e-3,
+            "Tier A stat {i}: {} vs {}",
+            sa[i],
+            refs[i]
+        );
         assert!((sb[i] - sa[i]).abs() < 1.0, "Tier B stat {i}");
     }
     assert!(err < 1.0, "Tier B vs Tier A: {err} K");
@@ -254,7 +259,11 @@ fn original_heats_in_slip_and_relaxes_in_stick() {
         for _ in 0..2000 {
             assert!(m.step(-0.01, 1.0, y_bow).stuck);
         }
-        assert!(m.temperature_k() < 0.7 * hot, "{law:?}: {}", m.temperature_k());
+        assert!(
+            m.temperature_k() < 0.7 * hot,
+            "{law:?}: {}",
+            m.temperature_k()
+        );
     }
 }
 
@@ -277,7 +286,13 @@ fn lifted_bow_is_free_and_finite() {
                 assert_eq!(m.temperature_k(), t);
             }
             // Tiny, zero and odd inputs stay finite.
-            for &(dvh, f) in &[(0.0, 1e-9), (1e3, 1e-6), (-0.2, 3.0), (0.0, 0.0), (f64::NAN, 1.0)] {
+            for &(dvh, f) in &[
+                (0.0, 1e-9),
+                (1e3, 1e-6),
+                (-0.2, 3.0),
+                (0.0, 0.0),
+                (f64::NAN, 1.0),
+            ] {
                 let sol = m.step(dvh, f, 1.0);
                 assert!(sol.force_n.is_finite() && sol.dv_mps.is_finite());
                 assert!(m.temperature_k().is_finite());
