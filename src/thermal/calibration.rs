@@ -112,7 +112,7 @@ impl Calibration {
         for i in 0..SWEEP_POINTS {
             let u = (ln_lo + (ln_hi - ln_lo) * i as f64 / (SWEEP_POINTS - 1) as f64).exp();
             let t = steady_temperature_k(params, u);
-            if !(t > *t_s.last().unwrap_or(&0.0)) {
+            if t.is_nan() || t <= *t_s.last().unwrap_or(&0.0) {
                 break; // T_ss has peaked: advection takes over (§4.3).
             }
             u_s.push(u);
@@ -161,7 +161,7 @@ impl Calibration {
     fn lookup(&self, table: &[f64], temperature_k: f64) -> f64 {
         let x = temperature_k * self.inv_step;
         let last = table.len() - 1;
-        if !(x > 0.0) {
+        if x.is_nan() || x <= 0.0 {
             return table[0];
         }
         if x >= last as f64 {

@@ -133,7 +133,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
     /// Largest static friction force at bow force `force_n` and the current temperature, N:
     /// κ F_b μ_orig(T) (original, §4.4) or κ F_b h(0) φ(T) (enhanced, §4.5).
     pub fn static_limit_n(&self, force_n: f64) -> f64 {
-        if !(force_n > 0.0) {
+        if force_n.is_nan() || force_n <= 0.0 {
             return 0.0;
         }
         let fn_eff = self.effective_normal_force_n(&self.shape.at_force(force_n));

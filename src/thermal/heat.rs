@@ -272,6 +272,7 @@ impl HeatIntegrator for TierB {
     /// §4.7 Tier B: q_c = (e/√π)[T_n/√τ + Σ c_m z_m], z_m ← ρ_m z_m + g_m (T_n − T_{n−1});
     /// linear coefficient 1/√τ + Σ c_m g_m, history Σ c_m ρ_m z_m − (Σ c_m g_m) T_{n−1}.
     #[inline]
+    #[allow(clippy::needless_range_loop)] // Four parallel per-pole arrays: index is clearest.
     fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
         let consts = &self.consts;
         let tau = geometry
