@@ -327,3 +327,64 @@ fn tier_b_tracks_tier_a_in_contact() {
         assert!(worst < 1.0, "{law:?}: {worst}");
     }
 }
+
+/// Sliding speed |Δv| at the first slip of the enhanced model when Δv_h ramps from 0 at
+/// 5 m/s² (a string at rest under an accelerating bow, §5.5), bow-point admittance `y_bow`.
+fn first_slip_speed(force_n: f64, y_bow: f64) -> f64 {
+    let mut m = model(FrictionKind::ThermalEnhanced, ContactLaw::Coulomb);
+    let ramp_per_sample = 5.0 / FS_HZ;
+    for n in 0..(2.0 * FS_HZ) as usize {
+        let sol = m.step(-ramp_per_sample * n as f64, force_n, y_bow);
+        if !sol.stuck {
+            return sol.dv_mps.abs();
+        }
+    }
+    panic!("no slip at {force_n} N");
+}
+
+/// T-THERM-6 [`enhanced_first_slip_jump_threshold`], as a direction of change (§9.4): for
+/// the D3 string the enhanced model's first slip becomes an abrupt jump above
+/// F_b ≈ 0.83 N with torsion (1.08 N without). Below the threshold the slip starts
+/// continuously (|Δv| of the order of one ramp step), above it |Δv| jumps by centimetres
+/// per second; the no-torsion threshold is higher.
+#[test]
+fn t_therm_6_first_slip_jump_grows_across_threshold() {
+    let d3 = &rosin::string::presets::CELLO_D3;
+    let y_no_torsion = 1.0 / (2.0 * d3.z0_ns_m());
+    let y_torsion = y_no_torsion + 1.0 / (2.0 * d3.torsion_impedance_ns_m);
+    // Threshold F* = 1/(Y κ φ(T_0) |h'(0)|) of the §4.5 prediction, from the model's laws.
+    let p = ThermalParams::default();
+    let c = ThermalContact::new(ThermalLaw::Enhanced, &ContactParams::default(), &p, FS_HZ);
+    // κ φ(T_0) from the model's own static limit at 1 N (κ h(0) φ(T_0) F_b, §4.5).
+    let kappa_phi = c.static_limit_n(1.0) / p.h_law.mu(0.0);
+    let f_star = |y: f64| 1.0 / (y * kappa_phi * p.h_law.dmu(0.0).abs());
+    let (fs_t, fs_n) = (f_star(y_torsion), f_star(y_no_torsion));
+    eprintln!(
+        "T-THERM-6 F* torsion {fs_t:.4} N (ref 0.827564), no torsion {fs_n:.4} N (ref 1.07926)"
+    );
+    assert!(rel(fs_t, 0.827564) < 2e-3 && rel(fs_n, 1.07926) < 2e-3);
+    let forces = [0.5, 0.65, 0.75, 0.9, 1.0, 1.2, 1.5];
+    let mut prev = 0.0;
+    for &f in &forces {
+        let (jt, jn) = (
+            first_slip_speed(f, y_torsion),
+            first_slip_speed(f, y_no_torsion),
+        );
+        eprintln!("T-THERM-6 F_b {f} N: first-slip |dv| torsion {jt:.3e}, no torsion {jn:.3e} m/s");
+        assert!(jt >= prev * 0.999, "jump size not increasing at {f} N");
+        prev = jt;
+        // Well below / above the threshold (±10 %).
+        if f < 0.9 * fs_t {
+            assert!(jt < 1e-3, "torsion, {f} N: {jt}");
+        }
+        if f > 1.1 * fs_t {
+            assert!(jt > 1e-2, "torsion, {f} N: {jt}");
+        }
+        if f < 0.9 * fs_n {
+            assert!(jn < 1e-3, "no torsion, {f} N: {jn}");
+        }
+        if f > 1.1 * fs_n {
+            assert!(jn > 1e-2, "no torsion, {f} N: {jn}");
+        }
+    }
+}
