@@ -26,7 +26,7 @@ use crate::bow::FrictionCurve;
 pub use calibration::Calibration;
 pub use contact::{ThermalContact, ThermalLaw};
 pub use geometry::{ContactGeometry, ContactShape, SteadyTestContact};
-pub use heat::{HeatIntegrator, TierA, TierB};
+pub use heat::{HeatCoefficients, HeatIntegrator, TierA, TierB};
 
 /// Effective rosin effusivity e = √(Kρc), W·s^{1/2}/(m²·K) [CALC, §4.2, §8.3; uncertain: §10.2].
 ///

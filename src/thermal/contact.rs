@@ -6,7 +6,7 @@
 use super::ThermalParams;
 use super::calibration::Calibration;
 use super::geometry::{ContactGeometry, ContactShape};
-use super::heat::{HeatIntegrator, TierA, TierB};
+use super::heat::{HeatCoefficients, HeatIntegrator, TierA, TierB};
 use crate::bow::{ContactParams, ContactSolution, solve_curve};
 
 /// Which thermal friction law.
@@ -45,6 +45,19 @@ pub struct ThermalContact<I> {
     started: bool,
     /// Bow force of the last `step`, N (used by `prescribe` for the footprint).
     last_force_n: f64,
+    /// Bow force for which `footprint` was computed, N (NaN: none yet).
+    cached_force_n: f64,
+    /// Footprint, effective normal force and heat coefficients at `cached_force_n`.
+    footprint: Footprint,
+}
+
+/// Everything that depends on the bow force only (§3.4, §4.7): recomputed when it changes.
+#[derive(Debug, Clone, Copy)]
+struct Footprint {
+    /// Effective normal force κ F_b = A/K_ss, N.
+    fn_eff_n: f64,
+    /// Heat-balance coefficients of the footprint.
+    heat: HeatCoefficients,
 }
 
 impl ThermalContact<TierB> {
@@ -84,9 +97,15 @@ impl<I: HeatIntegrator> ThermalContact<I> {
         integrator: I,
     ) -> Self {
         let calibration = Calibration::new(params);
+        let shape = ContactShape::from_params(contact);
+        let geometry = shape.at_force(1.0);
+        let footprint = Footprint {
+            fn_eff_n: geometry.area_m2 / calibration.k_ss_m2_n(),
+            heat: integrator.coefficients(&geometry),
+        };
         let mut c = Self {
             law,
-            shape: ContactShape::from_params(contact),
+            shape,
             inv_k_ss: 1.0 / calibration.k_ss_m2_n(),
             calibration,
             params: *params,
@@ -95,6 +114,8 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             stuck: false,
             started: false,
             last_force_n: 0.0,
+            cached_force_n: f64::NAN,
+            footprint,
         };
         c.reset();
         c
@@ -163,8 +184,8 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             };
         }
         self.last_force_n = force_n;
-        let geometry = self.shape.at_force(force_n);
-        let fn_eff = self.effective_normal_force_n(&geometry);
+        let fp = self.footprint_at(force_n);
+        let fn_eff = fp.fn_eff_n;
         let t_lag = self.temperature_k;
         let sol = match self.law {
             ThermalLaw::Original => {
@@ -193,13 +214,27 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             }
         };
         self.stuck = sol.stuck;
-        self.update_temperature(&sol, &geometry);
+        self.update_temperature(&sol, &fp.heat);
         sol
+    }
+
+    /// The force-dependent quantities at `force_n` (> 0), recomputed only on a change.
+    #[inline]
+    fn footprint_at(&mut self, force_n: f64) -> Footprint {
+        if force_n != self.cached_force_n {
+            let geometry = self.shape.at_force(force_n);
+            self.footprint = Footprint {
+                fn_eff_n: self.effective_normal_force_n(&geometry),
+                heat: self.integrator.coefficients(&geometry),
+            };
+            self.cached_force_n = force_n;
+        }
+        self.footprint
     }
 
     /// Heat update (§4.7 step 2; §5.3 step 6): original always, enhanced after first slip.
     #[inline]
-    fn update_temperature(&mut self, sol: &ContactSolution, geometry: &ContactGeometry) {
+    fn update_temperature(&mut self, sol: &ContactSolution, heat: &HeatCoefficients) {
         let speed_mps = sol.dv_mps.abs();
         let heat_w = (sol.force_n * sol.dv_mps).abs();
         if self.law == ThermalLaw::Enhanced && !self.started {
@@ -210,7 +245,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             self.started = true;
             self.integrator.restart(self.temperature_k);
         }
-        self.temperature_k = self.integrator.step(heat_w, speed_mps, geometry);
+        self.temperature_k = self.integrator.step_with(heat_w, speed_mps, heat);
     }
 
     /// Follow a prescribed contact solution (priming, §5.5): the stick flag follows `sol`
@@ -220,8 +255,8 @@ impl<I: HeatIntegrator> ThermalContact<I> {
     pub fn prescribe(&mut self, sol: &ContactSolution) {
         self.stuck = sol.stuck;
         if self.last_force_n > 0.0 && sol.force_n.is_finite() && sol.dv_mps.is_finite() {
-            let geometry = self.shape.at_force(self.last_force_n);
-            self.update_temperature(sol, &geometry);
+            let fp = self.footprint_at(self.last_force_n);
+            self.update_temperature(sol, &fp.heat);
         }
     }
 

@@ -16,11 +16,32 @@ use super::kernel::{conduction_coefficient, product_weight, windowed_target};
 use super::nnls::nnls_normal;
 use nalgebra::{DMatrix, DVector};
 
-/// A contact-temperature integrator (§4.7). `step` never allocates.
+/// Per-footprint coefficients of the heat balance (§4.1, §4.7), recomputed only when the
+/// bow force changes (the footprint depends on nothing else).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeatCoefficients {
+    /// C/Δt = A δ ρ_r c_r/Δt, W/K.
+    capacity_rate_w_k: f64,
+    /// b δ ρ_r c_r, W·s/(m·K): G_adv = u × this.
+    advection_w_s_mk: f64,
+    /// c_e = A e/√π, W·s^{1/2}/K.
+    conduction: f64,
+    /// 8a/(3π), m: t_tr = this/u ([S0 Eq. 2]).
+    transit_length_m: f64,
+}
+
+/// A contact-temperature integrator (§4.7). `step`/`step_with` never allocate.
 pub trait HeatIntegrator {
+    /// The coefficients of the balance on footprint `geometry` (§4.1).
+    fn coefficients(&self, geometry: &ContactGeometry) -> HeatCoefficients;
     /// Advance one sample with heat input `heat_w` = |f u| (W) at sliding speed
-    /// `speed_mps` = u on the footprint `geometry`; returns the new temperature T_n, K.
-    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64;
+    /// `speed_mps` = u, with the footprint's `coefficients`; returns T_n, K.
+    fn step_with(&mut self, heat_w: f64, speed_mps: f64, coefficients: &HeatCoefficients) -> f64;
+    /// As [`Self::step_with`], computing the coefficients of `geometry` first.
+    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
+        let c = self.coefficients(geometry);
+        self.step_with(heat_w, speed_mps, &c)
+    }
     /// Restart from a "constant past" at `temperature_k` (§4.5 initialisation).
     fn restart(&mut self, temperature_k: f64);
     /// The latest temperature T_n, K.
@@ -63,22 +84,37 @@ impl HeatConstants {
         ((self.tau_max_s / self.dt_s).round() as usize).max(1)
     }
 
+    /// Coefficients of footprint `geometry` (§4.1, §4.7).
+    fn coefficients(&self, geometry: &ContactGeometry) -> HeatCoefficients {
+        HeatCoefficients {
+            capacity_rate_w_k: geometry.heat_capacity_j_k(self.rho_c) * self.inv_dt,
+            advection_w_s_mk: geometry.advection_conductance_w_k(1.0, self.rho_c),
+            conduction: conduction_coefficient(geometry.area_m2, self.effusivity),
+            transit_length_m: 8.0 * geometry.semi_axis_a_m / (3.0 * std::f64::consts::PI),
+        }
+    }
+
+    /// True when the conduction window is capped, τ = τ_max (always while sticking, u = 0):
+    /// t_tr = L/u ≥ τ_max (§4.2), written without a division.
+    #[inline]
+    fn window_capped(&self, speed_mps: f64, coefficients: &HeatCoefficients) -> bool {
+        speed_mps * self.tau_max_s <= coefficients.transit_length_m
+    }
+
     /// The implicit backward-Euler update (§4.7) given the conduction self weight `lin`
-    /// and history `hist` (both in units of the kernel, s^{−1/2}·K and s^{−1/2}).
+    /// and history `hist` (kernel units: s^{−1/2} and s^{−1/2}·K).
     #[inline]
     fn solve(
-        &self,
         t_prev: f64,
         heat_w: f64,
         speed_mps: f64,
-        geometry: &ContactGeometry,
+        k: &HeatCoefficients,
         lin: f64,
         hist: f64,
     ) -> f64 {
-        let c = geometry.heat_capacity_j_k(self.rho_c) * self.inv_dt;
-        let g = geometry.advection_conductance_w_k(speed_mps, self.rho_c);
-        let ce = conduction_coefficient(geometry.area_m2, self.effusivity);
-        (c * t_prev + heat_w - ce * hist) / (c + g + ce * lin)
+        let c = k.capacity_rate_w_k;
+        let g = speed_mps * k.advection_w_s_mk;
+        (c * t_prev + heat_w - k.conduction * hist) / (c + g + k.conduction * lin)
     }
 }
 
@@ -134,19 +170,27 @@ impl TierA {
 }
 
 impl HeatIntegrator for TierA {
+    fn coefficients(&self, geometry: &ContactGeometry) -> HeatCoefficients {
+        self.consts.coefficients(geometry)
+    }
+
     /// §4.7 Tier A: K = clamp(round(τ/Δt), 1, K_max),
     /// R_n = −w_0 T_{n−1} + T_{n−K}/√(KΔt) + Σ_{j=1}^{K−1} w_j (T_{n−j} − T_{n−j−1}).
-    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
+    fn step_with(&mut self, heat_w: f64, speed_mps: f64, coeffs: &HeatCoefficients) -> f64 {
         let c = &self.consts;
-        let tau = geometry.conduction_window_s(speed_mps, c.tau_max_s);
         let k_max = self.weights.len() - 1;
-        let k = ((tau * c.inv_dt).round() as usize).clamp(1, k_max);
+        let k = if c.window_capped(speed_mps, coeffs) {
+            k_max
+        } else {
+            let tau = coeffs.transit_length_m / speed_mps;
+            ((tau * c.inv_dt).round() as usize).clamp(1, k_max)
+        };
         let t_prev = self.past(1);
         let mut r = -self.weights[0] * t_prev + self.past(k) * self.inv_sqrt_window[k];
         for j in 1..k {
             r += self.weights[j] * (self.past(j) - self.past(j + 1));
         }
-        let t = c.solve(t_prev, heat_w, speed_mps, geometry, self.weights[0], r);
+        let t = HeatConstants::solve(t_prev, heat_w, speed_mps, coeffs, self.weights[0], r);
         self.newest = (self.newest + 1) % self.history.len();
         self.history[self.newest] = t;
         t
@@ -178,6 +222,10 @@ pub struct TierB {
     gain: [f64; NUM_POLES],
     /// c_m(τ_i), indexed `[window_idx][pole_idx]`, s^{−1/2}.
     weights: [[f64; NUM_POLES]; NUM_WINDOWS],
+    /// Σ_m c_m(τ_i) g_m, indexed by window, s^{−1/2}.
+    sum_cg: [f64; NUM_WINDOWS],
+    /// 1/√τ_max, s^{−1/2}.
+    inv_sqrt_tau_max: f64,
     /// ln τ_0 = ln Δt, the first tabulated window.
     ln_tau_lo: f64,
     /// 1/(ln τ_{i+1} − ln τ_i).
@@ -231,11 +279,17 @@ impl TierB {
                 row[m] = c[m];
             }
         }
+        let mut sum_cg = [0.0; NUM_WINDOWS];
+        for (i, row) in weights.iter().enumerate() {
+            sum_cg[i] = (0..NUM_POLES).map(|m| row[m] * gain[m]).sum();
+        }
         Self {
             consts,
             rho,
             gain,
             weights,
+            sum_cg,
+            inv_sqrt_tau_max: 1.0 / tau_max.sqrt(),
             ln_tau_lo,
             inv_dln_tau: if dln > 0.0 { 1.0 / dln } else { 0.0 },
             z: [0.0; NUM_POLES],
@@ -252,13 +306,18 @@ impl TierB {
             .sum()
     }
 
-    /// c_m(τ) by linear interpolation in ln τ, τ clamped to [Δt, τ_max] (§4.7).
+    /// Table segment and fraction of window `tau_s` in ln τ, clamped to [Δt, τ_max] (§4.7).
     #[inline]
-    fn interpolated_weights(&self, tau_s: f64) -> [f64; NUM_POLES] {
+    fn window_position(&self, tau_s: f64) -> (usize, f64) {
         let x =
             ((tau_s.ln() - self.ln_tau_lo) * self.inv_dln_tau).clamp(0.0, (NUM_WINDOWS - 1) as f64);
         let i = (x as usize).min(NUM_WINDOWS - 2);
-        let fr = x - i as f64;
+        (i, x - i as f64)
+    }
+
+    /// c_m(τ) by linear interpolation in ln τ (§4.7).
+    fn interpolated_weights(&self, tau_s: f64) -> [f64; NUM_POLES] {
+        let (i, fr) = self.window_position(tau_s);
         let (w0, w1) = (&self.weights[i], &self.weights[i + 1]);
         let mut c = [0.0; NUM_POLES];
         for m in 0..NUM_POLES {
@@ -269,27 +328,42 @@ impl TierB {
 }
 
 impl HeatIntegrator for TierB {
+    fn coefficients(&self, geometry: &ContactGeometry) -> HeatCoefficients {
+        self.consts.coefficients(geometry)
+    }
+
     /// §4.7 Tier B: q_c = (e/√π)[T_n/√τ + Σ c_m z_m], z_m ← ρ_m z_m + g_m (T_n − T_{n−1});
     /// linear coefficient 1/√τ + Σ c_m g_m, history Σ c_m ρ_m z_m − (Σ c_m g_m) T_{n−1}.
+    ///
+    /// While the window is capped (τ = τ_max: sticking, or slow sliding) the last table row
+    /// is used directly, without `ln`/`sqrt`.
     #[inline]
-    #[allow(clippy::needless_range_loop)] // Four parallel per-pole arrays: index is clearest.
-    fn step(&mut self, heat_w: f64, speed_mps: f64, geometry: &ContactGeometry) -> f64 {
+    #[allow(clippy::needless_range_loop)] // Parallel per-pole arrays: index is clearest.
+    fn step_with(&mut self, heat_w: f64, speed_mps: f64, coeffs: &HeatCoefficients) -> f64 {
         let consts = &self.consts;
-        let tau = geometry
-            .conduction_window_s(speed_mps, consts.tau_max_s)
-            .max(consts.dt_s);
-        let c = self.interpolated_weights(tau);
-        let mut sum_cg = 0.0;
         let mut hist = 0.0;
-        for m in 0..NUM_POLES {
-            self.z[m] *= self.rho[m];
-            sum_cg += c[m] * self.gain[m];
-            hist += c[m] * self.z[m];
-        }
+        let (lin, sum_cg) = if consts.window_capped(speed_mps, coeffs) {
+            let row = &self.weights[NUM_WINDOWS - 1];
+            for m in 0..NUM_POLES {
+                self.z[m] *= self.rho[m];
+                hist += row[m] * self.z[m];
+            }
+            let sum_cg = self.sum_cg[NUM_WINDOWS - 1];
+            (self.inv_sqrt_tau_max + sum_cg, sum_cg)
+        } else {
+            let tau = (coeffs.transit_length_m / speed_mps).max(consts.dt_s);
+            let (i, fr) = self.window_position(tau);
+            let (w0, w1) = (&self.weights[i], &self.weights[i + 1]);
+            for m in 0..NUM_POLES {
+                self.z[m] *= self.rho[m];
+                hist += (w0[m] + fr * (w1[m] - w0[m])) * self.z[m];
+            }
+            let sum_cg = self.sum_cg[i] + fr * (self.sum_cg[i + 1] - self.sum_cg[i]);
+            (1.0 / tau.sqrt() + sum_cg, sum_cg)
+        };
         let t_prev = self.t_prev;
-        let lin = 1.0 / tau.sqrt() + sum_cg;
         hist -= sum_cg * t_prev;
-        let t = consts.solve(t_prev, heat_w, speed_mps, geometry, lin, hist);
+        let t = HeatConstants::solve(t_prev, heat_w, speed_mps, coeffs, lin, hist);
         let dt_k = t - t_prev;
         for m in 0..NUM_POLES {
             self.z[m] += self.gain[m] * dt_k;
