@@ -35,6 +35,8 @@ pub struct ThermalContact<I> {
     params: ThermalParams,
     /// 1/K_ss, N/m².
     inv_k_ss: f64,
+    /// h(0), the enhanced law's static value (§4.5).
+    h_static: f64,
     /// Heat-balance integrator.
     integrator: I,
     /// Contact temperature rise T_{n} after the last step (the T_{n−1} of the next), K.
@@ -107,6 +109,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             law,
             shape,
             inv_k_ss: 1.0 / calibration.k_ss_m2_n(),
+            h_static: params.h_law.mu(0.0),
             calibration,
             params: *params,
             integrator,
@@ -161,7 +164,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
         match self.law {
             ThermalLaw::Original => fn_eff * self.calibration.mu_orig(self.temperature_k),
             ThermalLaw::Enhanced => {
-                fn_eff * self.params.h_law.mu(0.0) * self.calibration.phi(self.temperature_k)
+                fn_eff * self.h_static * self.calibration.phi(self.temperature_k)
             }
         }
     }
@@ -210,7 +213,18 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             ThermalLaw::Enhanced => {
                 // §4.5: μ(u) = κ φ(T_{n−1}) h(u), solved by §3.3 with F_b → κ F_b φ(T).
                 let fn_phi = fn_eff * self.calibration.phi(t_lag);
-                solve_curve(&self.params.h_law, dvh_mps, fn_phi, y_bow, self.stuck)
+                let f_stick = -dvh_mps / y_bow;
+                if self.stuck && f_stick.abs() <= fn_phi * self.h_static {
+                    // §3.3 step 2 (stay stuck), done here with the cached h(0): the same
+                    // decision `solve_curve` makes, without its `powf` per sticking sample.
+                    ContactSolution {
+                        force_n: f_stick,
+                        dv_mps: 0.0,
+                        stuck: true,
+                    }
+                } else {
+                    solve_curve(&self.params.h_law, dvh_mps, fn_phi, y_bow, self.stuck)
+                }
             }
         };
         self.stuck = sol.stuck;

@@ -209,6 +209,8 @@ impl HeatIntegrator for TierA {
 pub const NUM_POLES: usize = 12;
 /// Number of tabulated conduction windows τ for the Tier B weights (§4.7).
 pub const NUM_WINDOWS: usize = 40;
+/// Pole states below this magnitude are flushed to zero (subnormal guard), K.
+const Z_FLUSH_K: f64 = 1e-100;
 
 /// Tier B: the finite-support kernel k_τ(s) = s^{−1/2} − τ^{−1/2} approximated by
 /// Σ_m c_m(τ) e^{−s/τ_m} with 12 fixed poles and NNLS-fitted weights (§4.7).
@@ -366,7 +368,11 @@ impl HeatIntegrator for TierB {
         let t = HeatConstants::solve(t_prev, heat_w, speed_mps, coeffs, lin, hist);
         let dt_k = t - t_prev;
         for m in 0..NUM_POLES {
-            self.z[m] += self.gain[m] * dt_k;
+            let z = self.z[m] + self.gain[m] * dt_k;
+            // NOTE: flush to zero below 1e-100 K: at a thermal fixed point (steady sliding)
+            // dT = 0 and z decays geometrically into subnormals, which cost ~10× per step.
+            // Branch-free select; 1e-100 K is far below any physical contribution.
+            self.z[m] = if z.abs() < Z_FLUSH_K { 0.0 } else { z };
         }
         self.t_prev = t;
         t
