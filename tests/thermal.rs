@@ -185,8 +185,32 @@ fn t_therm_7_closed_loop_consistency() {
             fa = sa.force_n;
             fb = sb.force_n;
         }
+        // The same through `prescribe` (priming semantics): the contact heats as if sliding
+        // at the prescribed u under its own friction law; one solved step reads μ.
+        let mut mp = FrictionModel::new(
+            &FrictionConfig {
+                kind: FrictionKind::ThermalOriginal,
+                contact,
+                ..FrictionConfig::default()
+            },
+            FS_HZ,
+        );
+        mp.set_bow_force_n(force_n);
+        let prescribed = rosin::bow::ContactSolution {
+            force_n: 123.0, // ignored for heating (see ThermalContact::prescribe)
+            dv_mps: -u,
+            stuck: false,
+        };
+        for _ in 0..n - 1 {
+            mp.prescribe(&prescribed);
+        }
+        let mup = mp.step(-u, force_n, y_bow).force_n / force_n;
+        assert!(rel(mup, mu_ss) < 0.01, "prescribed u={u}: {mup} vs {mu_ss}");
         let (mua, mub) = (fa / force_n, fb / force_n);
-        eprintln!("T-THERM-7 u={u}: mu_ss {mu_ss:.6} ref(A) {mu_ref_tier_a} A {mua:.6} B {mub:.6}");
+        eprintln!(
+            "T-THERM-7 u={u}: mu_ss {mu_ss:.6} ref(A) {mu_ref_tier_a} A {mua:.6} B {mub:.6} \
+             B-prescribed {mup:.6}"
+        );
         assert!(rel(mua, mu_ss) < 0.01, "Tier A u={u}: {mua} vs {mu_ss}");
         assert!(rel(mub, mu_ss) < 0.01, "Tier B u={u}: {mub} vs {mu_ss}");
     }
@@ -386,5 +410,147 @@ fn t_therm_6_first_slip_jump_grows_across_threshold() {
         if f > 1.1 * fs_n {
             assert!(jn > 1e-2, "no torsion, {f} N: {jn}");
         }
+    }
+}
+
+/// A minimal test string for closed-loop checks (not the engine's waveguide): two integer
+/// round-trip delay lines either side of the bow (§5.1, §5.3), each closed by an inverting
+/// one-pole low-pass reflection of DC gain `r`. No torsion, no dispersion.
+struct ToyString {
+    /// Bridge-side round trip, one slot per sample of delay.
+    bridge: Vec<f64>,
+    /// Finger-side round trip.
+    finger: Vec<f64>,
+    /// Read/write indices.
+    ib: usize,
+    if_: usize,
+    /// Reflection filter states.
+    lp_b: f64,
+    lp_f: f64,
+    /// Characteristic impedance Z_0, N·s/m.
+    z0: f64,
+    /// DC reflection gains at bridge and finger, and the one-pole coefficient.
+    r_b: f64,
+    r_f: f64,
+    pole: f64,
+}
+
+impl ToyString {
+    fn new(d_bridge: usize, d_finger: usize, z0: f64) -> Self {
+        Self {
+            bridge: vec![0.0; d_bridge],
+            finger: vec![0.0; d_finger],
+            ib: 0,
+            if_: 0,
+            lp_b: 0.0,
+            lp_f: 0.0,
+            z0,
+            r_b: 0.97,
+            r_f: 0.99,
+            pole: 0.05,
+        }
+    }
+
+    /// One sample: incoming waves, friction solve by `model`, outgoing waves (§5.3).
+    fn tick(&mut self, model: &mut FrictionModel, v_bow_mps: f64, force_n: f64) -> (f64, bool) {
+        let (r_b, r_f, p) = (self.r_b, self.r_f, self.pole);
+        self.lp_b = (1.0 - p) * self.bridge[self.ib] + p * self.lp_b;
+        self.lp_f = (1.0 - p) * self.finger[self.if_] + p * self.lp_f;
+        let (a_b, a_f) = (-r_b * self.lp_b, -r_f * self.lp_f);
+        let y_bow = 1.0 / (2.0 * self.z0);
+        let sol = model.step(a_b + a_f - v_bow_mps, force_n, y_bow);
+        let df = sol.force_n * y_bow;
+        self.bridge[self.ib] = a_f + df;
+        self.finger[self.if_] = a_b + df;
+        self.ib = (self.ib + 1) % self.bridge.len();
+        self.if_ = (self.if_ + 1) % self.finger.len();
+        (v_bow_mps + sol.dv_mps, sol.stuck)
+    }
+}
+
+/// Closed loop on the toy string (issue 3 item 6, partly): D3 (Z_0 from the preset), β ≈ 0.09,
+/// v_b = 0.1 m/s from t = 0, F_b = 1 N, bridge reflection 0.9 with a one-pole (0.2) low-pass.
+/// The enhanced model settles into Helmholtz motion — one slip per period (§6.2: intervals
+/// within ±0.5 % of the loop delay), slip fraction near β — with the temperature
+/// rising during every slip and falling during every stick.
+///
+/// NOTE: the original model does not reach Helmholtz motion on this toy string (it creeps,
+/// with several short slips per period at the bridge-side round trip, i.e. Schelleng
+/// ripples exceeding its low stick limit κ F_b μ_orig(T ≈ 35–40 K) ≈ 0.35 N). It is run
+/// and reported here, not asserted: the realistic string (losses, body, torsion) is needed.
+#[test]
+fn thermal_models_on_a_toy_string() {
+    let d3 = &rosin::string::presets::CELLO_D3;
+    let period = (FS_HZ / d3.open_freq_hz).round() as usize;
+    let d_bridge = (0.09 * period as f64).round() as usize;
+    let beta = d_bridge as f64 / period as f64;
+    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+        let mut m = model(kind, ContactLaw::Coulomb);
+        let mut s = ToyString::new(d_bridge, period - d_bridge, d3.z0_ns_m());
+        (s.r_b, s.pole) = (0.9, 0.2);
+        let n_total = (1.0 * FS_HZ) as usize;
+        let n_window = (0.15 * FS_HZ) as usize;
+        let mut onsets = Vec::new();
+        let mut slips = 0usize;
+        let (mut was_stuck, mut t_phase_start) = (true, 0.0);
+        let (mut slip_heats, mut stick_cools) = (0usize, 0usize);
+        let (mut slip_phases, mut stick_phases) = (0usize, 0usize);
+        for n in 0..n_total {
+            let (_, stuck) = s.tick(&mut m, 0.1, 1.0);
+            let t = m.temperature_k();
+            assert!(t.is_finite());
+            if n >= n_total - n_window {
+                if !stuck {
+                    slips += 1;
+                }
+                if stuck != was_stuck {
+                    // A phase ended: classify its temperature change.
+                    if was_stuck {
+                        stick_phases += 1;
+                        stick_cools += usize::from(t < t_phase_start);
+                        onsets.push(n);
+                    } else {
+                        slip_phases += 1;
+                        slip_heats += usize::from(t > t_phase_start);
+                    }
+                    t_phase_start = t;
+                }
+            } else {
+                t_phase_start = t;
+            }
+            was_stuck = stuck;
+        }
+        let intervals: Vec<usize> = onsets.windows(2).map(|w| w[1] - w[0]).collect();
+        let slip_fraction = slips as f64 / n_window as f64;
+        eprintln!(
+            "{kind:?}: {} slips in last 0.15 s, intervals {:?}..{:?} (period {period}), slip \
+             fraction {slip_fraction:.3} (β {beta:.3}), T now {:.1} K; heats {slip_heats}/{slip_phases}, cools {stick_cools}/{stick_phases}",
+            onsets.len(),
+            intervals.iter().min(),
+            intervals.iter().max(),
+            m.temperature_k()
+        );
+        if kind == FrictionKind::ThermalOriginal {
+            continue; // Reported only: see the NOTE above.
+        }
+        assert!(intervals.len() > 15, "{kind:?}: too few slips");
+        assert!(
+            // §6.2 allows ±5 % (pitch flattening); ±0.5 % here (the reflection filters add
+            // ≈ 2 samples of loop delay).
+            intervals
+                .iter()
+                .all(|&d| d.abs_diff(period) * 200 <= period),
+            "{kind:?}: not one slip per period: {intervals:?}"
+        );
+        assert!(
+            (slip_fraction - beta).abs() < 0.04,
+            "{kind:?}: slip fraction {slip_fraction}"
+        );
+        // Every complete phase in the window (the first may be cut by the window start).
+        assert!(slip_heats + 1 >= slip_phases, "{kind:?}: slips that cool");
+        assert!(
+            stick_cools + 1 >= stick_phases,
+            "{kind:?}: sticks that heat"
+        );
     }
 }

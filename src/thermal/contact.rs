@@ -262,15 +262,35 @@ impl<I: HeatIntegrator> ThermalContact<I> {
         self.temperature_k = self.integrator.step_with(heat_w, speed_mps, heat);
     }
 
-    /// Follow a prescribed contact solution (priming, §5.5): the stick flag follows `sol`
-    /// and the heat balance is driven by its |f Δv| on the footprint of the last bow force
-    /// passed to [`Self::step`] or [`Self::set_bow_force_n`] (no update while that is 0).
-    /// For the enhanced model a prescribed slip counts as the first slip.
+    /// Follow a prescribed contact solution (priming, §5.5): the stick flag follows `sol`,
+    /// and the contact is heated as if it slid at the prescribed speed u = |Δv| under its
+    /// own friction law at T_{n−1} (Q = F_lim(T) u, or κ F_b h(u) φ(T) u), on the footprint of
+    /// the last bow force passed to [`Self::step`] or [`Self::set_bow_force_n`] (no update
+    /// while that is 0). For the enhanced model a prescribed slip counts as the first slip.
+    ///
+    /// NOTE [ENG]: the prescribed force itself, (v − v_h)/Y_bow, is not used for heating:
+    /// the ideal rectangular priming wave makes it much larger than any friction the
+    /// contact can carry (on a test string it heated the contact to ≈ 100 K, after which the
+    /// original model could not stick). The T-THERM-7 "prescribed Δv" setup is the model.
     pub fn prescribe(&mut self, sol: &ContactSolution) {
         self.stuck = sol.stuck;
-        if self.last_force_n > 0.0 && sol.force_n.is_finite() && sol.dv_mps.is_finite() {
-            let fp = self.footprint_at(self.last_force_n);
-            self.update_temperature(sol, &fp.heat);
+        let force_n = self.last_force_n;
+        if force_n > 0.0 && sol.dv_mps.is_finite() {
+            let fp = self.footprint_at(force_n);
+            let speed_mps = if sol.stuck { 0.0 } else { sol.dv_mps.abs() };
+            let t_lag = self.temperature_k;
+            let friction_n = match self.law {
+                ThermalLaw::Original => fp.fn_eff_n * self.calibration.mu_orig(t_lag),
+                ThermalLaw::Enhanced => {
+                    fp.fn_eff_n * self.calibration.phi(t_lag) * self.params.h_law.mu(speed_mps)
+                }
+            };
+            let heated = ContactSolution {
+                force_n: if speed_mps > 0.0 { friction_n } else { 0.0 },
+                dv_mps: speed_mps,
+                stuck: speed_mps == 0.0,
+            };
+            self.update_temperature(&heated, &fp.heat);
         }
     }
 
