@@ -469,25 +469,31 @@ impl ToyString {
 }
 
 /// Closed loop on the toy string (issue 3 item 6, partly): D3 (Z_0 from the preset), β ≈ 0.09,
-/// v_b = 0.1 m/s from t = 0, F_b = 1 N, bridge reflection 0.9 with a one-pole (0.2) low-pass.
-/// The enhanced model settles into Helmholtz motion — one slip per period (§6.2: intervals
-/// within ±0.5 % of the loop delay), slip fraction near β — with the temperature
-/// rising during every slip and falling during every stick.
+/// v_b = 0.1 m/s from t = 0, F_b = 1 N. Both models settle into Helmholtz motion — one slip
+/// per period (§6.2; intervals within ±1.5 % of the nominal period), slip fraction near β —
+/// with the temperature rising during every slip and falling during every stick: the
+/// enhanced model with a bridge reflection 0.9 and a one-pole low-pass 0.2, the original
+/// model with more corner rounding (0.95, low-pass 0.7).
 ///
-/// NOTE: the original model does not reach Helmholtz motion on this toy string (it creeps,
-/// with several short slips per period at the bridge-side round trip, i.e. Schelleng
-/// ripples exceeding its low stick limit κ F_b μ_orig(T ≈ 35–40 K) ≈ 0.35 N). It is run
-/// and reported here, not asserted: the realistic string (losses, body, torsion) is needed.
+/// NOTE: with the lighter rounding (0.9, 0.2) the original model does not reach Helmholtz
+/// motion (it creeps, with several short slips per period at the bridge-side round trip:
+/// Schelleng ripples exceeding its low stick limit κ F_b μ_orig(T ≈ 35–40 K) ≈ 0.35 N).
+/// That case is run and reported, not asserted.
 #[test]
 fn thermal_models_on_a_toy_string() {
     let d3 = &rosin::string::presets::CELLO_D3;
     let period = (FS_HZ / d3.open_freq_hz).round() as usize;
     let d_bridge = (0.09 * period as f64).round() as usize;
     let beta = d_bridge as f64 / period as f64;
-    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+    let cases = [
+        (FrictionKind::ThermalEnhanced, 0.9, 0.2),
+        (FrictionKind::ThermalOriginal, 0.95, 0.7),
+        (FrictionKind::ThermalOriginal, 0.9, 0.2),
+    ];
+    for (kind, r_b, pole) in cases {
         let mut m = model(kind, ContactLaw::Coulomb);
         let mut s = ToyString::new(d_bridge, period - d_bridge, d3.z0_ns_m());
-        (s.r_b, s.pole) = (0.9, 0.2);
+        (s.r_b, s.pole) = (r_b, pole);
         let n_total = (1.0 * FS_HZ) as usize;
         let n_window = (0.15 * FS_HZ) as usize;
         let mut onsets = Vec::new();
@@ -523,23 +529,23 @@ fn thermal_models_on_a_toy_string() {
         let intervals: Vec<usize> = onsets.windows(2).map(|w| w[1] - w[0]).collect();
         let slip_fraction = slips as f64 / n_window as f64;
         eprintln!(
-            "{kind:?}: {} slips in last 0.15 s, intervals {:?}..{:?} (period {period}), slip \
+            "{kind:?} (r_b {r_b}, pole {pole}): {} slips in last 0.15 s, intervals {:?}..{:?} (period {period}), slip \
              fraction {slip_fraction:.3} (β {beta:.3}), T now {:.1} K; heats {slip_heats}/{slip_phases}, cools {stick_cools}/{stick_phases}",
             onsets.len(),
             intervals.iter().min(),
             intervals.iter().max(),
             m.temperature_k()
         );
-        if kind == FrictionKind::ThermalOriginal {
+        if kind == FrictionKind::ThermalOriginal && pole < 0.5 {
             continue; // Reported only: see the NOTE above.
         }
         assert!(intervals.len() > 15, "{kind:?}: too few slips");
         assert!(
-            // §6.2 allows ±5 % (pitch flattening); ±0.5 % here (the reflection filters add
-            // ≈ 2 samples of loop delay).
+            // §6.2 allows ±5 % (pitch flattening); ±1.5 % here (the reflection low-passes
+            // add 0.5–4.7 samples of loop delay; the rest is flattening).
             intervals
                 .iter()
-                .all(|&d| d.abs_diff(period) * 200 <= period),
+                .all(|&d| d.abs_diff(period) as f64 <= 0.015 * period as f64),
             "{kind:?}: not one slip per period: {intervals:?}"
         );
         assert!(
