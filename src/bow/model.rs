@@ -22,6 +22,19 @@ pub enum FrictionKind {
     ThermalEnhanced,
 }
 
+impl FrictionKind {
+    /// Look a law up by its score name (issue 3): `curve`, `thermal-original` or
+    /// `thermal-enhanced` (case-insensitive).
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "curve" => Some(Self::Curve),
+            "thermal-original" => Some(Self::ThermalOriginal),
+            "thermal-enhanced" => Some(Self::ThermalEnhanced),
+            _ => None,
+        }
+    }
+}
+
 /// Contact-footprint scaling law (§3.4), used by the thermal models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ContactLaw {
@@ -43,6 +56,17 @@ pub struct ContactParams {
     pub aspect_ratio: f64,
     /// Rosin layer thickness δ, m.
     pub rosin_thickness_m: f64,
+}
+
+impl ContactLaw {
+    /// Look a law up by its score name: `coulomb` or `hertz` (case-insensitive).
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "coulomb" => Some(Self::Coulomb),
+            "hertz" => Some(Self::Hertz),
+            _ => None,
+        }
+    }
 }
 
 impl Default for ContactParams {
@@ -88,6 +112,23 @@ pub struct CurveContact {
 
 /// A bow–string contact running one friction law. Real-time safe: [`Self::step`] never
 /// allocates.
+///
+/// ### Example
+///
+/// ```
+/// use rosin::bow::{FrictionConfig, FrictionKind, FrictionModel};
+///
+/// let config = FrictionConfig {
+///     kind: FrictionKind::ThermalEnhanced,
+///     ..FrictionConfig::default()
+/// };
+/// let mut model = FrictionModel::new(&config, 192_000.0);
+/// // Held at the crossing temperature T_0 ≈ 26.2 K until the first slip (§4.5).
+/// assert!((model.temperature_k() - 26.2).abs() < 1e-3);
+/// // A large history sliding velocity makes the string slip and heats the contact.
+/// let sol = model.step(-1.5, 1.0, 1.19);
+/// assert!(!sol.stuck && model.temperature_k() != 26.2);
+/// ```
 #[derive(Debug, Clone)]
 pub enum FrictionModel {
     /// Friction curve with the MSW hysteresis rule.

@@ -265,6 +265,28 @@ mod tests {
         );
     }
 
+    /// The §10.3 alternatives build valid tables: FC-SW as μ_ss (§4.3 option) and the rod
+    /// h(u) (crossing temperature 34.89 K with the default e, T-THERM-1).
+    #[test]
+    fn alternative_laws_build() {
+        let sw = Calibration::new(&ThermalParams {
+            mu_ss: crate::bow::FrictionCurve::FC_SW,
+            ..ThermalParams::default()
+        });
+        assert!(rel(sw.mu_orig(0.0), 1.2) < 1e-9);
+        assert!(sw.max_temperature_k() > 10.0);
+        for k in 0..200 {
+            let t = 0.5 * k as f64;
+            assert!(sw.mu_orig(t).is_finite() && sw.mu_orig(t + 0.5) <= sw.mu_orig(t) + 1e-12);
+        }
+        let rod = Calibration::new(&ThermalParams {
+            h_law: H_ROD,
+            ..ThermalParams::default()
+        });
+        assert!(rel(rod.crossing_temperature_k(), 34.8877) < 1e-5);
+        assert!((rod.phi(rod.crossing_temperature_k()) - 1.0).abs() < 2e-3);
+    }
+
     /// T-THERM-3: μ_orig(T), φ(T) after inversion (2e-3 relative), σ_y(0), μ_s,eff, and the
     /// enhanced static coefficient at T_0.
     #[test]
