@@ -12,7 +12,15 @@
 //!   [`crate::bow::FrictionModel`] wraps.
 //!
 //! Every number of §10 that is uncertain sits in [`ThermalParams`] (with its provenance
-//! tag), so that a corrected law or constant is a one-place change.
+//! tag), so that a corrected law or constant is a one-place change; the conduction kernel
+//! itself (§10.1) is confined to [`kernel`].
+//!
+//! Use from the engine: [`crate::bow::FrictionModel::new`] maps
+//! `FrictionKind::ThermalOriginal` / `ThermalEnhanced` to a boxed
+//! `ThermalContact<TierB>` built from `FrictionConfig::contact` (law, area scale, aspect
+//! ratio, rosin thickness) and `ThermalParams::default()`; `FrictionConfig::curve` is not
+//! used by the thermal kinds. Per sample the contact costs about 12×6 flops plus one `ln`,
+//! one `sqrt` and one division while slipping, and less while sticking (τ = τ_max).
 
 pub mod calibration;
 pub mod contact;
