@@ -394,7 +394,24 @@ fn t_adm_1_bow_point_admittance() {
             (0.0, 0.676895),
         ),
     ];
-    let bp = BowPoint::new(&CELLO_D3, CELLO_D3.open_length_m(), 0.1);
+    // The vectors were generated from the rounded T-STR-1 values [`string_D3_table2`]
+    // (c = 202.759 m/s, L = 0.690595 m, Z_0 = 0.547449 kg/s). At 148.268 Hz and 740 Hz the
+    // phase lengths sit close to a pole of Y_T / Y_Tb, so the 1.5×10⁻⁶ rounding of c moves
+    // those values by up to 4×10⁻⁴: use the same inputs, and check they are the preset's.
+    let bp = BowPoint {
+        z0_ns_m: 0.547449,
+        wave_speed_mps: 202.759,
+        length_m: 0.690595,
+        beta: 0.1,
+        torsion_impedance_ns_m: 1.8,
+        torsion_speed_mps: 5.2 * 202.759,
+    };
+    let preset = BowPoint::new(&CELLO_D3, CELLO_D3.open_length_m(), 0.1);
+    assert_rel(preset.z0_ns_m, bp.z0_ns_m, 1e-6, "Z_0");
+    assert_rel(preset.wave_speed_mps, bp.wave_speed_mps, 2e-6, "c");
+    assert_rel(preset.length_m, bp.length_m, 1e-6, "L");
+    assert_eq!(preset.torsion_impedance_ns_m, bp.torsion_impedance_ns_m);
+    assert_rel(preset.torsion_speed_mps, bp.torsion_speed_mps, 2e-6, "c_R");
     let mut printed_sign_active = false;
     for (f, yb, ytb, yt, yr) in cases {
         let y = wolf_y(f);
