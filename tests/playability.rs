@@ -257,12 +257,9 @@ fn t_wolf_shift() {
         (0.05, 5.81984),
     ];
     for (beta, df) in cases {
-        assert_rel(
-            wolf_shift_hz(1.39, beta, 0.12),
-            df,
-            1e-4,
-            &format!("β = {beta}"),
-        );
+        let got = wolf_shift_hz(1.39, beta, 0.12);
+        eprintln!("T-WOLF β={beta}: {got:.6} Hz (ref {df})");
+        assert_rel(got, df, 1e-4, &format!("β = {beta}"));
     }
 }
 
@@ -286,6 +283,7 @@ fn t_saw_prediction() {
         assert_rel(zeta1, z1, 1e-4, &w);
         assert_rel(zeta2, z2, 1e-4, &w);
         let pred = predicted_sawtoothness(1.39, f0, BETA_WOLF, wolf_y);
+        eprintln!("T-SAW f0={f0}: |ζ1| {zeta1:.6}, |ζ2| {zeta2:.6}, S {pred:.6} (ref {s})");
         assert_rel(pred, s, 1e-4, &w);
         // < 1 below the switch slightly above 172 Hz, > 1 above it.
         assert_eq!(pred > 1.0, f0 > 172.0, "{w}");
@@ -314,6 +312,11 @@ fn t_dmu_effective() {
     let fc = FrictionCurve::FC_H;
     for (v, b, rel_speed, s1) in cases {
         let w = format!("v_b {v}, β {b}");
+        eprintln!(
+            "T-DMU {w}: {:.6} (ref {rel_speed}), S1 {:.6} (ref {s1})",
+            effective_delta_mu(&fc, v, b, SlipSpeed::Relative),
+            effective_delta_mu(&fc, v, b, SlipSpeed::StringVelocityS1)
+        );
         assert_rel(
             effective_delta_mu(&fc, v, b, SlipSpeed::Relative),
             rel_speed,
@@ -426,6 +429,7 @@ fn t_adm_1_bow_point_admittance() {
         check(got_tb, ytb, "Y_Tb");
         check(got_t, yt, "Y_T");
         let got_r = bp.torsional(f);
+        eprintln!("T-ADM-1 {f} Hz: Y_Tb {got_tb:.6e}, Y_T {got_t:.6e}, Y_R {got_r:.6e}");
         assert_eq!(got_r.re, 0.0, "Y_R is lossless");
         assert_rel(got_r.im, yr.1, 1e-4, &format!("Im Y_R at {f} Hz"));
         assert_eq!(bp.total(f, y), got_t + got_r);
@@ -545,6 +549,10 @@ fn t_body_2_total_q() {
         assert_rel(q.harmonic_hz, 146.8 * q.n as f64, 1e-12, &w);
         assert_rel(q.y_bridge.re, re_y[i], 1e-4, &w);
         assert_rel(q.eta_body, eta[i], 1e-4, &w);
+        eprintln!(
+            "T-BODY-2 n={}: ReY {:.6e}, eta {:.6e}, Q_total {:.5} (ref {})",
+            q.n, q.y_bridge.re, q.eta_body, q.q_with_body, q_total[i]
+        );
         assert_rel(q.q_with_body, q_total[i], 1e-4, &w);
         assert!(q.q_finger_stopped_with_body < q.q_finger_stopped_rigid);
         assert!(q.q_with_body < q.q_rigid && q.q_finger_stopped_with_body < q.q_with_body);
