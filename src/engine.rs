@@ -22,6 +22,9 @@ pub const OUTPUT_GAIN_PER_N: f32 = 0.25;
 /// strings), Hz.
 pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 
+/// Least time between two β-driven loop redesigns of one string, s.
+pub const REDESIGN_INTERVAL_S: f64 = 0.05;
+
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineConfig {
@@ -112,6 +115,10 @@ pub struct Engine {
     probe_string: usize,
     /// Number of non-finite resets so far.
     reset_events: u64,
+    /// Output samples since each string's last β redesign.
+    since_redesign: [usize; MAX_STRINGS],
+    /// Least output samples between β redesigns of one string.
+    redesign_interval: usize,
     started: bool,
 }
 
@@ -147,6 +154,8 @@ impl Engine {
             smoothing_coeff,
             probe_string: 0,
             reset_events: 0,
+            since_redesign: [usize::MAX / 2; MAX_STRINGS],
+            redesign_interval: (REDESIGN_INTERVAL_S * config.output_rate_hz) as usize,
             started: false,
         }
     }
@@ -215,6 +224,11 @@ impl Engine {
             let w = &mut self.instrument.strings_mut()[i];
             let pitch = if c.pitch_hz > 0.0 { c.pitch_hz } else { w.params().open_freq_hz };
             w.set_pitch(pitch);
+            // β moved far from the loop's design: redesign, at most every
+            // REDESIGN_INTERVAL_S per string (bounded cost per block).
+            if self.since_redesign[i] >= self.redesign_interval && w.refresh_design() {
+                self.since_redesign[i] = 0;
+            }
             if c.bow_force_n > loudest.1 {
                 loudest = (i, c.bow_force_n);
             }
@@ -258,6 +272,9 @@ impl Engine {
                 self.instrument.strings_mut()[i].set_beta(beta);
             }
             *o = (y as f32) * OUTPUT_GAIN_PER_N;
+            for s in &mut self.since_redesign[..n_strings] {
+                *s += 1;
+            }
             if let Some(p) = probes.as_deref_mut() {
                 let w = &self.instrument.strings()[self.probe_string];
                 let c = w.last_contact();

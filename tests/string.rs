@@ -23,6 +23,7 @@ fn free_decay(
     let mut inst = Instrument::new(&[*params], modes, fs, options, &FrictionConfig::default());
     inst.strings_mut()[0].set_pitch(pitch_hz);
     inst.strings_mut()[0].set_beta(beta);
+    inst.strings_mut()[0].refresh_design();
     inst.strings_mut()[0].strike(1e-4);
     let bows = [BowState::default(); MAX_STRINGS];
     let mut contacts = Default::default();

@@ -38,7 +38,7 @@ impl Default for WaveguideOptions {
     }
 }
 
-/// Relative β change beyond which [`Waveguide::set_beta`] redesigns the whole loop.
+/// Relative β change beyond which [`Waveguide::refresh_design`] redesigns the whole loop.
 pub const BETA_REDESIGN_TOLERANCE: f64 = 0.02;
 
 /// Smallest bridge-side round trip, samples: D_b1 ≥ 1 plus a Thiran section ≥ 0.5.
@@ -239,6 +239,26 @@ impl Waveguide {
         self.set_beta(beta);
     }
 
+    /// True when β has moved more than [`BETA_REDESIGN_TOLERANCE`] (relative) from the β
+    /// the loop was designed for (the loss split and the pure delay depend on it).
+    pub fn design_is_stale(&self) -> bool {
+        (self.beta / self.design_beta - 1.0).abs() > BETA_REDESIGN_TOLERANCE
+    }
+
+    /// Redesign the loop for the current β if it is stale; returns whether it did. Costs a
+    /// loop design (about a millisecond for a stiff string), so callers rate-limit it.
+    // TODO: move the redesign off the audio thread for β automation (issue 7).
+    pub fn refresh_design(&mut self) -> bool {
+        if !self.design_is_stale() {
+            return false;
+        }
+        self.redesign();
+        let beta = self.beta;
+        self.beta = f64::NAN;
+        self.set_beta(beta);
+        true
+    }
+
     /// Design the loop for the current length and β.
     fn redesign(&mut self) {
         let open = self.params.open_freq_hz;
@@ -268,21 +288,14 @@ impl Waveguide {
             / (2.0 * self.length_m * self.sample_rate_hz)
     }
 
-    /// Move the bow to β (clamped to [min β, 0.5)). Cheap: delays and two Thiran
-    /// coefficients. Integer-delay changes are not cross-faded yet.
+    /// Move the bow to β (clamped to [min β, 0.5)). Cheap: delays, two Thiran
+    /// coefficients and the bridge loss shelf; the finger loop keeps its design until
+    /// [`Self::refresh_design`]. Integer-delay changes are not cross-faded yet.
     // TODO: cross-fade when an integer delay changes (β automation, issue 7).
     pub fn set_beta(&mut self, beta: f64) {
         let beta = if beta.is_finite() { beta.clamp(self.min_beta(), 0.499) } else { 0.1 };
         if beta == self.beta {
             return;
-        }
-        // Far from the β the loop was designed for, redesign it (the loss split and the
-        // pure delay depend on β); nearby, only the bridge shelf follows.
-        // TODO: move the redesign off the audio thread for β automation (issue 7).
-        if self.beta.is_finite() && (beta / self.design_beta - 1.0).abs() > BETA_REDESIGN_TOLERANCE {
-            self.beta = beta;
-            self.redesign();
-            self.beta = f64::NAN;
         }
         self.beta = beta;
         // The bridge side's share of the loss follows β (cheap).
