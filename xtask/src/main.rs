@@ -1,2 +1,222 @@
-//! cargo xtask. STUB (being written).
-fn main() {}
+//! `cargo xtask`: Rosin's set-up, bundling, demo, test and install tasks.
+//!
+//! Run from anywhere in the workspace (the alias in `.cargo/config.toml` builds this crate
+//! in release mode and runs it):
+//!
+//! ```text
+//! cargo xtask setup                          install missing Debian/Ubuntu build packages
+//! cargo xtask bundle rosin-plugin --release  build target/bundled/Rosin.{clap,vst3}
+//! cargo xtask demo                           setup, build, bundle, render examples/demo.toml
+//! cargo xtask test [ARGS]                    setup, bundle, cargo test --workspace [ARGS]
+//! cargo xtask install [--clap-dir D] [--vst3-dir D]
+//!                                            bundle and copy into the user's plugin folders
+//! ```
+//!
+//! `bundle` (and nice-plug's `bundle-universal`, `known-packages`) pass straight through to
+//! `nice_plug_xtask`; the bundle names come from `bundler.toml`.
+
+mod install;
+mod setup;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+
+/// The plugin package, as `cargo xtask bundle` takes it.
+const PLUGIN_PACKAGE: &str = "rosin-plugin";
+/// The package of the `rosin` binary.
+const STANDALONE_PACKAGE: &str = "rosin-standalone";
+/// The standalone's binary name.
+const STANDALONE_BINARY: &str = "rosin";
+/// Bundle file stem, set for `rosin-plugin` in `bundler.toml`.
+const BUNDLE_NAME: &str = "Rosin";
+/// The score `cargo xtask demo` renders, relative to the workspace root.
+const DEMO_SCORE: &str = "examples/demo.toml";
+/// The WAV `cargo xtask demo` writes, relative to the workspace root.
+const DEMO_WAV: &str = "demo.wav";
+
+const USAGE: &str = "\
+Usage: cargo xtask <command>
+
+Commands:
+  setup                          install missing Debian/Ubuntu build packages (apt-get when
+                                 root, otherwise print the sudo command and fail)
+  bundle <package> [--release]   build and bundle a plugin (nice-plug-xtask); for Rosin:
+                                 cargo xtask bundle rosin-plugin --release
+  demo                           setup, release build, bundle CLAP + VST3 into target/bundled/,
+                                 render examples/demo.toml to demo.wav
+  test [ARGS]                    setup, bundle, then cargo test --workspace [ARGS]
+                                 (e.g. cargo xtask test -- --nocapture)
+  install [--clap-dir DIR] [--vst3-dir DIR]
+                                 bundle (release) and copy Rosin.clap and Rosin.vst3 into the
+                                 user's CLAP and VST3 folders (~/.clap and ~/.vst3 on Linux)
+  help                           this text
+
+Set ROSIN_SKIP_SETUP=1 to skip the system package check.";
+
+fn main() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let command = args.next();
+    match command.as_deref() {
+        Some("setup") => setup::run(),
+        Some(cmd @ ("bundle" | "bundle-universal" | "known-packages")) => {
+            let args = std::iter::once(cmd.to_owned()).chain(args);
+            nice_plug_xtask::main_with_args("cargo xtask", args)
+        }
+        Some("demo") => demo(),
+        Some("test") => test(args.collect()),
+        Some("install") => install(args.collect()),
+        Some("help" | "-h" | "--help") | None => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => bail!("unknown command '{other}'\n\n{USAGE}"),
+    }
+}
+
+/// `cargo xtask demo`: set up, build the plugin and the standalone in release mode, bundle
+/// the plugin, and render the demo score with the standalone.
+fn demo() -> Result<()> {
+    let root = enter_workspace_root()?;
+    setup::run()?;
+    let release = [String::from("--release")];
+    nice_plug_xtask::build(
+        &[PLUGIN_PACKAGE.to_owned(), STANDALONE_PACKAGE.to_owned()],
+        &release,
+    )?;
+    bundle_plugin(&root, &release)?;
+
+    let binary = target_dir(&root)
+        .join("release")
+        .join(format!("{STANDALONE_BINARY}{}", std::env::consts::EXE_SUFFIX));
+    if !binary.is_file() {
+        bail!(
+            "demo: the standalone binary '{}' is missing: `cargo build -p {STANDALONE_PACKAGE} \
+             --release` did not produce it",
+            binary.display()
+        );
+    }
+    let score = root.join(DEMO_SCORE);
+    if !score.is_file() {
+        bail!("demo: the demo score '{}' is missing", score.display());
+    }
+    let wav = root.join(DEMO_WAV);
+    // A stale demo.wav must not pass for a new one.
+    if wav.exists() {
+        std::fs::remove_file(&wav).with_context(|| format!("removing old '{}'", wav.display()))?;
+    }
+    run(Command::new(&binary)
+        .arg("render")
+        .arg(DEMO_SCORE)
+        .arg("-o")
+        .arg(DEMO_WAV))?;
+    if !wav.is_file() {
+        bail!(
+            "demo: `{STANDALONE_BINARY} render {DEMO_SCORE} -o {DEMO_WAV}` succeeded but wrote no \
+             '{}'",
+            wav.display()
+        );
+    }
+    println!("demo: wrote {}", wav.display());
+    println!("demo: plugins in {}", bundled_dir(&root).display());
+    Ok(())
+}
+
+/// `cargo xtask test`: set up, bundle the release plugin (the host tests load it from
+/// `target/bundled/`), then run the whole test suite with `extra_args` appended.
+fn test(extra_args: Vec<String>) -> Result<()> {
+    let root = enter_workspace_root()?;
+    setup::run()?;
+    bundle_plugin(&root, &[String::from("--release")])?;
+    run(Command::new(cargo())
+        .args(["test", "--workspace"])
+        .args(&extra_args))
+}
+
+/// `cargo xtask install`: bundle the release plugin and copy it into the plugin folders.
+fn install(args: Vec<String>) -> Result<()> {
+    let (mut clap_dir, mut vst3_dir) = (None, None);
+    let mut args = args.into_iter();
+    while let Some(arg) = args.next() {
+        let slot = match arg.as_str() {
+            "--clap-dir" => &mut clap_dir,
+            "--vst3-dir" => &mut vst3_dir,
+            _ => bail!("install: unknown argument '{arg}'\n\n{USAGE}"),
+        };
+        let dir = args.next().with_context(|| format!("{arg} needs a directory"))?;
+        *slot = Some(PathBuf::from(dir));
+    }
+    let dirs = match (clap_dir, vst3_dir) {
+        (Some(clap), Some(vst3)) => install::PluginDirs { clap, vst3 },
+        (clap, vst3) => {
+            let user = install::PluginDirs::for_this_user()?;
+            install::PluginDirs {
+                clap: clap.unwrap_or(user.clap),
+                vst3: vst3.unwrap_or(user.vst3),
+            }
+        }
+    };
+    let root = enter_workspace_root()?;
+    bundle_plugin(&root, &[String::from("--release")])?;
+    install::copy_bundles(&bundled_dir(&root), BUNDLE_NAME, &dirs)
+}
+
+/// Build and bundle the plugin with the given `cargo build` arguments. Expects the current
+/// directory to be the workspace root (nice-plug-xtask reads `bundler.toml` from there).
+fn bundle_plugin(root: &Path, cargo_args: &[String]) -> Result<()> {
+    nice_plug_xtask::build(&[PLUGIN_PACKAGE.to_owned()], cargo_args)?;
+    nice_plug_xtask::bundle(&target_dir(root), PLUGIN_PACKAGE, cargo_args, false)
+}
+
+/// The workspace root: the parent of this crate's directory.
+fn workspace_root() -> PathBuf {
+    // `cargo run` sets CARGO_MANIFEST_DIR at run time too; the compile-time value is the
+    // fallback for running the binary by hand.
+    let manifest_dir = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")));
+    manifest_dir
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or(manifest_dir)
+}
+
+/// Change into the workspace root and return it.
+fn enter_workspace_root() -> Result<PathBuf> {
+    let root = workspace_root();
+    std::env::set_current_dir(&root)
+        .with_context(|| format!("cannot change into the workspace root '{}'", root.display()))?;
+    Ok(root)
+}
+
+/// Cargo's target directory: `$CARGO_TARGET_DIR`, else `target/` in the workspace root.
+fn target_dir(root: &Path) -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(dir) => root.join(dir),
+        None => root.join("target"),
+    }
+}
+
+/// Where nice-plug-xtask writes the bundles.
+fn bundled_dir(root: &Path) -> PathBuf {
+    target_dir(root).join("bundled")
+}
+
+/// The cargo that runs us (`$CARGO`), else `cargo` from the `PATH`.
+fn cargo() -> OsString {
+    std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into())
+}
+
+/// Run `command`, failing unless it exits successfully.
+fn run(command: &mut Command) -> Result<()> {
+    let shown = format!("{command:?}");
+    let status = command
+        .status()
+        .with_context(|| format!("could not start {shown}"))?;
+    if !status.success() {
+        bail!("{shown} failed ({status})");
+    }
+    Ok(())
+}
