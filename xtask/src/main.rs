@@ -20,7 +20,7 @@ mod setup;
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, ExitCode};
 
 use anyhow::{Context, Result, bail};
 
@@ -56,7 +56,19 @@ Commands:
 
 Set ROSIN_SKIP_SETUP=1 to skip the system package check.";
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
+    match dispatch() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // `{:#}` prints the context chain on one line each, without a backtrace.
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Run the command named by the first argument.
+fn dispatch() -> Result<()> {
     let mut args = std::env::args().skip(1);
     let command = args.next();
     match command.as_deref() {

@@ -70,6 +70,7 @@ pub fn run() -> Result<()> {
     }
     let list = missing.join(" ");
     if !is_root() {
+        println!("setup: the build needs these system packages:");
         print_requirements();
         bail!(
             "setup: missing system packages: {list}\n\
@@ -161,6 +162,6 @@ fn have_command(command: &str) -> bool {
 
 fn print_requirements() {
     for requirement in REQUIREMENTS {
-        println!("  {:<20} {}", requirement.packages.join(" | "), requirement.why);
+        println!("  {:<33} {}", requirement.packages.join(" | "), requirement.why);
     }
 }
