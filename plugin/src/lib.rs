@@ -325,6 +325,7 @@ mod tests {
 
     mod note_state {
         use super::*;
+        use nice_plug::midi::{Channel, Key, VoiceID};
 
         fn on(key: u8) -> NoteEvent<()> {
             NoteEvent::NoteOn {

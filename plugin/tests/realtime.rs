@@ -1,0 +1,170 @@
+//! Real-time safety of the plugin's audio callback, driven without a host: `process` under
+//! `assert_no_alloc` (nice-plug's allocation-checking allocator, active in debug and test
+//! builds through the `assert_process_allocs` feature) with note storms and odd block sizes.
+//!
+//! An allocation inside `process` aborts this test binary, which fails the run.
+
+use nice_plug::context::process::SendEventError;
+use nice_plug::midi::{Channel, Key, VoiceID};
+use nice_plug::prelude::*;
+use rosin_plugin::Rosin;
+
+/// A process context that hands out a fixed, time-ordered list of note events.
+struct EventList {
+    events: Vec<NoteEvent<()>>,
+    next_idx: usize,
+    transport: Transport,
+}
+
+impl ProcessContext<Rosin> for EventList {
+    fn plugin_api(&self) -> PluginApi {
+        PluginApi::Clap
+    }
+    fn execute_background(&self, _task: ()) {}
+    fn execute_gui(&self, _task: ()) {}
+    fn transport(&self) -> &Transport {
+        &self.transport
+    }
+    fn next_event(&mut self) -> Option<NoteEvent<()>> {
+        let event = self.events.get(self.next_idx).copied();
+        self.next_idx += 1;
+        event
+    }
+    fn try_send_event(
+        &mut self,
+        event: NoteEvent<()>,
+    ) -> Result<(), (NoteEvent<()>, SendEventError)> {
+        Err((event, SendEventError::NoOutputBuffer))
+    }
+    fn set_latency_samples(&self, _samples: u32) {}
+    fn request_restart(&self) {}
+    fn set_current_voice_capacity(&self, _capacity: u32) {}
+}
+
+/// An activation context that records nothing.
+struct Activation;
+
+impl ActivateContext<Rosin> for Activation {
+    fn plugin_api(&self) -> PluginApi {
+        PluginApi::Clap
+    }
+    fn execute(&self, _task: ()) {}
+    fn set_latency_samples(&self, _samples: u32) {}
+    fn set_current_voice_capacity(&self, _capacity: u32) {}
+}
+
+const MAX_BUFFER: usize = 512;
+
+fn note(on: bool, timing: u32, key: u8) -> NoteEvent<()> {
+    let (voice_id, channel, key) = (VoiceID::Wildcard, Channel::Number(0), Key::Number(key));
+    if on {
+        NoteEvent::NoteOn { timing, voice_id, channel, key, velocity: 0.8 }
+    } else {
+        NoteEvent::NoteOff { timing, voice_id, channel, key, velocity: 0.0 }
+    }
+}
+
+fn activated(sample_rate: f32) -> Rosin {
+    let mut plugin = Rosin::default();
+    let config = BufferConfig {
+        sample_rate,
+        min_buffer_size: None,
+        max_buffer_size: MAX_BUFFER as u32,
+        process_mode: ProcessMode::Realtime,
+    };
+    assert!(plugin.activate(&Rosin::AUDIO_IO_LAYOUTS[0], &config, &mut Activation));
+    plugin.reset();
+    plugin
+}
+
+/// Process one stereo block of `len` samples with `events` under `assert_no_alloc` and
+/// return the output.
+fn process_block(
+    plugin: &mut Rosin,
+    len: usize,
+    events: Vec<NoteEvent<()>>,
+) -> [Vec<f32>; 2] {
+    let mut left = vec![f32::NAN; len];
+    let mut right = vec![f32::NAN; len];
+    let mut context = EventList {
+        events,
+        next_idx: 0,
+        transport: Transport::new(48_000.0),
+    };
+    {
+        let mut buffer = Buffer::default();
+        // SAFETY: the slices outlive `buffer`, and both are `len` long.
+        unsafe {
+            buffer.set_slices(len, |slices| {
+                slices.push(&mut left);
+                slices.push(&mut right);
+            });
+        }
+        let mut aux = AuxiliaryBuffers { inputs: &mut [], outputs: &mut [] };
+        let status = nice_assert_no_alloc::assert_no_alloc(|| {
+            plugin.process(&mut buffer, &mut aux, &mut context)
+        });
+        assert!(!matches!(status, ProcessStatus::Error(_)), "{status:?}");
+    }
+    [left, right]
+}
+
+#[test]
+fn process_never_allocates_and_writes_finite_samples() {
+    for sample_rate in [44_100.0, 48_000.0, 96_000.0] {
+        let mut plugin = activated(sample_rate);
+        // Block sizes around the internal sub-block size, and notes at odd offsets.
+        for (block_idx, len) in [1, 63, 64, 65, 100, 512, 7, 512].into_iter().enumerate() {
+            let key = 36 + (block_idx as u8 * 5) % 48;
+            let mut events = vec![note(true, 0, key)];
+            if len > 1 {
+                events.push(note(true, (len / 2) as u32, key + 7));
+                events.push(note(false, (len - 1) as u32, key));
+            }
+            let [left, right] = process_block(&mut plugin, len, events);
+            assert!(left.iter().all(|s| s.is_finite()), "{sample_rate} Hz, block {block_idx}");
+            assert_eq!(left, right, "the mono engine output goes to both channels");
+        }
+    }
+}
+
+#[test]
+fn note_storm_never_allocates() {
+    let mut plugin = activated(48_000.0);
+    // Every key, on and off, several per sample, then all at one instant.
+    let events: Vec<_> = (0..128u8)
+        .flat_map(|key| [note(true, u32::from(key) * 2, key), note(false, u32::from(key) * 2 + 1, key)])
+        .collect();
+    let [left, _] = process_block(&mut plugin, MAX_BUFFER, events);
+    assert!(left.iter().all(|s| s.is_finite()));
+    let events: Vec<_> = (0..128u8).map(|key| note(true, 0, key)).collect();
+    let [left, _] = process_block(&mut plugin, MAX_BUFFER, events);
+    assert!(left.iter().all(|s| s.is_finite()));
+}
+
+/// The guard the other tests rely on is really on: in a child run of this test, an
+/// allocation inside `assert_no_alloc` must abort the process.
+#[test]
+fn allocation_guard_is_active_in_debug_builds() {
+    const CHILD_ENV: &str = "ROSIN_PLUGIN_ALLOC_GUARD_CHILD";
+    if !cfg!(all(debug_assertions, feature = "assert_process_allocs")) {
+        // nice-plug only installs the guard with debug assertions and the feature (default).
+        return;
+    }
+    if std::env::var_os(CHILD_ENV).is_some() {
+        let boxed = nice_assert_no_alloc::assert_no_alloc(|| std::hint::black_box(Box::new(1u64)));
+        println!("allocated {boxed} without aborting");
+        return;
+    }
+    let output = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "allocation_guard_is_active_in_debug_builds", "--test-threads=1"])
+        .env(CHILD_ENV, "1")
+        .output()
+        .unwrap();
+    assert!(
+        !output.status.success(),
+        "an allocation under assert_no_alloc did not abort: is nice-plug's \
+         assert_process_allocs feature off?\n{}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+}
