@@ -112,7 +112,10 @@ fn demo() -> Result<()> {
     }
     let score = root.join(DEMO_SCORE);
     if !score.is_file() {
-        bail!("demo: the demo score '{}' is missing", score.display());
+        bail!(
+            "demo: the demo score '{}' is missing (it comes with the offline renderer)",
+            score.display()
+        );
     }
     let wav = root.join(DEMO_WAV);
     // A stale demo.wav must not pass for a new one.
@@ -131,6 +134,8 @@ fn demo() -> Result<()> {
             wav.display()
         );
     }
+    // TODO: also render the demo's Guettler diagram to demo.png (DESIGN.md, "Set-up and
+    // tests") once the standalone has `rosin guettler`.
     println!("demo: wrote {}", wav.display());
     println!("demo: plugins in {}", bundled_dir(&root).display());
     Ok(())
