@@ -306,14 +306,22 @@ mod tests {
         fn open_strings_go_to_their_own_string() {
             // C2, G2, D3, A3.
             for (key, want) in [(36, 0), (43, 1), (50, 2), (57, 3)] {
-                assert_eq!(string_for_note(cello(), key_hz(key)), Some(want), "key {key}");
+                assert_eq!(
+                    string_for_note(cello(), key_hz(key)),
+                    Some(want),
+                    "key {key}"
+                );
             }
         }
 
         #[test]
         fn stopped_notes_go_to_the_highest_string_below() {
             for (key, want) in [(42, 0), (44, 1), (49, 1), (56, 2), (81, 3)] {
-                assert_eq!(string_for_note(cello(), key_hz(key)), Some(want), "key {key}");
+                assert_eq!(
+                    string_for_note(cello(), key_hz(key)),
+                    Some(want),
+                    "key {key}"
+                );
             }
         }
 

@@ -132,7 +132,11 @@ mod tests {
         let params = RosinParams::default();
         let check = |p: &FloatParam, min: f32, max: f32| {
             let (lo, hi) = (p.preview_plain(0.0), p.preview_plain(1.0));
-            assert!((lo - min).abs() < 1e-5 && (hi - max).abs() < 1e-5, "{}: {lo}..{hi}", p.name());
+            assert!(
+                (lo - min).abs() < 1e-5 && (hi - max).abs() < 1e-5,
+                "{}: {lo}..{hi}",
+                p.name()
+            );
         };
         check(&params.bow_force_n, 0.05, 5.0);
         check(&params.bow_speed_mps, 0.01, 1.0);

@@ -58,9 +58,21 @@ const MAX_BUFFER: usize = 512;
 fn note(on: bool, timing: u32, key: u8) -> NoteEvent<()> {
     let (voice_id, channel, key) = (VoiceID::Wildcard, Channel::Number(0), Key::Number(key));
     if on {
-        NoteEvent::NoteOn { timing, voice_id, channel, key, velocity: 0.8 }
+        NoteEvent::NoteOn {
+            timing,
+            voice_id,
+            channel,
+            key,
+            velocity: 0.8,
+        }
     } else {
-        NoteEvent::NoteOff { timing, voice_id, channel, key, velocity: 0.0 }
+        NoteEvent::NoteOff {
+            timing,
+            voice_id,
+            channel,
+            key,
+            velocity: 0.0,
+        }
     }
 }
 
@@ -79,11 +91,7 @@ fn activated(sample_rate: f32) -> Rosin {
 
 /// Process one stereo block of `len` samples with `events` under `assert_no_alloc` and
 /// return the output.
-fn process_block(
-    plugin: &mut Rosin,
-    len: usize,
-    events: Vec<NoteEvent<()>>,
-) -> [Vec<f32>; 2] {
+fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> [Vec<f32>; 2] {
     let mut left = vec![f32::NAN; len];
     let mut right = vec![f32::NAN; len];
     let mut context = EventList {
@@ -100,7 +108,10 @@ fn process_block(
                 slices.push(&mut right);
             });
         }
-        let mut aux = AuxiliaryBuffers { inputs: &mut [], outputs: &mut [] };
+        let mut aux = AuxiliaryBuffers {
+            inputs: &mut [],
+            outputs: &mut [],
+        };
         let status = nice_assert_no_alloc::assert_no_alloc(|| {
             plugin.process(&mut buffer, &mut aux, &mut context)
         });
@@ -122,7 +133,10 @@ fn process_never_allocates_and_writes_finite_samples() {
                 events.push(note(false, (len - 1) as u32, key));
             }
             let [left, right] = process_block(&mut plugin, len, events);
-            assert!(left.iter().all(|s| s.is_finite()), "{sample_rate} Hz, block {block_idx}");
+            assert!(
+                left.iter().all(|s| s.is_finite()),
+                "{sample_rate} Hz, block {block_idx}"
+            );
             assert_eq!(left, right, "the mono engine output goes to both channels");
         }
     }
@@ -133,7 +147,12 @@ fn note_storm_never_allocates() {
     let mut plugin = activated(48_000.0);
     // Every key, on and off, several per sample, then all at one instant.
     let events: Vec<_> = (0..128u8)
-        .flat_map(|key| [note(true, u32::from(key) * 2, key), note(false, u32::from(key) * 2 + 1, key)])
+        .flat_map(|key| {
+            [
+                note(true, u32::from(key) * 2, key),
+                note(false, u32::from(key) * 2 + 1, key),
+            ]
+        })
         .collect();
     let [left, _] = process_block(&mut plugin, MAX_BUFFER, events);
     assert!(left.iter().all(|s| s.is_finite()));
@@ -157,7 +176,11 @@ fn allocation_guard_is_active_in_debug_builds() {
         return;
     }
     let output = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "allocation_guard_is_active_in_debug_builds", "--test-threads=1"])
+        .args([
+            "--exact",
+            "allocation_guard_is_active_in_debug_builds",
+            "--test-threads=1",
+        ])
         .env(CHILD_ENV, "1")
         .output()
         .unwrap();

@@ -99,7 +99,11 @@ fn copy_recursive(source: &Path, dest: &Path) -> Result<()> {
         }
     } else {
         fs::copy(source, dest).with_context(|| {
-            format!("install: cannot copy '{}' to '{}'", source.display(), dest.display())
+            format!(
+                "install: cannot copy '{}' to '{}'",
+                source.display(),
+                dest.display()
+            )
         })?;
     }
     Ok(())

@@ -100,9 +100,10 @@ fn demo() -> Result<()> {
     )?;
     bundle_plugin(&root, &release)?;
 
-    let binary = target_dir(&root)
-        .join("release")
-        .join(format!("{STANDALONE_BINARY}{}", std::env::consts::EXE_SUFFIX));
+    let binary = target_dir(&root).join("release").join(format!(
+        "{STANDALONE_BINARY}{}",
+        std::env::consts::EXE_SUFFIX
+    ));
     if !binary.is_file() {
         bail!(
             "demo: the standalone binary '{}' is missing: `cargo build -p {STANDALONE_PACKAGE} \
@@ -162,7 +163,9 @@ fn install(args: Vec<String>) -> Result<()> {
             "--vst3-dir" => &mut vst3_dir,
             _ => bail!("install: unknown argument '{arg}'\n\n{USAGE}"),
         };
-        let dir = args.next().with_context(|| format!("{arg} needs a directory"))?;
+        let dir = args
+            .next()
+            .with_context(|| format!("{arg} needs a directory"))?;
         *slot = Some(PathBuf::from(dir));
     }
     let dirs = match (clap_dir, vst3_dir) {

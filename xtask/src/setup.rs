@@ -162,6 +162,10 @@ fn have_command(command: &str) -> bool {
 
 fn print_requirements() {
     for requirement in REQUIREMENTS {
-        println!("  {:<33} {}", requirement.packages.join(" | "), requirement.why);
+        println!(
+            "  {:<33} {}",
+            requirement.packages.join(" | "),
+            requirement.why
+        );
     }
 }
