@@ -41,10 +41,34 @@ fn one_second(engine: &mut Engine, controls: &BowControls, out: &mut [f32; BLOCK
     }
 }
 
+/// Baseline for ratios (the machines are shared and noisy): the floor of any waveguide at
+/// this rate — one 654-sample recirculating delay loop at 96 kHz with a gain, taking every
+/// second sample as output. 1 s of 48 kHz output per iteration.
+fn baseline(buf: &mut [f64], pos: &mut usize) -> f64 {
+    let n = buf.len();
+    let mut acc = 0.0;
+    for i in 0..(2 * RATE as usize) {
+        let j = *pos;
+        let k = if j + 1 == n { 0 } else { j + 1 };
+        buf[j] = -0.999 * buf[k];
+        *pos = k;
+        if i & 1 == 1 {
+            acc += buf[j];
+        }
+    }
+    acc
+}
+
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("string");
     group.sample_size(20);
     group.throughput(Throughput::Elements(RATE as u64));
+    {
+        let mut buf = vec![0.0; 654];
+        buf[3] = 1.0;
+        let mut pos = 0;
+        group.bench_function("baseline_delay_loop", |b| b.iter(|| black_box(baseline(&mut buf, &mut pos))));
+    }
     let cases: [(&str, &'static StringSet, &str, bool); 3] = [
         ("a_curve_rigid_flexible", &D_ONLY, "rigid", false),
         ("b_curve_cello_body_stiff", &D_ONLY, "cello", true),

@@ -81,7 +81,10 @@ fn check_csv(path: &Path, rate: f64, len: usize) {
         assert_eq!(cells.len(), 6, "row {i}: {row}");
         let t: f64 = cells[0].parse().unwrap();
         assert!((t - i as f64 / rate).abs() < 1e-8, "row {i}: {row}");
-        assert!(matches!(cells[4], "0" | "1" | ""), "row {i}: {row}");
+        assert!(matches!(cells[4], "0" | "1"), "row {i}: {row}");
+        for c in [1, 2, 3, 5] {
+            assert!(cells[c].parse::<f64>().unwrap().is_finite(), "row {i}: {row}");
+        }
     }
 }
 
@@ -101,8 +104,12 @@ fn good_score_writes_wav_and_probes() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    check_wav(&dir.join("out.wav"), 44_100, 22_050);
+    let audio = check_wav(&dir.join("out.wav"), 44_100, 22_050);
     check_csv(&dir.join("out.csv"), 44_100.0, 22_050);
+    // The bowed D3 sounds: the bridge force of Helmholtz motion at 0.8 N, 0.1 m/s, β 0.1
+    // (J ≈ 1.1 N) gives a peak of order 0.25 × 0.5 N.
+    let peak = audio.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+    assert!(peak > 0.05 && peak < 1.0, "peak {peak}");
     // Only the score and the two outputs: no temporaries left.
     assert_eq!(files_in(&dir), ["out.csv", "out.wav", "score.toml"]);
 }
