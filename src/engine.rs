@@ -2,13 +2,15 @@
 //! flow, real-time rules).
 //!
 //! The engine runs the [`Instrument`] at an internal rate of an integer multiple of the
-//! output rate (at least [`EngineConfig::min_internal_rate_hz`], §5.4), ramps and smooths
+//! output rate (at least [`EngineConfig::internal_rate_floor_hz`]: the configured
+//! [`EngineConfig::min_internal_rate_hz`], raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with
+//! torsion and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model, §5.4), ramps and smooths
 //! the controls per internal sample, and decimates the bridge force to the output rate.
 //! `process` never allocates, locks or logs; a non-finite state is detected per block, the
 //! instrument is reset and the event counted, and the output stays finite.
 
 use crate::body::Mode;
-use crate::bow::{ContactSolution, FrictionConfig};
+use crate::bow::{ContactSolution, FrictionConfig, FrictionKind};
 use crate::controls::{BowControls, MAX_STRINGS, StringControls};
 use crate::instrument::{BowState, Instrument};
 use crate::string::waveguide::WaveguideOptions;
@@ -21,6 +23,16 @@ pub const OUTPUT_GAIN_PER_N: f32 = 0.25;
 /// Default lowest internal rate without torsion (§5.4: 96 kHz covers β ≥ 0.01 for cello
 /// strings), Hz.
 pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
+
+/// Lowest internal rate with torsion, Hz (§5.4: 192 kHz gives the torsional bridge-side
+/// line ≥ 5 samples for β ≥ 0.02 on the cello D3; the waveguide clamps β so that it
+/// always holds [`crate::string::waveguide::MIN_TORSION_ROUND_TRIP`] samples, β ≥ 0.0079
+/// for the open D3 at 192 kHz).
+pub const TORSION_MIN_INTERNAL_RATE_HZ: f64 = 192_000.0;
+
+/// Lowest internal rate with a thermal friction model, Hz (§5.4: transit times of
+/// 0.2–2 ms and the stiff absorption term of the heat balance, §4.7).
+pub const THERMAL_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,12 +49,16 @@ pub struct EngineConfig {
     pub stiffness: bool,
     /// Finger-stopped damping (η_F × 3) on stopped notes.
     pub finger_stopped: bool,
+    /// Torsional waves on (§1.2, §3.1); raises the internal rate to
+    /// [`TORSION_MIN_INTERNAL_RATE_HZ`] or more.
+    pub torsion: bool,
     /// Control smoothing time constant, ms (0 = only the per-block linear ramps).
     pub smoothing_ms: f64,
     /// Largest block `process` is called with.
     pub max_block: usize,
     /// The internal rate is the smallest integer multiple of the output rate at or above
-    /// this, Hz.
+    /// this, Hz — or above [`Self::internal_rate_floor_hz`], which enforces the §5.4
+    /// minimum of the torsion and thermal options whatever this says.
     pub min_internal_rate_hz: f64,
 }
 
@@ -57,15 +73,31 @@ impl EngineConfig {
             friction: FrictionConfig::default(),
             stiffness: true,
             finger_stopped: false,
+            torsion: false,
             smoothing_ms: 5.0,
             max_block: 4096,
             min_internal_rate_hz: DEFAULT_MIN_INTERNAL_RATE_HZ,
         }
     }
 
-    /// The oversampling factor this configuration runs at.
+    /// The lowest internal rate this configuration accepts, Hz: [`Self::min_internal_rate_hz`]
+    /// raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with torsion and to
+    /// [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model (§5.4).
+    pub fn internal_rate_floor_hz(&self) -> f64 {
+        let mut rate = self.min_internal_rate_hz;
+        if self.torsion {
+            rate = rate.max(TORSION_MIN_INTERNAL_RATE_HZ);
+        }
+        if self.friction.kind != FrictionKind::Curve {
+            rate = rate.max(THERMAL_MIN_INTERNAL_RATE_HZ);
+        }
+        rate
+    }
+
+    /// The oversampling factor this configuration runs at: the smallest integer with
+    /// factor × output rate ≥ [`Self::internal_rate_floor_hz`].
     pub fn oversampling(&self) -> usize {
-        ((self.min_internal_rate_hz / self.output_rate_hz).ceil() as usize).max(1)
+        ((self.internal_rate_floor_hz() / self.output_rate_hz).ceil() as usize).max(1)
     }
 }
 
@@ -124,6 +156,7 @@ impl Engine {
             stiffness: config.stiffness,
             finger_stopped: config.finger_stopped,
             lossless: false,
+            torsion: config.torsion,
         };
         let instrument =
             Instrument::new(config.string_set.strings, &config.body_modes, internal, options, &config.friction);
@@ -195,7 +228,9 @@ impl Engine {
 
     fn begin_block(&mut self, controls: &BowControls) {
         let n = self.instrument.num_strings();
-        let mut loudest = (0, -1.0);
+        // The probes follow the string bowed hardest; with every bow lifted they stay on
+        // the string they followed (so its contact temperature is seen relaxing).
+        let mut loudest = (self.probe_string.min(n.saturating_sub(1)), 0.0);
         for i in 0..n {
             let mut c = controls.strings[i];
             c.bow_force_n = if c.bow_force_n.is_finite() { c.bow_force_n.max(0.0) } else { 0.0 };

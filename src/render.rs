@@ -56,6 +56,7 @@ pub fn engine_config(score: &Score) -> EngineConfig {
         friction: inst.friction,
         stiffness: inst.stiffness,
         finger_stopped: inst.finger_stopped,
+        torsion: inst.torsion,
         smoothing_ms: 0.0,
         max_block: RENDER_BLOCK,
         ..EngineConfig::new(score.sample_rate_hz)

@@ -21,7 +21,7 @@
 //! ```
 
 use crate::body::{BODY_PRESETS, Mode, body_preset};
-use crate::bow::{FrictionConfig, FrictionCurve, FrictionKind};
+use crate::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use crate::string::{STRING_SETS, StringSet, string_set};
 use serde::Deserialize;
 use std::fmt;
@@ -100,6 +100,8 @@ pub struct InstrumentSpec {
     pub stiffness: bool,
     /// Finger-stopped damping (η_F × 3) on stopped notes.
     pub finger_stopped: bool,
+    /// Torsional waves on (§1.2, §3.1; the engine then runs at ≥ 192 kHz, §5.4).
+    pub torsion: bool,
 }
 
 /// A validated score.
@@ -167,9 +169,24 @@ pub const DEFAULT_FRICTION_CURVE: &str = "fc-h";
 /// The friction-curve names accepted by [`FrictionCurve::by_name`].
 pub const FRICTION_CURVE_NAMES: &[&str] = &["fc-h", "fc-sw", "fc-wg"];
 
-/// The friction models a score can name, with the law each selects. The one place to add
-/// the thermal models (`thermal-original`, `thermal-enhanced`) when they land.
-pub const FRICTION_MODELS: &[(&str, FrictionKind)] = &[("friction-curve", FrictionKind::Curve)];
+/// The friction models a score can name, with the law each selects: the friction curve
+/// (§3.2–3.3) and the original (§4.4) and enhanced (§4.5) thermal models.
+pub const FRICTION_MODELS: &[(&str, FrictionKind)] = &[
+    ("friction-curve", FrictionKind::Curve),
+    ("thermal-original", FrictionKind::ThermalOriginal),
+    ("thermal-enhanced", FrictionKind::ThermalEnhanced),
+];
+
+/// The contact laws a score's `[contact] law` can name (§3.4, §4.6).
+pub const CONTACT_LAWS: &[(&str, ContactLaw)] = &[("coulomb", ContactLaw::Coulomb), ("hertz", ContactLaw::Hertz)];
+/// Accepted `[contact] area_scale` (multiplier on the footprint area, inclusive). [S0]
+/// varies it by ×2 and ×½ (§9.5 T-SIM-3); a decade either way is allowed.
+pub const AREA_SCALE_RANGE: (f64, f64) = (0.1, 10.0);
+/// Accepted `[contact] aspect_ratio` q = b/a (inclusive). [S0] uses 1, 3 and 9.
+pub const ASPECT_RATIO_RANGE: (f64, f64) = (0.1, 20.0);
+/// Accepted `[contact] rosin_thickness_m` δ, m (inclusive): 0.05 µm to 100 µm around the
+/// 1 µm default (§8.3; [S0] varies it by ×2 and ×½).
+pub const ROSIN_THICKNESS_RANGE_M: (f64, f64) = (5e-8, 1e-4);
 
 /// Default bow force, N.
 pub const DEFAULT_BOW_FORCE_N: f64 = 0.8;
@@ -263,6 +280,7 @@ struct RawScore {
     sample_rate: Option<Spanned<f64>>,
     duration_s: Option<Spanned<f64>>,
     instrument: Option<RawInstrument>,
+    contact: Option<RawContact>,
     notes: Option<Vec<Spanned<RawNote>>>,
     controls: Option<RawControls>,
 }
@@ -276,6 +294,16 @@ struct RawInstrument {
     friction_curve: Option<Spanned<String>>,
     stiffness: Option<bool>,
     finger_stopped: Option<bool>,
+    torsion: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawContact {
+    law: Option<Spanned<String>>,
+    area_scale: Option<Spanned<f64>>,
+    aspect_ratio: Option<Spanned<f64>>,
+    rosin_thickness_m: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -489,6 +517,7 @@ fn tidy_message(msg: &str) -> String {
             "expected a table [instrument]",
         )
         .replace("expected struct RawControls", "expected a table [controls]")
+        .replace("expected struct RawContact", "expected a table [contact]")
         .replace("expected struct RawNote", "expected a table [[notes]]")
 }
 
@@ -623,7 +652,8 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         }
     };
 
-    let instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
+    let mut instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
+    instrument.friction.contact = parse_contact(&cx, raw.contact.as_ref())?;
     let notes = parse_notes(
         &cx,
         raw.notes.as_deref().unwrap_or(&[]),
@@ -720,7 +750,45 @@ fn parse_instrument(
         },
         stiffness: raw.and_then(|r| r.stiffness).unwrap_or(true),
         finger_stopped: raw.and_then(|r| r.finger_stopped).unwrap_or(false),
+        torsion: raw.and_then(|r| r.torsion).unwrap_or(false),
     })
+}
+
+/// The `[contact]` table (§3.4): footprint law and shape of the thermal models. Every key
+/// is optional (defaults: [`ContactParams::default`]); the friction curve ignores them.
+fn parse_contact(cx: &Ctx<'_>, raw: Option<&RawContact>) -> Result<ContactParams, ScoreError> {
+    let mut c = ContactParams::default();
+    let Some(raw) = raw else {
+        return Ok(c);
+    };
+    if let Some(v) = &raw.law {
+        let name = v.get_ref();
+        c.law = CONTACT_LAWS
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name))
+            .map(|&(_, l)| l)
+            .ok_or_else(|| {
+                cx.err(
+                    Some(v.span()),
+                    "contact.law",
+                    format!(
+                        "unknown contact law `{name}`; valid: {}",
+                        list(CONTACT_LAWS.iter().map(|(n, _)| *n))
+                    ),
+                )
+            })?;
+    }
+    if let Some(v) = &raw.area_scale {
+        c.area_scale = cx.number_in(v, "contact.area_scale", AREA_SCALE_RANGE, false, "")?;
+    }
+    if let Some(v) = &raw.aspect_ratio {
+        c.aspect_ratio = cx.number_in(v, "contact.aspect_ratio", ASPECT_RATIO_RANGE, false, "")?;
+    }
+    if let Some(v) = &raw.rosin_thickness_m {
+        c.rosin_thickness_m =
+            cx.number_in(v, "contact.rosin_thickness_m", ROSIN_THICKNESS_RANGE_M, false, " m")?;
+    }
+    Ok(c)
 }
 
 /// Describe a pitch for messages: `D2 (73.42 Hz)`, `MIDI 38 (73.42 Hz)` or `73.42 Hz`.

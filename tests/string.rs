@@ -30,8 +30,8 @@ fn free_decay(
 }
 
 const RIGID: &[Mode] = &[];
-const OPTS_FLEX: WaveguideOptions = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: false };
-const OPTS_STIFF: WaveguideOptions = WaveguideOptions { stiffness: true, finger_stopped: false, lossless: false };
+const OPTS_FLEX: WaveguideOptions = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: false, torsion: false };
+const OPTS_STIFF: WaveguideOptions = WaveguideOptions { stiffness: true, finger_stopped: false, lossless: false, torsion: false };
 
 /// A low string (double-bass-like) so the pitch test reaches 40 Hz; strings are data.
 const BASS_40HZ: StringParams = StringParams {
@@ -94,7 +94,7 @@ fn stiff_partials_within_half_a_cent() {
 fn valette_q_from_free_decay() {
     let p = &CELLO_D3;
     for (stopped, pitch) in [(false, 146.8), (true, 164.81)] {
-        let opts = WaveguideOptions { stiffness: true, finger_stopped: stopped, lossless: false };
+        let opts = WaveguideOptions { stiffness: true, finger_stopped: stopped, lossless: false, torsion: false };
         let fs = 96_000.0;
         let x = free_decay(p, RIGID, fs, opts, pitch, 0.0731, 3.0);
         let l = p.stopped_length_m(pitch);
@@ -113,7 +113,7 @@ fn valette_q_from_free_decay() {
 /// with Q = 320.7 ± 3 % (the §1.5 formula).
 #[test]
 fn t_body_3_junction_decay() {
-    let opts = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: true };
+    let opts = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: true, torsion: false };
     let fs = 96_000.0;
     let x = free_decay(&CELLO_D3, &[Mode::new(150.0, 10.0, 1.0)], fs, opts, 146.8, 0.0731, 2.0);
     let f1 = peak_frequency(&x, fs, 140.0, 155.0);
@@ -142,7 +142,7 @@ fn body_lowers_q1() {
 #[test]
 fn lossless_string_conserves_energy() {
     for stiffness in [false, true] {
-        let opts = WaveguideOptions { stiffness, finger_stopped: false, lossless: true };
+        let opts = WaveguideOptions { stiffness, finger_stopped: false, lossless: true, torsion: false };
         let fs = 96_000.0;
         let mut inst = Instrument::new(&[CELLO_D3], RIGID, fs, opts, &FrictionConfig::default());
         inst.strings_mut()[0].set_pitch(151.3);
@@ -162,4 +162,76 @@ fn lossless_string_conserves_energy() {
         worst = worst.max((inst.strings()[0].stored_energy_j() / e0 - 1.0).abs());
         assert!(worst < 1e-9, "stiffness {stiffness}: relative energy drift {worst:e}");
     }
+}
+
+/// Torsion on (§1.2, §3.1, §5.1): a lossless, unbowed, rigid-ended string struck at the
+/// bow point (the strike launches transverse and torsional waves) conserves the energy of
+/// both wave families, Z_0 Δt Σ w² + Z_R Δt Σ w_R², to 1e-9 over 10 s at 192 kHz, with and
+/// without stiffness, also after β moves.
+#[test]
+fn lossless_string_with_torsion_conserves_energy() {
+    for stiffness in [false, true] {
+        let opts = WaveguideOptions { stiffness, finger_stopped: false, lossless: true, torsion: true };
+        let fs = 192_000.0;
+        let mut inst = Instrument::new(&[CELLO_D3], RIGID, fs, opts, &FrictionConfig::default());
+        inst.strings_mut()[0].set_pitch(151.3);
+        inst.strings_mut()[0].set_beta(0.0731);
+        inst.strings_mut()[0].strike(1e-4);
+        let e0 = inst.strings()[0].stored_energy_j();
+        // The torsional share is not negligible (Z_0/(Z_0 + Z_R) of the transverse one).
+        let transverse_only = {
+            let mut i2 = Instrument::new(
+                &[CELLO_D3],
+                RIGID,
+                fs,
+                WaveguideOptions { torsion: false, ..opts },
+                &FrictionConfig::default(),
+            );
+            i2.strings_mut()[0].set_pitch(151.3);
+            i2.strings_mut()[0].set_beta(0.0731);
+            i2.strings_mut()[0].strike(1e-4);
+            i2.strings()[0].stored_energy_j()
+        };
+        assert!(e0 > 1.2 * transverse_only, "torsional energy missing: {e0} vs {transverse_only}");
+        let bows = [BowState::default(); MAX_STRINGS];
+        let mut contacts = Default::default();
+        let mut worst: f64 = 0.0;
+        for i in 0..(10.0 * fs) as usize {
+            inst.tick(&bows, &mut contacts);
+            if i == (5.0 * fs) as usize {
+                // A small β move (delays and Thiran coefficients only).
+                inst.strings_mut()[0].set_beta(0.0745);
+            }
+            if i % 19_201 == 0 {
+                worst = worst.max((inst.strings()[0].stored_energy_j() / e0 - 1.0).abs());
+            }
+        }
+        worst = worst.max((inst.strings()[0].stored_energy_j() / e0 - 1.0).abs());
+        assert!(worst < 1e-9, "stiffness {stiffness}: relative energy drift {worst:e}");
+    }
+}
+
+/// With the torsion switch off the string is exactly the transverse-only string: the
+/// bridge force of a bowed D3 (FC-H, cello body) is bit-identical to a string built with
+/// the default options, sample by sample (the default is torsion off, and the off path
+/// runs no torsional code).
+#[test]
+fn torsion_off_is_bit_identical() {
+    let fs = 96_000.0;
+    let body = body_preset("cello").unwrap().modes;
+    let run = |opts: WaveguideOptions| -> Vec<u64> {
+        let mut inst = Instrument::new(&[CELLO_D3], body, fs, opts, &FrictionConfig::default());
+        inst.strings_mut()[0].set_beta(0.09);
+        let mut bows = [BowState::default(); MAX_STRINGS];
+        bows[0] = BowState { speed_mps: 0.1, force_n: 0.7 };
+        let mut contacts = Default::default();
+        (0..(0.3 * fs) as usize).map(|_| inst.tick(&bows, &mut contacts).to_bits()).collect()
+    };
+    assert!(!WaveguideOptions::default().torsion);
+    let off = run(WaveguideOptions { torsion: false, ..WaveguideOptions::default() });
+    let default = run(WaveguideOptions::default());
+    assert_eq!(off, default);
+    // And torsion on is really different (the switch reaches the string).
+    let on = run(WaveguideOptions { torsion: true, ..WaveguideOptions::default() });
+    assert_ne!(off, on);
 }

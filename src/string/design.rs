@@ -169,6 +169,83 @@ impl BridgeLoss {
     }
 }
 
+/// Loss of one torsional round-trip line for a frequency-independent Q_R (§1.2, §5.2):
+/// an overall gain G ≤ 1 times a one-pole low-pass, H_R = G (1 − p)/(1 − p z⁻¹), 0 ≤ p < 1.
+///
+/// The target is the per-trip log magnitude −ω τ/(2 Q_R) of §5.2 (linear in ω). A one-pole
+/// low-pass is ∝ ω² at low frequency, so it is matched at two frequencies: the line's own
+/// fundamental w_a = 2π/τ (the first mode of the segment with rigid ends, rad/sample) and
+/// w_b = 2 w_a (both capped below Nyquist). Between them the loss is within 6 % of the
+/// target (the chord of c w² through w_a and 2 w_a); below w_a it is smaller (∝ ω²), above
+/// 2 w_a larger (1.5× at 4 w_a) — the "mild low-pass" of §5.2. Q_R is only known to
+/// 20–50 (§1.2), so this is well inside its uncertainty. G < 1 always (the chord of a concave curve lies below it at ω = 0), so the line is
+/// passive at every frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorsionLoss {
+    /// Overall gain G ≤ 1.
+    pub gain: f64,
+    /// Low-pass pole p ∈ [0, 1).
+    pub pole: f64,
+    /// Frequency w_a the delay is compensated at, rad/sample.
+    pub w_ref: f64,
+}
+
+impl TorsionLoss {
+    /// No loss (G = 1, p = 0).
+    pub const NONE: Self = Self { gain: 1.0, pole: 0.0, w_ref: 0.1 };
+
+    /// Design the loss of a round trip of `round_trip_samples` (τ f_s) for quality factor
+    /// `q` (> 0), with the low-pass's low-frequency delay p/(1 − p) at most
+    /// `max_delay_samples` (so the line keeps the samples its Thiran section needs).
+    /// Lossless (or q not positive and finite) gives [`Self::NONE`]. Never allocates
+    /// (48 bisection steps).
+    pub fn design(round_trip_samples: f64, q: f64, max_delay_samples: f64, lossless: bool) -> Self {
+        let tau = round_trip_samples.max(1.0);
+        let w_a = (2.0 * PI / tau).min(0.2 * PI);
+        let w_b = (2.0 * w_a).min(0.8 * PI);
+        if lossless || !(q > 0.0 && q.is_finite()) {
+            return Self { w_ref: w_a, ..Self::NONE };
+        }
+        let target = |w: f64| -w * tau / (2.0 * q);
+        let want = target(w_a) - target(w_b);
+        let m = max_delay_samples.max(0.0);
+        let p_max = (m / (1.0 + m)).min(0.999);
+        let diff = |p: f64| Self::lowpass_log_mag(p, w_a) - Self::lowpass_log_mag(p, w_b);
+        let pole = if diff(p_max) <= want {
+            p_max
+        } else {
+            let (mut lo, mut hi) = (0.0, p_max);
+            for _ in 0..48 {
+                let mid = 0.5 * (lo + hi);
+                if diff(mid) < want {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let gain = (target(w_a) - Self::lowpass_log_mag(pole, w_a)).min(0.0).exp();
+        Self { gain, pole, w_ref: w_a }
+    }
+
+    /// ln|(1 − p)/(1 − p e^{−iw})|.
+    fn lowpass_log_mag(p: f64, w: f64) -> f64 {
+        let s2 = (w / 2.0).sin().powi(2);
+        -0.5 * (1.0 + 4.0 * p * s2 / ((1.0 - p) * (1.0 - p))).ln()
+    }
+
+    /// ln|H_R(e^{iw})|.
+    pub fn log_mag(&self, w: f64) -> f64 {
+        self.gain.ln() + Self::lowpass_log_mag(self.pole, w)
+    }
+
+    /// Phase delay of the low-pass at `w`, samples (p/(1 − p) as w → 0).
+    pub fn phase_delay(&self, w: f64) -> f64 {
+        (self.pole * w.sin()).atan2(1.0 - self.pole * w.cos()) / w
+    }
+}
+
 /// The designed loop filters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopDesign {
@@ -602,6 +679,30 @@ mod tests {
                 assert!(d.num_dispersion > 0);
             }
         }
+    }
+
+    /// The torsional loss is within 7 % of −w τ/(2Q) between the line's fundamental and 2×
+    /// it, passive, and lossless when asked.
+    #[test]
+    fn torsion_loss_matches_q() {
+        for tau in [4.0, 22.6, 229.0] {
+            let d = TorsionLoss::design(tau, 30.0, tau - 1.5, false);
+            assert!(d.gain <= 1.0 && (0.0..1.0).contains(&d.pole));
+            let w_a = (2.0 * PI / tau).min(0.2 * PI);
+            for k in 0..=4 {
+                let w = w_a * (1.0 + 0.25 * k as f64);
+                if w > 0.8 * PI {
+                    break;
+                }
+                let want = -w * tau / 60.0;
+                let got = d.log_mag(w);
+                assert!((got / want - 1.0).abs() < 0.07, "tau {tau} w {w}: {got} vs {want}");
+            }
+            for i in 0..100 {
+                assert!(d.log_mag(i as f64 * PI / 100.0) <= 1e-15);
+            }
+        }
+        assert_eq!(TorsionLoss::design(10.0, 30.0, 8.0, true).gain, 1.0);
     }
 
     #[test]

@@ -11,13 +11,24 @@
 //! sample the instrument reads [`Waveguide::bridge_incident`] from every string, solves the
 //! bridge, and hands each string its reflected wave in [`Waveguide::tick`].
 //!
-//! All loss and dispersion sit in the finger loop ([`super::design`]); every fractional
-//! delay is a lossless first-order Thiran all-pass ([`super::allpass`]), so a lossless
-//! configuration conserves energy to rounding error.
+//! All dispersion and most of the loss sit in the finger loop ([`super::design`]); every
+//! fractional delay is a lossless first-order Thiran all-pass ([`super::allpass`]), so a
+//! lossless configuration conserves energy to rounding error.
+//!
+//! **Torsion** ([`WaveguideOptions::torsion`], §1.2, §3.1, §5.1–5.3): two torsional
+//! round-trip lines of surface velocity r θ̇, bow → bridge → bow (2βL/c_R) and
+//! bow → finger → bow (2(1−β)L/c_R), each with a rigid (−1) far end, an integer delay, a
+//! Thiran section and the frequency-independent-Q loss [`TorsionLoss`]. The bow sees
+//! Y_bow = 1/(2Z_0) + 1/(2Z_R), the history velocity includes both torsional incoming
+//! waves and the bow launches f/(2Z_R) into both torsional lines. The torsional bridge-side
+//! line is the shortest line of the string: [`Waveguide::min_beta`] keeps it at
+//! [`MIN_TORSION_ROUND_TRIP`] samples or more, which is why the engine runs torsion at
+//! 192 kHz or faster (§5.4). With torsion off none of this code runs, and the string is
+//! bit-identical to the transverse-only model.
 
 use super::allpass::{self, Allpass1};
 use super::delay_line::DelayLine;
-use super::design::{self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES};
+use super::design::{self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES, TorsionLoss};
 use super::presets::StringParams;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
 
@@ -30,11 +41,104 @@ pub struct WaveguideOptions {
     pub finger_stopped: bool,
     /// No loss at all (tests).
     pub lossless: bool,
+    /// Torsional waves on (§1.2, §3.1). Off by default; off gives exactly the
+    /// transverse-only string. On, run at ≥ 192 kHz (§5.4; the engine does).
+    pub torsion: bool,
 }
 
 impl Default for WaveguideOptions {
     fn default() -> Self {
-        Self { stiffness: true, finger_stopped: false, lossless: false }
+        Self { stiffness: true, finger_stopped: false, lossless: false, torsion: false }
+    }
+}
+
+/// Smallest torsional round trip, samples: an integer delay ≥ 1, a Thiran section ≥ 0.5
+/// and at most 0.5 of low-pass delay. The torsional bridge side limits β from below:
+/// β ≥ [`MIN_TORSION_ROUND_TRIP`] c_R/(2 L f_s) (D3 open: 0.0079 at 192 kHz, 0.016 at
+/// 96 kHz).
+pub const MIN_TORSION_ROUND_TRIP: f64 = 2.0;
+
+/// One torsional round-trip line (§5.1, §5.2): bow → rigid end (−1) → bow, with a Thiran
+/// fractional delay and the loss H_R.
+#[derive(Debug, Clone)]
+struct TorsionLine {
+    /// Waves leaving the bow (surface velocity r θ̇), m/s.
+    line: DelayLine,
+    /// The bow reads `line.read(idx)`: integer delay idx + 1.
+    idx: usize,
+    /// Fractional part of the round trip.
+    frac: Allpass1,
+    /// Loss (coefficients).
+    loss: TorsionLoss,
+    /// Low-pass state y₁, m/s.
+    state: f64,
+    /// Round trip (samples) the loss was designed for (NaN: none yet).
+    design_round_trip: f64,
+}
+
+impl TorsionLine {
+    /// A silent line able to hold `max_delay` samples.
+    ///
+    /// - Allocates: the delay line.
+    fn new(max_delay: usize) -> Self {
+        Self {
+            line: DelayLine::new(max_delay),
+            idx: 0,
+            frac: Allpass1::thiran(1.0),
+            loss: TorsionLoss::NONE,
+            state: 0.0,
+            design_round_trip: f64::NAN,
+        }
+    }
+
+    /// Set the round trip to `round_trip` samples (≥ [`MIN_TORSION_ROUND_TRIP`]) for quality
+    /// factor `q`; the loss is redesigned when the trip moved by more than
+    /// [`BETA_REDESIGN_TOLERANCE`] (relative) since its last design. Never allocates.
+    fn set_round_trip(&mut self, round_trip: f64, q: f64, lossless: bool) {
+        let round_trip = round_trip.max(MIN_TORSION_ROUND_TRIP);
+        if !((round_trip / self.design_round_trip - 1.0).abs() <= BETA_REDESIGN_TOLERANCE) {
+            self.loss = TorsionLoss::design(round_trip, q, round_trip - 1.5, lossless);
+            self.design_round_trip = round_trip;
+        }
+        // Delay left for integer + Thiran, with the low-pass's delay at the line's
+        // fundamental taken off; ≥ 1.5 by the design's delay cap.
+        let d = (round_trip - self.loss.phase_delay(self.loss.w_ref)).max(1.5);
+        let int = ((d - 0.5).floor().max(1.0)) as usize;
+        self.idx = (int - 1).min(self.line.max_delay());
+        self.frac.set_coefficient(allpass::thiran_coefficient(d - int as f64));
+    }
+
+    /// The wave arriving back at the bow this sample: H_R(−read) (§5.3 step 3).
+    #[inline]
+    fn incoming(&mut self) -> f64 {
+        let x = self.frac.tick(-self.line.read(self.idx));
+        let p = self.loss.pole;
+        let y = self.loss.gain * (1.0 - p) * x + p * self.state;
+        self.state = y;
+        y
+    }
+
+    /// Z_R-less energy Σ w² of the waves in flight and the Thiran state, m²/s².
+    fn sum_squares(&self) -> f64 {
+        self.line.sum_squares(self.idx + 1) + self.frac.energy()
+    }
+
+    fn reset(&mut self) {
+        self.line.reset();
+        self.frac.reset();
+        self.state = 0.0;
+    }
+
+    fn flush_denormals(&mut self) {
+        self.line.flush_denormals();
+        self.frac.flush_denormals();
+        if self.state.abs() < 1e-30 {
+            self.state = 0.0;
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.line.is_finite() && self.frac.is_finite() && self.state.is_finite()
     }
 }
 
@@ -87,8 +191,16 @@ pub struct Waveguide {
     sample_rate_hz: f64,
     /// Z_0, N·s/m.
     z0: f64,
-    /// Bow-point admittance Y_bow = 1/(2Z_0) (transverse only), s/kg (§3.1).
+    /// Bow-point admittance Y_bow = 1/(2Z_0) (+ 1/(2Z_R) with torsion), s/kg (§3.1).
     y_bow: f64,
+    /// Transverse half-admittance 1/(2Z_0), s/kg: outgoing transverse waves get f/(2Z_0).
+    y_transverse: f64,
+    /// Torsional half-admittance 1/(2Z_R), s/kg (Z_R referred to the surface, §1.2).
+    y_torsion: f64,
+    /// Torsional line bow → bridge → bow (D_Rb, §5.1).
+    torsion_bridge: TorsionLine,
+    /// Torsional line bow → finger → bow (D_Rf, §5.1).
+    torsion_finger: TorsionLine,
     /// Waves travelling bow → bridge, m/s.
     to_bridge: DelayLine,
     /// Waves travelling bridge → bow, m/s.
@@ -150,12 +262,24 @@ impl Waveguide {
             lossless: options.lossless,
             beta: 0.1,
         });
+        // Torsional lines: allocated only when torsion is on (round trip 2L/c_R at most).
+        let torsion_max = if options.torsion {
+            (2.0 * params.open_length_m() / params.torsion_speed_mps() * sample_rate_hz).ceil() as usize + 4
+        } else {
+            0
+        };
+        let y_transverse = 0.5 / params.z0_ns_m();
+        let y_torsion = 0.5 / params.torsion_impedance_ns_m;
         let mut s = Self {
             params: *params,
             options,
             sample_rate_hz,
             z0: params.z0_ns_m(),
-            y_bow: 0.5 / params.z0_ns_m(),
+            y_bow: if options.torsion { y_transverse + y_torsion } else { y_transverse },
+            y_transverse,
+            y_torsion,
+            torsion_bridge: TorsionLine::new(torsion_max / 2 + 2),
+            torsion_finger: TorsionLine::new(torsion_max),
             to_bridge: DelayLine::new(max / 2 + 2),
             from_bridge: DelayLine::new(max / 2 + 2),
             finger: DelayLine::new(max),
@@ -262,10 +386,24 @@ impl Waveguide {
         }
     }
 
-    /// Smallest β this string can be bowed at here (bridge side ≥ 2 samples).
+    /// Smallest β this string can be bowed at here: the transverse bridge side ≥ 2
+    /// samples and, with torsion, the torsional bridge side ≥ [`MIN_TORSION_ROUND_TRIP`]
+    /// samples (§5.4). [`Self::set_beta`] clamps to it.
     pub fn min_beta(&self) -> f64 {
-        MIN_BRIDGE_ROUND_TRIP * self.params.wave_speed_mps()
-            / (2.0 * self.length_m * self.sample_rate_hz)
+        let transverse = MIN_BRIDGE_ROUND_TRIP * self.params.wave_speed_mps()
+            / (2.0 * self.length_m * self.sample_rate_hz);
+        if self.options.torsion {
+            let torsion = MIN_TORSION_ROUND_TRIP * self.params.torsion_speed_mps()
+                / (2.0 * self.length_m * self.sample_rate_hz);
+            transverse.max(torsion)
+        } else {
+            transverse
+        }
+    }
+
+    /// True when torsional waves are modelled.
+    pub fn torsion(&self) -> bool {
+        self.options.torsion
     }
 
     /// Move the bow to β (clamped to [min β, 0.5)). Cheap: delays and two Thiran
@@ -326,6 +464,13 @@ impl Waveguide {
         }
         self.d_f_idx = (int - 1).min(self.finger.max_delay());
         self.finger_frac.set_coefficient(allpass::thiran_coefficient(frac));
+        if self.options.torsion {
+            // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
+            let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
+            let (q, lossless) = (self.params.torsion_q, self.options.lossless);
+            self.torsion_bridge.set_round_trip(beta * trip, q, lossless);
+            self.torsion_finger.set_round_trip((1.0 - beta) * trip, q, lossless);
+        }
     }
 
     /// The velocity wave arriving at the bridge this sample, m/s.
@@ -339,10 +484,20 @@ impl Waveguide {
     #[inline]
     pub fn tick(&mut self, reflected: f64, bow_speed_mps: f64, bow_force_n: f64) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
-        let dvh = a_b + a_f - bow_speed_mps;
-        let sol = self.friction.step(dvh, bow_force_n, self.y_bow);
-        self.outgoing(a_b, a_f, sol, bow_speed_mps);
-        sol
+        if self.options.torsion {
+            // §3.1: v_h = a_T,b + a_T,f + a_R,b + a_R,f.
+            let (r_b, r_f) = (self.torsion_bridge.incoming(), self.torsion_finger.incoming());
+            let dvh = a_b + a_f + r_b + r_f - bow_speed_mps;
+            let sol = self.friction.step(dvh, bow_force_n, self.y_bow);
+            self.outgoing_torsion(r_b, r_f, sol.force_n);
+            self.outgoing(a_b, a_f, sol, bow_speed_mps);
+            sol
+        } else {
+            let dvh = a_b + a_f - bow_speed_mps;
+            let sol = self.friction.step(dvh, bow_force_n, self.y_bow);
+            self.outgoing(a_b, a_f, sol, bow_speed_mps);
+            sol
+        }
     }
 
     /// One sample with the bow-point velocity prescribed instead of solved (priming from
@@ -350,16 +505,28 @@ impl Waveguide {
     #[inline]
     pub fn tick_prescribed(&mut self, reflected: f64, bow_speed_mps: f64, velocity_mps: f64) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
-        let f = (velocity_mps - (a_b + a_f)) / self.y_bow;
+        let (r_b, r_f) = if self.options.torsion {
+            (self.torsion_bridge.incoming(), self.torsion_finger.incoming())
+        } else {
+            (0.0, 0.0)
+        };
+        let v_h = if self.options.torsion { a_b + a_f + r_b + r_f } else { a_b + a_f };
+        let f = (velocity_mps - v_h) / self.y_bow;
         let dv = velocity_mps - bow_speed_mps;
         let sol = ContactSolution { force_n: f, dv_mps: dv, stuck: dv.abs() < 1e-12 };
         self.friction.prescribe(&sol);
+        if self.options.torsion {
+            self.outgoing_torsion(r_b, r_f, f);
+        }
         self.outgoing(a_b, a_f, sol, bow_speed_mps);
         sol
     }
 
     /// Add a force impulse of `impulse_ns` (N·s) at the bow point, as a pluck or strike
     /// would: launches velocity waves impulse/(2 Z_0 Δt) both ways for one sample.
+    ///
+    /// With torsion the impulse acts on the surface, so it also launches torsional waves
+    /// impulse/(2 Z_R Δt) (§3.1).
     pub fn strike(&mut self, impulse_ns: f64) {
         let v = impulse_ns * self.sample_rate_hz / (2.0 * self.z0);
         // Add to the newest outgoing samples (they have not been read yet).
@@ -367,6 +534,13 @@ impl Waveguide {
         let tf = self.finger.read(0) + v;
         self.to_bridge.pop_replace(tb);
         self.finger.pop_replace(tf);
+        if self.options.torsion {
+            let r = impulse_ns * self.sample_rate_hz * self.y_torsion;
+            for t in [&mut self.torsion_bridge, &mut self.torsion_finger] {
+                let x = t.line.read(0) + r;
+                t.line.pop_replace(x);
+            }
+        }
     }
 
     #[inline]
@@ -386,9 +560,19 @@ impl Waveguide {
         (a_b, -x)
     }
 
+    /// Outgoing torsional waves (§3.1, §5.3 step 7): each line gets the other side's
+    /// incoming wave plus f/(2Z_R).
+    #[inline]
+    fn outgoing_torsion(&mut self, r_b: f64, r_f: f64, force_n: f64) {
+        let half = force_n * self.y_torsion;
+        self.torsion_bridge.line.push(r_f + half);
+        self.torsion_finger.line.push(r_b + half);
+    }
+
     #[inline]
     fn outgoing(&mut self, a_b: f64, a_f: f64, sol: ContactSolution, bow_speed_mps: f64) {
-        let half = sol.force_n * self.y_bow;
+        // f/(2Z_0); bit-identical to the former f·Y_bow when torsion is off.
+        let half = sol.force_n * self.y_transverse;
         self.to_bridge.push(a_f + half);
         self.finger.push(a_b + half);
         self.last = sol;
@@ -410,8 +594,10 @@ impl Waveguide {
         self.friction.temperature_k()
     }
 
-    /// Wave energy stored in the string, J: Z_0 Δt Σ w² over every wave in flight plus
-    /// the all-pass states (exactly conserved when lossless, unbowed and rigid-ended).
+    /// Wave energy stored in the string, J: Z_0 Δt Σ w² over every transverse wave in
+    /// flight plus the all-pass states, and with torsion Z_R Δt Σ w² over the torsional
+    /// ones (a travelling velocity wave w on a line of impedance Z carries power Z w²);
+    /// exactly conserved when lossless, unbowed and rigid-ended.
     pub fn stored_energy_j(&self) -> f64 {
         let mut e = self.to_bridge.sum_squares(self.d_b1_idx + 1)
             + self.from_bridge.sum_squares(self.d_b2_idx)
@@ -419,7 +605,12 @@ impl Waveguide {
             + self.bridge_frac.energy()
             + self.finger_frac.energy();
         e += self.dispersion[..self.num_dispersion].iter().map(|a| a.energy()).sum::<f64>();
-        self.z0 * e / self.sample_rate_hz
+        let mut energy = self.z0 * e / self.sample_rate_hz;
+        if self.options.torsion {
+            let er = self.torsion_bridge.sum_squares() + self.torsion_finger.sum_squares();
+            energy += self.params.torsion_impedance_ns_m * er / self.sample_rate_hz;
+        }
+        energy
     }
 
     /// Silence the string and the contact.
@@ -434,6 +625,8 @@ impl Waveguide {
         for ap in &mut self.dispersion {
             ap.reset();
         }
+        self.torsion_bridge.reset();
+        self.torsion_finger.reset();
         self.friction.reset();
         self.last = ContactSolution::default();
     }
@@ -448,8 +641,11 @@ impl Waveguide {
         for ap in &mut self.dispersion {
             ap.flush_denormals();
         }
+        self.torsion_bridge.flush_denormals();
+        self.torsion_finger.flush_denormals();
         self.to_bridge.is_finite() && self.from_bridge.is_finite() && self.finger.is_finite()
             && self.bridge_frac.is_finite() && self.finger_frac.is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())
+            && self.torsion_bridge.is_finite() && self.torsion_finger.is_finite()
     }
 }
