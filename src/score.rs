@@ -1313,6 +1313,41 @@ beta = [
         }
 
         #[test]
+        fn thermal_torsion_and_contact() {
+            let s = parse(
+                "duration_s = 1.0\n[instrument]\nfriction = \"Thermal-Enhanced\"\ntorsion = true\n\
+                 [contact]\nlaw = \"hertz\"\narea_scale = 2.0\naspect_ratio = 9\nrosin_thickness_m = 2e-6\n",
+            )
+            .unwrap();
+            assert_eq!(s.instrument.friction.kind, FrictionKind::ThermalEnhanced);
+            assert!(s.instrument.torsion);
+            let c = s.instrument.friction.contact;
+            assert_eq!(c.law, ContactLaw::Hertz);
+            assert_eq!((c.area_scale, c.aspect_ratio, c.rosin_thickness_m), (2.0, 9.0, 2e-6));
+            let o = parse("duration_s = 1.0\n[instrument]\nfriction = \"thermal-original\"\n").unwrap();
+            assert_eq!(o.instrument.friction.kind, FrictionKind::ThermalOriginal);
+            assert!(!o.instrument.torsion);
+            assert_eq!(o.instrument.friction.contact, ContactParams::default());
+            // The renderer's engine gets the switches, and its §5.4 rate floors.
+            let cfg = crate::render::engine_config(&s);
+            assert!(cfg.torsion && cfg.oversampling() == 4);
+            assert_eq!(crate::render::engine_config(&o).oversampling(), 2);
+        }
+
+        #[test]
+        fn bad_contact() {
+            let e = expect_err("duration_s = 1.0\n[contact]\nlaw = \"glue\"\n", 3, "contact.law");
+            assert!(e.message.contains("valid: coulomb, hertz"), "{}", e.message);
+            expect_err("duration_s = 1.0\n[contact]\narea_scale = 50\n", 3, "contact.area_scale");
+            expect_err("duration_s = 1.0\n[contact]\naspect_ratio = 0.0\n", 3, "contact.aspect_ratio");
+            expect_err("duration_s = 1.0\n\n[contact]\nrosin_thickness_m = 1.0\n", 4, "contact.rosin_thickness_m");
+            expect_err("duration_s = 1.0\n[contact]\nsize = 1.0\n", 3, "contact.size");
+            expect_err("duration_s = 1.0\n[instrument]\ntorsion = 1\n", 3, "instrument.torsion");
+            let e = expect_err("duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n", 3, "instrument.friction");
+            assert!(e.message.contains("thermal-original, thermal-enhanced"), "{}", e.message);
+        }
+
+        #[test]
         fn out_of_range_controls() {
             expect_err(
                 "duration_s = 1.0\n[controls]\nbow_force_n = -0.1\n",
