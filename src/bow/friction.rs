@@ -96,6 +96,21 @@ impl FrictionCurve {
         }
     }
 
+    /// (μ(u), μ′(u)) together, for u ≥ 0: the same values as [`Self::mu`] and
+    /// [`Self::dmu`], with one `powf` instead of two for the power law (μ′ = −p μ/(u + u₀)),
+    /// the hot spot of the enhanced thermal model's slip solve.
+    #[inline]
+    pub fn mu_dmu(&self, u: f64) -> (f64, f64) {
+        match *self {
+            Self::Power { scale, offset_mps, exponent } => {
+                let x = u + offset_mps;
+                let mu = scale * x.powf(-exponent);
+                (mu, -exponent * mu / x)
+            }
+            _ => (self.mu(u), self.dmu(u)),
+        }
+    }
+
     /// Static coefficient μ_s = μ(0⁺).
     #[inline]
     pub fn mu_static(&self) -> f64 {

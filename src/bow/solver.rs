@@ -70,7 +70,9 @@ pub fn solve_curve(
     let (mut lo, mut hi) = (u_star, big_u);
     let mut u = big_u;
     for _ in 0..MAX_SLIP_ITERATIONS {
-        let gu = g(u);
+        // g and g′ at u from one evaluation of the curve (one `powf` for a power law).
+        let (mu_u, dmu_u) = curve.mu_dmu(u);
+        let gu = big_u - u - load * mu_u;
         if gu == 0.0 {
             break;
         }
@@ -79,7 +81,7 @@ pub fn solve_curve(
         } else {
             hi = u;
         }
-        let dg = -1.0 - load * curve.dmu(u);
+        let dg = -1.0 - load * dmu_u;
         let mut next = if dg < 0.0 {
             u - gu / dg
         } else {

@@ -80,6 +80,34 @@ impl Allpass1 {
     }
 }
 
+/// Run `x` through a cascade of sections that all share one coefficient (the dispersion
+/// cascade of §5.2), returning the output: the same filter as ticking each section in
+/// turn, with a shorter critical path. Two sections at a time: with y₀ the input of the
+/// pair, y₂ = c s₂ + a c s₁ + a² y₀ depends on y₀ through one multiply-add instead of two,
+/// and y₁ = c s₁ + a y₀ (needed only for the second section's new state) is off the
+/// critical path. Exact arithmetic is unchanged; rounding differs in the last bits.
+#[inline]
+pub fn tick_cascade(sections: &mut [Allpass1], x: f64) -> f64 {
+    let Some(first) = sections.first() else { return x };
+    let (a, c) = (first.a, first.c);
+    debug_assert!(sections.iter().all(|s| s.a == a));
+    let (a2, ac) = (a * a, a * c);
+    let mut y = x;
+    let mut pairs = sections.chunks_exact_mut(2);
+    for pair in &mut pairs {
+        let (s1, s2) = (pair[0].s, pair[1].s);
+        let y1 = c * s1 + a * y;
+        let y2 = (c * s2 + ac * s1) + a2 * y;
+        pair[0].s = -a * s1 + c * y;
+        pair[1].s = -a * s2 + c * y1;
+        y = y2;
+    }
+    for sec in pairs.into_remainder() {
+        y = sec.tick(y);
+    }
+    y
+}
+
 /// First-order Thiran coefficient for a delay of `delay` samples.
 pub fn thiran_coefficient(delay: f64) -> f64 {
     (1.0 - delay) / (1.0 + delay)
@@ -132,6 +160,24 @@ mod tests {
                 .map(|(i, &x)| Complex::from_polar(x, -w * i as f64))
                 .sum();
             assert!((y - response(a, w)).norm() < 1e-9);
+        }
+    }
+
+    /// The two-at-a-time cascade equals section-by-section ticking (to rounding).
+    #[test]
+    fn cascade_matches_sections() {
+        for n in [0usize, 1, 2, 5, 24] {
+            let mut a: Vec<Allpass1> = vec![Allpass1::new(-0.6); n];
+            let mut b = a.clone();
+            for i in 0..2000 {
+                let x = if i < 50 { ((i * 7919) % 13) as f64 - 6.0 } else { 0.0 };
+                let mut ya = x;
+                for sec in &mut a {
+                    ya = sec.tick(ya);
+                }
+                let yb = tick_cascade(&mut b, x);
+                assert!((ya - yb).abs() < 1e-12, "n {n} i {i}: {ya} vs {yb}");
+            }
         }
     }
 

@@ -69,6 +69,18 @@ impl DelayLine {
         }
     }
 
+    /// [`Self::flush_denormals`] and [`Self::is_finite`] in one branch-free pass (the
+    /// per-block housekeeping): true when every stored sample is finite.
+    pub fn flush_denormals_and_check(&mut self) -> bool {
+        let mut finite = true;
+        for x in &mut self.buf {
+            let v = *x;
+            finite &= v.is_finite();
+            *x = if v.abs() < 1e-30 { 0.0 } else { v };
+        }
+        finite
+    }
+
     /// True when every stored sample is finite.
     pub fn is_finite(&self) -> bool {
         self.buf.iter().all(|x| x.is_finite())

@@ -129,16 +129,14 @@ impl TorsionLine {
         self.state = 0.0;
     }
 
-    fn flush_denormals(&mut self) {
-        self.line.flush_denormals();
+    /// Flush denormals; true when all state is finite.
+    fn flush_denormals_and_check(&mut self) -> bool {
+        let ok = self.line.flush_denormals_and_check();
         self.frac.flush_denormals();
         if self.state.abs() < 1e-30 {
             self.state = 0.0;
         }
-    }
-
-    fn is_finite(&self) -> bool {
-        self.line.is_finite() && self.frac.is_finite() && self.state.is_finite()
+        ok && self.frac.is_finite() && self.state.is_finite()
     }
 }
 
@@ -554,9 +552,8 @@ impl Waveguide {
         let a_b = self.bridge_frac.tick(self.from_bridge.read(self.d_b2_idx));
         let mut x = self.finger_frac.tick(self.finger.read(self.d_f_idx));
         x = self.loss.tick(x);
-        for ap in &mut self.dispersion[..self.num_dispersion] {
-            x = ap.tick(x);
-        }
+        // All sections share one coefficient: the shorter-latency cascade (§5.2).
+        x = allpass::tick_cascade(&mut self.dispersion[..self.num_dispersion], x);
         (a_b, -x)
     }
 
@@ -633,19 +630,20 @@ impl Waveguide {
 
     /// Per-block housekeeping: flush denormals; false when any state is not finite.
     pub fn housekeeping(&mut self) -> bool {
-        self.to_bridge.flush_denormals();
-        self.from_bridge.flush_denormals();
-        self.finger.flush_denormals();
+        // One pass per buffer: flush and check together (same result as flushing, then
+        // checking, in two passes).
+        let mut ok = self.to_bridge.flush_denormals_and_check();
+        ok &= self.from_bridge.flush_denormals_and_check();
+        ok &= self.finger.flush_denormals_and_check();
         self.bridge_frac.flush_denormals();
         self.finger_frac.flush_denormals();
         for ap in &mut self.dispersion {
             ap.flush_denormals();
         }
-        self.torsion_bridge.flush_denormals();
-        self.torsion_finger.flush_denormals();
-        self.to_bridge.is_finite() && self.from_bridge.is_finite() && self.finger.is_finite()
-            && self.bridge_frac.is_finite() && self.finger_frac.is_finite()
+        ok &= self.torsion_bridge.flush_denormals_and_check();
+        ok &= self.torsion_finger.flush_denormals_and_check();
+        ok && self.bridge_frac.is_finite() && self.finger_frac.is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())
-            && self.torsion_bridge.is_finite() && self.torsion_finger.is_finite()
     }
+
 }
