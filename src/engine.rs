@@ -325,3 +325,41 @@ impl Engine {
         self.decimator.latency_output_samples()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// §5.4 rate floors: torsion ≥ 192 kHz, thermal ≥ 96 kHz, whatever
+    /// `min_internal_rate_hz` says; the friction curve keeps the configured floor.
+    #[test]
+    fn internal_rate_floors() {
+        let thermal = FrictionConfig { kind: FrictionKind::ThermalEnhanced, ..FrictionConfig::default() };
+        let cfg = |out: f64, torsion: bool, friction: FrictionConfig, min: f64| EngineConfig {
+            torsion,
+            friction,
+            min_internal_rate_hz: min,
+            ..EngineConfig::new(out)
+        };
+        let curve = FrictionConfig::default();
+        assert_eq!(cfg(48_000.0, false, curve, 96_000.0).oversampling(), 2);
+        assert_eq!(cfg(48_000.0, false, curve, 48_000.0).oversampling(), 1);
+        assert_eq!(cfg(48_000.0, false, thermal, 48_000.0).oversampling(), 2);
+        assert_eq!(cfg(44_100.0, false, thermal, 10_000.0).oversampling(), 3);
+        assert_eq!(cfg(48_000.0, true, curve, 48_000.0).oversampling(), 4);
+        assert_eq!(cfg(44_100.0, true, thermal, 96_000.0).oversampling(), 5);
+        assert_eq!(cfg(96_000.0, true, thermal, 96_000.0).oversampling(), 2);
+        assert_eq!(cfg(192_000.0, true, thermal, 384_000.0).oversampling(), 2);
+        // The engine runs at that rate, and β is clamped to what the torsional
+        // bridge-side line holds.
+        let e = Engine::new(&cfg(48_000.0, true, curve, 0.0));
+        assert_eq!(e.internal_rate_hz(), 192_000.0);
+        let mut e = e;
+        let w = &mut e.instrument_mut().strings_mut()[2];
+        w.set_beta(0.001);
+        let d3 = crate::string::presets::CELLO_D3;
+        let want = crate::string::waveguide::MIN_TORSION_ROUND_TRIP * d3.torsion_speed_mps()
+            / (2.0 * d3.open_length_m() * 192_000.0);
+        assert!((w.beta() - want).abs() < 1e-12 && (w.beta() - 0.0079).abs() < 1e-4, "β {}", w.beta());
+    }
+}
