@@ -2,13 +2,15 @@
 //! flow, real-time rules).
 //!
 //! The engine runs the [`Instrument`] at an internal rate of an integer multiple of the
-//! output rate (at least [`EngineConfig::min_internal_rate_hz`], §5.4), ramps and smooths
+//! output rate (at least [`EngineConfig::internal_rate_floor_hz`]: the configured
+//! [`EngineConfig::min_internal_rate_hz`], raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with
+//! torsion and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model, §5.4), ramps and smooths
 //! the controls per internal sample, and decimates the bridge force to the output rate.
 //! `process` never allocates, locks or logs; a non-finite state is detected per block, the
 //! instrument is reset and the event counted, and the output stays finite.
 
 use crate::body::Mode;
-use crate::bow::{ContactSolution, FrictionConfig};
+use crate::bow::{ContactSolution, FrictionConfig, FrictionKind};
 use crate::controls::{BowControls, MAX_STRINGS, StringControls};
 use crate::instrument::{BowState, Instrument};
 use crate::string::waveguide::WaveguideOptions;
@@ -25,6 +27,16 @@ pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 /// Least time between two β-driven loop redesigns of one string, s.
 pub const REDESIGN_INTERVAL_S: f64 = 0.05;
 
+/// Lowest internal rate with torsion, Hz (§5.4: 192 kHz gives the torsional bridge-side
+/// line ≥ 5 samples for β ≥ 0.02 on the cello D3; the waveguide clamps β so that it
+/// always holds [`crate::string::waveguide::MIN_TORSION_ROUND_TRIP`] samples, β ≥ 0.0079
+/// for the open D3 at 192 kHz).
+pub const TORSION_MIN_INTERNAL_RATE_HZ: f64 = 192_000.0;
+
+/// Lowest internal rate with a thermal friction model, Hz (§5.4: transit times of
+/// 0.2–2 ms and the stiff absorption term of the heat balance, §4.7).
+pub const THERMAL_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
+
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineConfig {
@@ -40,12 +52,16 @@ pub struct EngineConfig {
     pub stiffness: bool,
     /// Finger-stopped damping (η_F × 3) on stopped notes.
     pub finger_stopped: bool,
+    /// Torsional waves on (§1.2, §3.1); raises the internal rate to
+    /// [`TORSION_MIN_INTERNAL_RATE_HZ`] or more.
+    pub torsion: bool,
     /// Control smoothing time constant, ms (0 = only the per-block linear ramps).
     pub smoothing_ms: f64,
     /// Largest block `process` is called with.
     pub max_block: usize,
     /// The internal rate is the smallest integer multiple of the output rate at or above
-    /// this, Hz.
+    /// this, Hz — or above [`Self::internal_rate_floor_hz`], which enforces the §5.4
+    /// minimum of the torsion and thermal options whatever this says.
     pub min_internal_rate_hz: f64,
 }
 
@@ -60,15 +76,31 @@ impl EngineConfig {
             friction: FrictionConfig::default(),
             stiffness: true,
             finger_stopped: false,
+            torsion: false,
             smoothing_ms: 5.0,
             max_block: 4096,
             min_internal_rate_hz: DEFAULT_MIN_INTERNAL_RATE_HZ,
         }
     }
 
-    /// The oversampling factor this configuration runs at.
+    /// The lowest internal rate this configuration accepts, Hz: [`Self::min_internal_rate_hz`]
+    /// raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with torsion and to
+    /// [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model (§5.4).
+    pub fn internal_rate_floor_hz(&self) -> f64 {
+        let mut rate = self.min_internal_rate_hz;
+        if self.torsion {
+            rate = rate.max(TORSION_MIN_INTERNAL_RATE_HZ);
+        }
+        if self.friction.kind != FrictionKind::Curve {
+            rate = rate.max(THERMAL_MIN_INTERNAL_RATE_HZ);
+        }
+        rate
+    }
+
+    /// The oversampling factor this configuration runs at: the smallest integer with
+    /// factor × output rate ≥ [`Self::internal_rate_floor_hz`].
     pub fn oversampling(&self) -> usize {
-        ((self.min_internal_rate_hz / self.output_rate_hz).ceil() as usize).max(1)
+        ((self.internal_rate_floor_hz() / self.output_rate_hz).ceil() as usize).max(1)
     }
 }
 
@@ -131,6 +163,7 @@ impl Engine {
             stiffness: config.stiffness,
             finger_stopped: config.finger_stopped,
             lossless: false,
+            torsion: config.torsion,
         };
         let instrument =
             Instrument::new(config.string_set.strings, &config.body_modes, internal, options, &config.friction);
@@ -204,7 +237,9 @@ impl Engine {
 
     fn begin_block(&mut self, controls: &BowControls) {
         let n = self.instrument.num_strings();
-        let mut loudest = (0, -1.0);
+        // The probes follow the string bowed hardest; with every bow lifted they stay on
+        // the string they followed (so its contact temperature is seen relaxing).
+        let mut loudest = (self.probe_string.min(n.saturating_sub(1)), 0.0);
         for i in 0..n {
             let mut c = controls.strings[i];
             c.bow_force_n = if c.bow_force_n.is_finite() { c.bow_force_n.max(0.0) } else { 0.0 };
@@ -305,5 +340,43 @@ impl Engine {
     /// Output latency of the decimation filter, in output samples.
     pub fn latency_samples(&self) -> usize {
         self.decimator.latency_output_samples()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// §5.4 rate floors: torsion ≥ 192 kHz, thermal ≥ 96 kHz, whatever
+    /// `min_internal_rate_hz` says; the friction curve keeps the configured floor.
+    #[test]
+    fn internal_rate_floors() {
+        let thermal = FrictionConfig { kind: FrictionKind::ThermalEnhanced, ..FrictionConfig::default() };
+        let cfg = |out: f64, torsion: bool, friction: FrictionConfig, min: f64| EngineConfig {
+            torsion,
+            friction,
+            min_internal_rate_hz: min,
+            ..EngineConfig::new(out)
+        };
+        let curve = FrictionConfig::default();
+        assert_eq!(cfg(48_000.0, false, curve, 96_000.0).oversampling(), 2);
+        assert_eq!(cfg(48_000.0, false, curve, 48_000.0).oversampling(), 1);
+        assert_eq!(cfg(48_000.0, false, thermal, 48_000.0).oversampling(), 2);
+        assert_eq!(cfg(44_100.0, false, thermal, 10_000.0).oversampling(), 3);
+        assert_eq!(cfg(48_000.0, true, curve, 48_000.0).oversampling(), 4);
+        assert_eq!(cfg(44_100.0, true, thermal, 96_000.0).oversampling(), 5);
+        assert_eq!(cfg(96_000.0, true, thermal, 96_000.0).oversampling(), 2);
+        assert_eq!(cfg(192_000.0, true, thermal, 384_000.0).oversampling(), 2);
+        // The engine runs at that rate, and β is clamped to what the torsional
+        // bridge-side line holds.
+        let e = Engine::new(&cfg(48_000.0, true, curve, 0.0));
+        assert_eq!(e.internal_rate_hz(), 192_000.0);
+        let mut e = e;
+        let w = &mut e.instrument_mut().strings_mut()[2];
+        w.set_beta(0.001);
+        let d3 = crate::string::presets::CELLO_D3;
+        let want = crate::string::waveguide::MIN_TORSION_ROUND_TRIP * d3.torsion_speed_mps()
+            / (2.0 * d3.open_length_m() * 192_000.0);
+        assert!((w.beta() - want).abs() < 1e-12 && (w.beta() - 0.0079).abs() < 1e-4, "β {}", w.beta());
     }
 }
