@@ -1,11 +1,19 @@
-//! The `rosin` command: offline rendering now; live play and the research tools
-//! (`play`, `minforce`, `admittance`, `qfactors`, `guettler`, `schelleng`, `merge`) slot in
-//! as one module and one [`Command`] variant each.
+//! The `rosin` command: offline rendering and the analytic research tools (`minforce`,
+//! `admittance`, `qfactors`, `figures`); live play and the other research tools (`play`,
+//! `guettler`, `schelleng`, `merge`) slot in as one module and one [`Command`] variant each.
 //!
-//! Exit codes: 0 on success, 2 for a malformed score or command line (the message names
-//! the file, line and key), 1 for any other failure (I/O, a failed render).
+//! Exit codes: 0 on success, 2 for a malformed score, body file or command line (the
+//! message names the file, line and key, or the option), 1 for any other failure (I/O, a
+//! failed render).
 
+mod admittance;
+mod bodyfile;
+mod figures;
+mod input;
+mod minforce;
 mod output;
+mod plot;
+mod qfactors;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -25,9 +33,21 @@ struct Cli {
 enum Command {
     /// Render a score (TOML) offline to a 32-bit float WAV, optionally with probe channels.
     Render(render::RenderArgs),
+    /// Minimum (Eqs. 5, 11) and maximum (Eq. 4) bow force against the played note, as CSV
+    /// and optionally PNG (seed Figs. 5, 10b).
+    Minforce(minforce::MinforceArgs),
+    /// Bridge admittance of a body, or the bowing-point admittance of a string on it with
+    /// and without torsion, as CSV and optionally PNG (seed Figs. 3b, 9).
+    Admittance(admittance::AdmittanceArgs),
+    /// Per-mode Q-factors of a string: rigid body, with the body, finger-stopped (seed
+    /// 000 Fig. 22).
+    Qfactors(qfactors::QfactorsArgs),
+    /// Regenerate the figures of examples/figures (PNG + CSV + README).
+    Figures(figures::FiguresArgs),
 }
 
-/// Exit code for a malformed score (clap uses the same for a bad command line).
+/// Exit code for a malformed score, body file or option value (clap uses the same for a
+/// bad command line).
 const EXIT_BAD_SCORE: u8 = 2;
 /// Exit code for every other failure.
 const EXIT_FAILURE: u8 = 1;
@@ -36,6 +56,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(args) => render::run(args),
+        Command::Minforce(args) => minforce::run(args),
+        Command::Admittance(args) => admittance::run(args),
+        Command::Qfactors(args) => qfactors::run(args),
+        Command::Figures(args) => figures::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -43,6 +67,9 @@ fn main() -> ExitCode {
             // A score error's Display is already `FILE:LINE: key `x`: message`.
             if let Some(score_err) = err.downcast_ref::<ScoreError>() {
                 eprintln!("error: {score_err}");
+                ExitCode::from(EXIT_BAD_SCORE)
+            } else if let Some(input_err) = err.downcast_ref::<input::InputError>() {
+                eprintln!("error: {input_err}");
                 ExitCode::from(EXIT_BAD_SCORE)
             } else {
                 eprintln!("error: {err:#}");

@@ -42,10 +42,44 @@ impl PendingFile {
         Ok((pending, BufWriter::new(file)))
     }
 
+    /// Reserve a temporary path for `target` that keeps its extension
+    /// (`NAME.tmp-PID.EXT`), for writers that open the file themselves and pick the format
+    /// from the extension (the PNG encoder). Nothing is created; commit with
+    /// [`Self::commit_path`].
+    pub fn reserve(target: &Path) -> Result<Self> {
+        let stem = target
+            .file_stem()
+            .with_context(|| format!("output path `{}` has no file name", target.display()))?;
+        let mut temp_name = stem.to_os_string();
+        temp_name.push(format!(".tmp-{}", std::process::id()));
+        if let Some(ext) = target.extension() {
+            temp_name.push(".");
+            temp_name.push(ext);
+        }
+        Ok(Self {
+            target: target.to_path_buf(),
+            temp: Some(target.with_file_name(temp_name)),
+        })
+    }
+
     /// The temporary path (while not committed).
-    #[cfg(test)]
     pub fn temp_path(&self) -> Option<&Path> {
         self.temp.as_deref()
+    }
+
+    /// Rename the temporary (written by someone else, see [`Self::reserve`]) onto the
+    /// target.
+    pub fn commit_path(mut self) -> Result<()> {
+        let temp = self.temp.clone().expect("not yet committed");
+        std::fs::rename(&temp, &self.target).with_context(|| {
+            format!(
+                "cannot move `{}` to `{}`",
+                temp.display(),
+                self.target.display()
+            )
+        })?;
+        self.temp = None;
+        Ok(())
     }
 
     /// Flush and close `writer`, then rename the temporary onto the target.

@@ -1,0 +1,237 @@
+//! `rosin admittance`: the bridge admittance of a body (PHYSICS.md §2.1, [S1] Eq. 12) or,
+//! with `--bow-point`, the admittance a bow feels on a string over that bridge, without
+//! and with torsion ([S1] Eqs. 9, 10, 16; seed Figs. 9, 11a).
+//!
+//! All in e^{+iωt}, s/kg, so a passive bridge has Re Y ≥ 0 (§0.2, §7.3).
+
+use crate::input::{self, BodyArgs, Grid, check_beta, ensure_option};
+use crate::output::PendingFile;
+use crate::plot::{self, Axis, Chart, Line, Series};
+use anyhow::{Context, Result};
+use clap::Args;
+use nalgebra::Complex;
+use plotters::style::{BLACK, RGBColor};
+use rosin::body::{Mode, admittance};
+use rosin::playability::BowPoint;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// The CSV header of the bridge admittance.
+pub const HEADER: &str = "freq_hz,re_y,im_y,abs_y";
+/// The extra columns of `--bow-point`: Y_T (Eq. 10) and Y_T + Y_R (Eqs. 10 + 16).
+pub const BOW_POINT_COLUMNS: &str = "re_yt,im_yt,abs_yt,re_ytr,im_ytr,abs_ytr";
+
+/// Arguments of `rosin admittance`.
+#[derive(Debug, Clone, Args)]
+pub struct AdmittanceArgs {
+    #[command(flatten)]
+    pub body: BodyArgs,
+    /// Lowest frequency, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 2000.0)]
+    pub to: f64,
+    /// Frequency step, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 0.5)]
+    pub step: f64,
+    /// Also the bowing-point admittance of --string at --beta, without torsion (Y_T,
+    /// Eq. 10) and with it (Y_T + Y_R, Eq. 16).
+    #[arg(long)]
+    pub bow_point: bool,
+    /// String set (with --bow-point).
+    #[arg(long, value_name = "SET", default_value = "cello", requires = "bow_point")]
+    pub strings: String,
+    /// The bowed string, by name or open note (with --bow-point).
+    #[arg(long, value_name = "NAME", default_value = "D", requires = "bow_point")]
+    pub string: String,
+    /// Bow position β (with --bow-point).
+    #[arg(long, default_value_t = 0.1, requires = "bow_point")]
+    pub beta: f64,
+    /// Stop the string to sound this note, Hz (with --bow-point; default: open).
+    #[arg(long, value_name = "HZ", requires = "bow_point")]
+    pub stop_at: Option<f64>,
+    /// Output CSV: freq_hz,re_y,im_y,abs_y [+ re_yt,im_yt,abs_yt,re_ytr,im_ytr,abs_ytr].
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: PathBuf,
+    /// Also plot |Y| on a log axis against frequency.
+    #[arg(long, value_name = "OUT.png")]
+    pub png: Option<PathBuf>,
+}
+
+/// One row: the bridge admittance and, with a bow point, Y_T and Y_T + Y_R (s/kg).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// Bridge admittance Y.
+    pub y: Complex<f64>,
+    /// (Y_T, Y_T + Y_R) at the bow point.
+    pub bow: Option<(Complex<f64>, Complex<f64>)>,
+}
+
+/// The bow point named by the arguments, with a description for the title.
+fn bow_point(args: &AdmittanceArgs) -> Result<Option<(BowPoint, String)>> {
+    if !args.bow_point {
+        return Ok(None);
+    }
+    let set = input::resolve_set(&args.strings)?;
+    let string = input::resolve_string(set, &args.string, "--string")?;
+    check_beta(args.beta, "--beta")?;
+    let f_play = args.stop_at.unwrap_or(string.open_freq_hz);
+    ensure_option(f_play.is_finite() && f_play > 0.0, "--stop-at", || {
+        format!("must be a positive frequency in Hz, got {f_play}")
+    })?;
+    let bp = BowPoint::new(string, string.stopped_length_m(f_play), args.beta);
+    let what = format!(
+        "string {} sounding {:.2} Hz (Z0 = {:.3} kg/s), β = {:.4}",
+        string.name,
+        f_play,
+        string.z0_ns_m(),
+        args.beta
+    );
+    Ok(Some((bp, what)))
+}
+
+/// The rows of a sweep.
+pub fn compute(modes: &[Mode], grid: &Grid, bow: Option<&BowPoint>) -> Vec<Row> {
+    grid.iter()
+        .map(|f| {
+            let y = admittance(modes, f);
+            Row {
+                freq_hz: f,
+                y,
+                bow: bow.map(|b| (b.transverse(f, y), b.total(f, y))),
+            }
+        })
+        .collect()
+}
+
+/// Run `rosin admittance`.
+pub fn run(args: &AdmittanceArgs) -> Result<()> {
+    let body = args.body.resolve()?;
+    let grid = Grid::new(args.from, args.to, args.step)?;
+    let bow = bow_point(args)?;
+    let rows = compute(&body.modes, &grid, bow.as_ref().map(|(b, _)| b));
+
+    let csv = write_csv(&args.csv, &rows)?;
+    let png = match &args.png {
+        Some(path) => {
+            let chart = match &bow {
+                None => chart_bridge(&body.name, &rows),
+                Some((_, what)) => chart_bow_point(&body.name, what, &rows, 1.0, "frequency (Hz)"),
+            };
+            Some(plot::write(path, &chart)?)
+        }
+        None => None,
+    };
+    let (pending, writer) = csv;
+    pending.commit(writer)?;
+    if let Some(p) = png {
+        p.commit_path()?;
+    }
+    let peak = rows
+        .iter()
+        .max_by(|a, b| a.y.norm().total_cmp(&b.y.norm()))
+        .expect("at least two rows");
+    println!(
+        "{} frequencies to {}: largest |Y| {:.4} s/kg at {} Hz",
+        rows.len(),
+        args.csv.display(),
+        peak.y.norm(),
+        peak.freq_hz
+    );
+    Ok(())
+}
+
+/// Write the CSV to a temporary beside `path`.
+pub fn write_csv(
+    path: &std::path::Path,
+    rows: &[Row],
+) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
+    let (pending, mut w) = PendingFile::create(path)?;
+    let context = || format!("cannot write `{}`", path.display());
+    let with_bow = rows.first().is_some_and(|r| r.bow.is_some());
+    if with_bow {
+        writeln!(w, "{HEADER},{BOW_POINT_COLUMNS}").with_context(context)?;
+    } else {
+        writeln!(w, "{HEADER}").with_context(context)?;
+    }
+    for r in rows {
+        write!(w, "{},{},{},{}", r.freq_hz, r.y.re, r.y.im, r.y.norm()).with_context(context)?;
+        if let Some((yt, ytr)) = r.bow {
+            write!(
+                w,
+                ",{},{},{},{},{},{}",
+                yt.re,
+                yt.im,
+                yt.norm(),
+                ytr.re,
+                ytr.im,
+                ytr.norm()
+            )
+            .with_context(context)?;
+        }
+        writeln!(w).with_context(context)?;
+    }
+    Ok((pending, w))
+}
+
+/// Red of the seed's thin curves.
+const RED: RGBColor = RGBColor(220, 30, 30);
+
+/// |Y| of the bridge on a log axis (seed Fig. 3b's dashed curve).
+pub fn chart_bridge(body_name: &str, rows: &[Row]) -> Chart {
+    let mut chart = Chart::new(
+        format!("Bridge admittance, body `{body_name}`"),
+        Axis::linear("frequency (Hz)").range(rows[0].freq_hz, rows[rows.len() - 1].freq_hz),
+        Axis::log("|Y| (s/kg)"),
+    );
+    chart.subtitle = Some("modal sum, PHYSICS.md §2.1 ([S1] Eq. 12), e^{+iωt}".into());
+    chart.series.push(Series::line(
+        "|Y|",
+        rows.iter().map(|r| (r.freq_hz, r.y.norm())).collect(),
+        BLACK,
+    ));
+    chart.series.push(
+        Series::line(
+            "Re Y",
+            rows.iter().map(|r| (r.freq_hz, r.y.re)).collect(),
+            RED,
+        )
+        .pattern(Line::Dashed)
+        .width(1),
+    );
+    chart
+}
+
+/// |Y_T| (thick black) and |Y_T + Y_R| (thin red) at the bow (seed Fig. 9), against
+/// frequency divided by `x_scale_hz` (1 for Hz, f_0 for the normalised axis).
+pub fn chart_bow_point(
+    body_name: &str,
+    what: &str,
+    rows: &[Row],
+    x_scale_hz: f64,
+    x_label: &str,
+) -> Chart {
+    let x0 = rows[0].freq_hz / x_scale_hz;
+    let x1 = rows[rows.len() - 1].freq_hz / x_scale_hz;
+    let mut chart = Chart::new(
+        "Bowing-point admittance, with and without torsion",
+        Axis::linear(x_label).range(x0, x1),
+        Axis::log("|Y| at the bow (s/kg)"),
+    );
+    chart.subtitle = Some(format!("{what}, body `{body_name}`"));
+    let pick = |sel: fn(&(Complex<f64>, Complex<f64>)) -> f64| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| r.bow.as_ref().map(|b| (r.freq_hz / x_scale_hz, sel(b))))
+            .collect()
+    };
+    chart.series.push(
+        Series::line("transverse only, |Y_T| (Eq. 10)", pick(|b| b.0.norm()), BLACK).width(4),
+    );
+    chart.series.push(
+        Series::line("with torsion, |Y_T + Y_R| (Eq. 16)", pick(|b| b.1.norm()), RED).width(1),
+    );
+    chart
+}

@@ -1,0 +1,185 @@
+//! `rosin qfactors`: Q-factors of the first string modes with a rigid body, with the body,
+//! and finger-stopped (PHYSICS.md §1.4, §1.5; seed 000 Fig. 22).
+//!
+//! Valette's law gives the rigid-end Q; the body adds η_body,n = 2 Z_0 Re Y(nω_0)/(πn);
+//! finger-stopping triples η_F (Saw). See [`rosin::playability::mode_q`].
+
+use crate::input::{self, BodyArgs, ensure_option};
+use crate::output::PendingFile;
+use crate::plot::{self, Axis, Chart, LegendAt, Marker, Series};
+use anyhow::{Context, Result};
+use clap::Args;
+use plotters::style::{BLACK, RGBColor};
+use rosin::body::admittance;
+use rosin::playability::{ModeQ, mode_q_table};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// The CSV header without `--finger-stopped`.
+pub const HEADER: &str = "n,freq_hz,q_rigid,q_with_body,q_body";
+/// The extra columns of `--finger-stopped`.
+pub const FINGER_COLUMNS: &str = "q_finger_stopped_rigid,q_finger_stopped_with_body";
+
+/// Most modes a table may have.
+pub const MAX_MODES: usize = 1000;
+
+/// Arguments of `rosin qfactors`.
+#[derive(Debug, Clone, Args)]
+pub struct QfactorsArgs {
+    /// String set: cello or violin.
+    #[arg(long, value_name = "SET", default_value = "cello")]
+    pub strings: String,
+    /// The string, by name (D) or open note (D3).
+    #[arg(long, value_name = "NAME", default_value = "D")]
+    pub string: String,
+    #[command(flatten)]
+    pub body: BodyArgs,
+    /// Also the finger-stopped string (η_F × 3): two more columns and the stars of Fig. 22.
+    #[arg(long)]
+    pub finger_stopped: bool,
+    /// Stop the string to sound this note, Hz (default: open).
+    #[arg(long, value_name = "HZ")]
+    pub stop_at: Option<f64>,
+    /// Number of modes n = 1…N.
+    #[arg(long, value_name = "N", default_value_t = 15)]
+    pub num_modes: usize,
+    /// Output CSV: n,freq_hz,q_rigid,q_with_body,q_body [+ finger-stopped columns].
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: PathBuf,
+    /// Also plot Q against frequency (log axes, markers, as seed 000 Fig. 22).
+    #[arg(long, value_name = "OUT.png")]
+    pub png: Option<PathBuf>,
+}
+
+/// A checked table: the modes and a description for the title.
+pub struct Table {
+    /// One row per mode.
+    pub modes: Vec<ModeQ>,
+    /// What was computed, for the subtitle.
+    pub what: String,
+}
+
+/// Compute the table for checked arguments.
+pub fn table(args: &QfactorsArgs) -> Result<Table> {
+    let set = input::resolve_set(&args.strings)?;
+    let string = input::resolve_string(set, &args.string, "--string")?;
+    let body = args.body.resolve()?;
+    ensure_option(
+        args.num_modes >= 1 && args.num_modes <= MAX_MODES,
+        "--num-modes",
+        || format!("must be 1 to {MAX_MODES}, got {}", args.num_modes),
+    )?;
+    let f_play = args.stop_at.unwrap_or(string.open_freq_hz);
+    ensure_option(f_play.is_finite() && f_play > 0.0, "--stop-at", || {
+        format!("must be a positive frequency in Hz, got {f_play}")
+    })?;
+    let length = string.stopped_length_m(f_play);
+    let modes = mode_q_table(string, length, args.num_modes, |f| {
+        admittance(&body.modes, f)
+    });
+    let what = format!(
+        "string {} sounding {:.2} Hz (Z0 = {:.3} kg/s, L = {:.4} m), body `{}`",
+        string.name,
+        f_play,
+        string.z0_ns_m(),
+        length,
+        body.name
+    );
+    Ok(Table { modes, what })
+}
+
+/// Run `rosin qfactors`.
+pub fn run(args: &QfactorsArgs) -> Result<()> {
+    let t = table(args)?;
+    let csv = write_csv(&args.csv, &t.modes, args.finger_stopped)?;
+    let png = match &args.png {
+        Some(path) => Some(plot::write(path, &chart(&t, args.finger_stopped))?),
+        None => None,
+    };
+    let (pending, writer) = csv;
+    pending.commit(writer)?;
+    if let Some(p) = png {
+        p.commit_path()?;
+    }
+    let m1 = &t.modes[0];
+    println!(
+        "{} modes to {}: mode 1 at {:.2} Hz has Q {:.0} rigid, {:.0} with the body",
+        t.modes.len(),
+        args.csv.display(),
+        m1.freq_hz,
+        m1.q_rigid,
+        m1.q_with_body
+    );
+    Ok(())
+}
+
+/// Write the CSV to a temporary beside `path`.
+pub fn write_csv(
+    path: &std::path::Path,
+    modes: &[ModeQ],
+    finger_stopped: bool,
+) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
+    let (pending, mut w) = PendingFile::create(path)?;
+    let context = || format!("cannot write `{}`", path.display());
+    if finger_stopped {
+        writeln!(w, "{HEADER},{FINGER_COLUMNS}").with_context(context)?;
+    } else {
+        writeln!(w, "{HEADER}").with_context(context)?;
+    }
+    for m in modes {
+        write!(
+            w,
+            "{},{},{},{},{}",
+            m.n,
+            m.freq_hz,
+            m.q_rigid,
+            m.q_with_body,
+            m.q_body_only()
+        )
+        .with_context(context)?;
+        if finger_stopped {
+            write!(
+                w,
+                ",{},{}",
+                m.q_finger_stopped_rigid, m.q_finger_stopped_with_body
+            )
+            .with_context(context)?;
+        }
+        writeln!(w).with_context(context)?;
+    }
+    Ok((pending, w))
+}
+
+/// Seed 000 Fig. 22: blue squares rigid, red squares with the body, black stars
+/// finger-stopped (with the body).
+pub fn chart(t: &Table, finger_stopped: bool) -> Chart {
+    let mut chart = Chart::new(
+        "Q-factors of the string modes",
+        Axis::log("mode frequency (Hz)"),
+        Axis::log("Q"),
+    );
+    chart.subtitle = Some(t.what.clone());
+    let pts = |f: fn(&ModeQ) -> f64| t.modes.iter().map(|m| (m.freq_hz, f(m))).collect();
+    chart.series.push(Series::markers(
+        "rigid body (Valette)",
+        pts(|m| m.q_rigid),
+        RGBColor(30, 80, 220),
+        Marker::Square,
+    ));
+    chart.series.push(Series::markers(
+        "with the body",
+        pts(|m| m.q_with_body),
+        RGBColor(220, 30, 30),
+        Marker::Square,
+    ));
+    if finger_stopped {
+        chart.series.push(Series::markers(
+            "finger-stopped, with the body",
+            pts(|m| m.q_finger_stopped_with_body),
+            BLACK,
+            Marker::Star,
+        ));
+    }
+    chart.legend = LegendAt::LowerLeft;
+    chart
+}
