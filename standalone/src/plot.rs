@@ -17,6 +17,9 @@ use std::sync::OnceLock;
 /// Default image size, pixels (width, height).
 pub const DEFAULT_SIZE: (u32, u32) = (1000, 650);
 
+/// Most decades a fitted log axis spans.
+const MAX_LOG_DECADES: i32 = 6;
+
 /// The font family registered for every chart.
 const FONT: &str = "sans-serif";
 
@@ -238,17 +241,43 @@ pub fn write(path: &Path, chart: &Chart) -> Result<PendingFile> {
     let (ylo, yhi) = fitted_range(chart, false)?;
     let result = match (chart.x.scale, chart.y.scale) {
         (Scale::Linear, Scale::Linear) => draw(&temp, chart, xlo..xhi, ylo..yhi),
-        (Scale::Linear, Scale::Log) => draw(&temp, chart, xlo..xhi, (ylo..yhi).log_scale()),
-        (Scale::Log, Scale::Linear) => draw(&temp, chart, (xlo..xhi).log_scale(), ylo..yhi),
-        (Scale::Log, Scale::Log) => draw(
-            &temp,
-            chart,
-            (xlo..xhi).log_scale(),
-            (ylo..yhi).log_scale(),
-        ),
+        (Scale::Linear, Scale::Log) => draw(&temp, chart, xlo..xhi, log_axis(ylo, yhi)),
+        (Scale::Log, Scale::Linear) => draw(&temp, chart, log_axis(xlo, xhi), ylo..yhi),
+        (Scale::Log, Scale::Log) => {
+            draw(&temp, chart, log_axis(xlo, xhi), log_axis(ylo, yhi))
+        }
     };
     result.with_context(|| format!("cannot draw the plot `{}`", path.display()))?;
     Ok(pending)
+}
+
+/// A log axis over [lo, hi] with labelled ticks at 1, 2, 5 × 10^k (every integer
+/// multiple when the axis spans less than a decade; only the decades when it
+/// spans more than five) and grid lines at every integer multiple.
+fn log_axis(
+    lo: f64,
+    hi: f64,
+) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
+    let decades = (hi / lo).log10();
+    let bold: &[f64] = if decades < 1.0 {
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+    } else if decades <= 5.0 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0]
+    };
+    let all = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+    let ticks = |mults: &[f64]| -> Vec<f64> {
+        let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        (k0..=k1)
+            .flat_map(|k| mults.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(|&v| v >= lo && v <= hi)
+            .collect()
+    };
+    (lo..hi)
+        .log_scale()
+        .with_key_points(ticks(bold))
+        .with_light_points(ticks(&all))
 }
 
 /// Is `v` drawable on an axis of `scale`?
@@ -285,6 +314,9 @@ fn fitted_range(chart: &Chart, x_axis: bool) -> Result<(f64, f64)> {
         Scale::Log => {
             let pad = 10f64.powf(0.1);
             let (lo, hi) = if hi > lo { (lo, hi) } else { (lo / 2.0, hi * 2.0) };
+            // At most MAX_LOG_DECADES decades: the deep antiresonances of a lossless
+            // string would otherwise squash every curve to the top of the plot.
+            let lo = lo.max(hi / 10f64.powi(MAX_LOG_DECADES));
             (lo / pad, hi * pad)
         }
     })
@@ -356,6 +388,8 @@ where
         .y_desc(chart.y.label.as_str())
         .label_style((FONT, 17))
         .axis_desc_style((FONT, 20))
+        .x_labels(12)
+        .y_labels(12)
         .x_label_formatter(&|v| tick_label(*v))
         .y_label_formatter(&|v| tick_label(*v))
         .light_line_style(RGBColor(235, 235, 235))

@@ -153,10 +153,19 @@ pub fn write_csv(
 /// Seed 000 Fig. 22: blue squares rigid, red squares with the body, black stars
 /// finger-stopped (with the body).
 pub fn chart(t: &Table, finger_stopped: bool) -> Chart {
+    // Room below the points for the legend (lower left, where seed Fig. 22 has none).
+    let q_min = t
+        .modes
+        .iter()
+        .map(|m| m.q_finger_stopped_with_body.min(m.q_with_body))
+        .fold(f64::INFINITY, f64::min);
+    let q_max = t.modes.iter().map(|m| m.q_rigid).fold(0.0, f64::max);
+    let f_min = t.modes[0].freq_hz;
+    let f_max = t.modes[t.modes.len() - 1].freq_hz;
     let mut chart = Chart::new(
         "Q-factors of the string modes",
-        Axis::log("mode frequency (Hz)"),
-        Axis::log("Q"),
+        Axis::log("mode frequency (Hz)").range(f_min / 1.25, f_max * 1.25),
+        Axis::log("Q").range(q_min / 3.0, q_max * 1.5),
     );
     chart.subtitle = Some(t.what.clone());
     let pts = |f: fn(&ModeQ) -> f64| t.modes.iter().map(|m| (m.freq_hz, f(m))).collect();
