@@ -36,7 +36,7 @@ pub struct AdmittanceArgs {
     #[arg(long, value_name = "HZ", default_value_t = 0.5)]
     pub step: f64,
     /// Also the bowing-point admittance of --string at --beta, without torsion (Y_T,
-    /// Eq. 10) and with it (Y_T + Y_R, Eq. 16).
+    /// Eq. 10) and with it (Y_T + Y_R, Eq. 16, with the string's torsional Q_R).
     #[arg(long)]
     pub bow_point: bool,
     /// String set (with --bow-point).
@@ -70,8 +70,38 @@ pub struct Row {
     pub bow: Option<(Complex<f64>, Complex<f64>)>,
 }
 
+/// A string bowed at one point, with the Q_R of its torsional waves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bow {
+    /// Geometry and impedances.
+    pub point: BowPoint,
+    /// Torsional Q-factor Q_R (frequency independent, §1.2).
+    pub torsion_q: f64,
+}
+
+impl Bow {
+    /// Y_R of [S1] Eq. 16 (sign corrected, §7.3) with the torsional loss of §1.2, s/kg:
+    /// the lossless [`rosin::playability::torsional_bow_admittance`] with k_R made
+    /// complex, k_R = (ω/c_R)(1 − i/(2Q_R)) (a wave e^{i(ωt − k_R x)} that decays with x).
+    /// Without the loss every torsional resonance is a pole that a frequency grid may hit
+    /// exactly (at 5 f_0 for C2).
+    pub fn torsional(&self, freq_hz: f64) -> Complex<f64> {
+        let p = &self.point;
+        let kl = 2.0 * std::f64::consts::PI * freq_hz * p.length_m / p.torsion_speed_mps;
+        let kl = Complex::new(kl, -kl / (2.0 * self.torsion_q));
+        let (a, b) = (kl * p.beta, kl * (1.0 - p.beta));
+        Complex::new(0.0, 1.0) * a.sin() * b.sin() / ((a + b).sin() * p.torsion_impedance_ns_m)
+    }
+
+    /// (Y_T, Y_T + Y_R) at `freq_hz` over a bridge of admittance `y`, s/kg.
+    pub fn admittances(&self, freq_hz: f64, y: Complex<f64>) -> (Complex<f64>, Complex<f64>) {
+        let yt = self.point.transverse(freq_hz, y);
+        (yt, yt + self.torsional(freq_hz))
+    }
+}
+
 /// The bow point named by the arguments, with a description for the title.
-fn bow_point(args: &AdmittanceArgs) -> Result<Option<(BowPoint, String)>> {
+fn bow_point(args: &AdmittanceArgs) -> Result<Option<(Bow, String)>> {
     if !args.bow_point {
         return Ok(None);
     }
@@ -82,7 +112,10 @@ fn bow_point(args: &AdmittanceArgs) -> Result<Option<(BowPoint, String)>> {
     ensure_option(f_play.is_finite() && f_play > 0.0, "--stop-at", || {
         format!("must be a positive frequency in Hz, got {f_play}")
     })?;
-    let bp = BowPoint::new(string, string.stopped_length_m(f_play), args.beta);
+    let bp = Bow {
+        point: BowPoint::new(string, string.stopped_length_m(f_play), args.beta),
+        torsion_q: string.torsion_q,
+    };
     let what = format!(
         "string {} sounding {:.2} Hz (Z0 = {:.3} kg/s), β = {:.4}",
         string.name,
@@ -94,14 +127,14 @@ fn bow_point(args: &AdmittanceArgs) -> Result<Option<(BowPoint, String)>> {
 }
 
 /// The rows of a sweep.
-pub fn compute(modes: &[Mode], grid: &Grid, bow: Option<&BowPoint>) -> Vec<Row> {
+pub fn compute(modes: &[Mode], grid: &Grid, bow: Option<&Bow>) -> Vec<Row> {
     grid.iter()
         .map(|f| {
             let y = admittance(modes, f);
             Row {
                 freq_hz: f,
                 y,
-                bow: bow.map(|b| (b.transverse(f, y), b.total(f, y))),
+                bow: bow.map(|b| b.admittances(f, y)),
             }
         })
         .collect()
@@ -231,7 +264,8 @@ pub fn chart_bow_point(
         Series::line("transverse only, |Y_T| (Eq. 10)", pick(|b| b.0.norm()), BLACK).width(4),
     );
     chart.series.push(
-        Series::line("with torsion, |Y_T + Y_R| (Eq. 16)", pick(|b| b.1.norm()), RED).width(1),
+        Series::line("with torsion, |Y_T + Y_R| (Eq. 16, Q_R)", pick(|b| b.1.norm()), RED)
+            .width(1),
     );
     chart
 }

@@ -293,8 +293,11 @@ fn fig09(dir: &Path, out: &mut Outputs) -> Result<()> {
     let modes = wolf();
     let f0 = 172.0;
     let beta = 1.0 / 9.21;
-    let bp = BowPoint::new(&CELLO_C2, CELLO_C2.stopped_length_m(f0), beta);
-    let grid = Grid::new(0.05 * f0, 10.0 * f0, 0.05)?;
+    let bp = admittance::Bow {
+        point: BowPoint::new(&CELLO_C2, CELLO_C2.stopped_length_m(f0), beta),
+        torsion_q: CELLO_C2.torsion_q,
+    };
+    let grid = Grid::new(0.05 * f0, 10.0 * f0, 0.25)?;
     let rows: Vec<Row> = admittance::compute(&modes, &grid, Some(&bp));
     out.csv(
         &dir.join("fig09_bowpoint_torsion.csv"),
@@ -313,8 +316,8 @@ fn fig09(dir: &Path, out: &mut Outputs) -> Result<()> {
         }),
     )?;
     let what = format!(
-        "C2 string stopped to {f0} Hz (Z0 = 1.39 kg/s, c_R/c = {}), β = 1/9.21",
-        CELLO_C2.torsion_speed_ratio
+        "C2 string stopped to {f0} Hz (Z0 = 1.39 kg/s, c_R/c = {}, Q_R = {}), β = 1/9.21",
+        CELLO_C2.torsion_speed_ratio, CELLO_C2.torsion_q
     );
     let mut chart = admittance::chart_bow_point("wolf", &what, &rows, f0, "normalised frequency f/f0");
     chart.legend = LegendAt::LowerRight;
@@ -324,11 +327,11 @@ fn fig09(dir: &Path, out: &mut Outputs) -> Result<()> {
         "Seed [S1] Fig. 9: magnitude of the bowing-point admittance against f/f0 without \
          torsion (Eq. 10, thick black) and with it (Eq. 10 + Eq. 16, thin red): the two \
          agree below the first torsional resonance near 5 f0, which is why torsion hardly \
-         changes the minimum bow force (lossless strings, so the string resonances are \
-         limited only by the body's damping).",
+         changes the minimum bow force (transverse waves lossless, so the string \
+         resonances are limited only by the body's damping; torsion with Q_R = 30).",
         Some(
             "rosin admittance --body wolf --bow-point --strings cello --string C --beta 0.108578 \
-             --stop-at 172 --from 8.6 --to 1720 --step 0.05 --csv Y.csv --png Y.png   # Hz axis"
+             --stop-at 172 --from 8.6 --to 1720 --step 0.25 --csv Y.csv --png Y.png   # Hz axis"
                 .into(),
         ),
     );

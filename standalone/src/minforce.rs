@@ -265,7 +265,8 @@ pub fn chart_sympathetic(
             sweep.sympathetic_names.join(", ")
         ),
         Axis::linear("played note f0 (Hz)").range(lo, hi),
-        Axis::log("minimum bow force (N)"),
+        // The dips at the open strings' own modes go to F_min → 0; show three decades.
+        Axis::log("minimum bow force (N)").range(0.01, 5.0),
     );
     chart.subtitle = Some(subtitle(sweep));
     chart.vlines = plot::semitones_hz(lo, hi);
