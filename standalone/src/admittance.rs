@@ -40,7 +40,12 @@ pub struct AdmittanceArgs {
     #[arg(long)]
     pub bow_point: bool,
     /// String set (with --bow-point).
-    #[arg(long, value_name = "SET", default_value = "cello", requires = "bow_point")]
+    #[arg(
+        long,
+        value_name = "SET",
+        default_value = "cello",
+        requires = "bow_point"
+    )]
     pub strings: String,
     /// The bowed string, by name or open note (with --bow-point).
     #[arg(long, value_name = "NAME", default_value = "D", requires = "bow_point")]
@@ -261,11 +266,20 @@ pub fn chart_bow_point(
             .collect()
     };
     chart.series.push(
-        Series::line("transverse only, |Y_T| (Eq. 10)", pick(|b| b.0.norm()), BLACK).width(4),
+        Series::line(
+            "transverse only, |Y_T| (Eq. 10)",
+            pick(|b| b.0.norm()),
+            BLACK,
+        )
+        .width(4),
     );
     chart.series.push(
-        Series::line("with torsion, |Y_T + Y_R| (Eq. 16, Q_R)", pick(|b| b.1.norm()), RED)
-            .width(1),
+        Series::line(
+            "with torsion, |Y_T + Y_R| (Eq. 16, Q_R)",
+            pick(|b| b.1.norm()),
+            RED,
+        )
+        .width(1),
     );
     chart
 }

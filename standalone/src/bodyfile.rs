@@ -175,7 +175,9 @@ fn number(v: &DeValue<'_>) -> Option<f64> {
                 .or_else(|| digits.strip_prefix("0o"))
                 .or_else(|| digits.strip_prefix("0b"))
                 .unwrap_or(&digits);
-            i64::from_str_radix(digits, i.radix()).ok().map(|n| n as f64)
+            i64::from_str_radix(digits, i.radix())
+                .ok()
+                .map(|n| n as f64)
         }
         _ => None,
     }
@@ -232,28 +234,63 @@ mod tests {
             let m = p("[[modes]]\nfreq_hz = 172.0\nq = 40\nmass_kg = 0.12\n\
                        [[modes]]\nfreq_hz = 1_000.5\nq = 20.0\nmass_kg = 1e-1\n")
             .unwrap();
-            assert_eq!(m, vec![Mode::new(172.0, 40.0, 0.12), Mode::new(1000.5, 20.0, 0.1)]);
+            assert_eq!(
+                m,
+                vec![Mode::new(172.0, 40.0, 0.12), Mode::new(1000.5, 20.0, 0.1)]
+            );
         }
 
         #[test]
         fn errors_name_line_and_key() {
             let cases = [
-                ("[[modes]]\nfreq_hz = 1.0\nqq = 4.0\n", 3, "modes[0].qq", "unknown key"),
-                ("[[modes]]\nfreq_hz = 1.0\nq = 4.0\nmass_kg = 1.0\n[[modes]]\nfreq_hz = \"x\"\n",
-                 6, "modes[1].freq_hz", "must be a number"),
-                ("[[modes]]\nfreq_hz = 1.0\nq = -4.0\nmass_kg = 1.0\n", 3, "modes[0].q", "positive"),
-                ("[[modes]]\nfreq_hz = 1.0\nq = 0\nmass_kg = 1.0\n", 3, "modes[0].q", "positive"),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nqq = 4.0\n",
+                    3,
+                    "modes[0].qq",
+                    "unknown key",
+                ),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nq = 4.0\nmass_kg = 1.0\n[[modes]]\nfreq_hz = \"x\"\n",
+                    6,
+                    "modes[1].freq_hz",
+                    "must be a number",
+                ),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nq = -4.0\nmass_kg = 1.0\n",
+                    3,
+                    "modes[0].q",
+                    "positive",
+                ),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nq = 0\nmass_kg = 1.0\n",
+                    3,
+                    "modes[0].q",
+                    "positive",
+                ),
                 ("modes = []\n", 1, "modes", "empty"),
                 ("name = 3\n", 1, "name", "unknown key"),
-                ("[[modes]]\nfreq_hz = 1.0\nq = nan\nmass_kg = 1.0\n", 3, "modes[0].q", "finite"),
-                ("[[modes]]\nfreq_hz = 1.0\nq = 4.0 x\n", 3, "modes[0].q", "TOML"),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nq = nan\nmass_kg = 1.0\n",
+                    3,
+                    "modes[0].q",
+                    "finite",
+                ),
+                (
+                    "[[modes]]\nfreq_hz = 1.0\nq = 4.0 x\n",
+                    3,
+                    "modes[0].q",
+                    "TOML",
+                ),
             ];
             for (text, line, key, msg) in cases {
                 let e = p(text).unwrap_err();
                 assert_eq!(e.line, Some(line), "{text}: {e}");
                 assert_eq!(e.key.as_deref(), Some(key), "{text}: {e}");
                 assert!(e.message.contains(msg), "{text}: {e}");
-                assert!(e.to_string().starts_with(&format!("b.toml:{line}: key `{key}`")));
+                assert!(
+                    e.to_string()
+                        .starts_with(&format!("b.toml:{line}: key `{key}`"))
+                );
             }
             let e = p("[[modes]]\nfreq_hz = 1.0\nq = 4.0\n").unwrap_err();
             assert_eq!(e.key.as_deref(), Some("modes[0].mass_kg"));

@@ -23,7 +23,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The command that regenerates the committed figures (what `cargo xtask figures` runs).
-pub const COMMAND: &str = "cargo run -p rosin-standalone --release -- figures --out examples/figures";
+pub const COMMAND: &str =
+    "cargo run -p rosin-standalone --release -- figures --out examples/figures";
 
 /// Arguments of `rosin figures`.
 #[derive(Debug, Clone, Args)]
@@ -73,7 +74,9 @@ impl Outputs {
              Made by `{COMMAND}`."
         );
         if let Some(cmd) = equivalent {
-            s.push_str(&format!(" The same CSV (and a like PNG) comes from\n\n```\n{cmd}\n```"));
+            s.push_str(&format!(
+                " The same CSV (and a like PNG) comes from\n\n```\n{cmd}\n```"
+            ));
         }
         self.readme.push(s);
     }
@@ -121,7 +124,10 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
     for p in out.pngs {
         p.commit_path()?;
     }
-    println!("{num} figures (PNG + CSV) and README.md written to {}", dir.display());
+    println!(
+        "{num} figures (PNG + CSV) and README.md written to {}",
+        dir.display()
+    );
     Ok(())
 }
 
@@ -139,11 +145,7 @@ fn fig03(dir: &Path, out: &mut Outputs) -> Result<()> {
     let ys: Vec<_> = freqs.iter().map(|&f| body_admittance(&modes, f)).collect();
     let zetas: Vec<Vec<f64>> = FIG3_INV_BETAS
         .iter()
-        .map(|&inv| {
-            ys.iter()
-                .map(|&y| zeta(z0, PI / inv, y).norm())
-                .collect()
-        })
+        .map(|&inv| ys.iter().map(|&y| zeta(z0, PI / inv, y).norm()).collect())
         .collect();
     let cols: Vec<String> = FIG3_INV_BETAS
         .iter()
@@ -155,7 +157,10 @@ fn fig03(dir: &Path, out: &mut Outputs) -> Result<()> {
         &dir.join("fig03a_zeta.csv"),
         &format!(
             "freq_hz,{}",
-            cols.iter().map(|c| format!("abs_zeta_{c}")).collect::<Vec<_>>().join(",")
+            cols.iter()
+                .map(|c| format!("abs_zeta_{c}"))
+                .collect::<Vec<_>>()
+                .join(",")
         ),
         freqs.iter().enumerate().map(|(i, f)| {
             let v: Vec<String> = zetas.iter().map(|z| z[i].to_string()).collect();
@@ -173,7 +178,11 @@ fn fig03(dir: &Path, out: &mut Outputs) -> Result<()> {
     for (k, inv) in FIG3_INV_BETAS.iter().enumerate() {
         a.series.push(Series::line(
             format!("β = 1/{inv}"),
-            freqs.iter().copied().zip(zetas[k].iter().copied()).collect(),
+            freqs
+                .iter()
+                .copied()
+                .zip(zetas[k].iter().copied())
+                .collect(),
             FIG3_COLORS[k],
         ));
     }
@@ -191,7 +200,10 @@ fn fig03(dir: &Path, out: &mut Outputs) -> Result<()> {
         &dir.join("fig03b_zeta_y.csv"),
         &format!(
             "freq_hz,abs_y,{}",
-            cols.iter().map(|c| format!("abs_zeta_y_{c}")).collect::<Vec<_>>().join(",")
+            cols.iter()
+                .map(|c| format!("abs_zeta_y_{c}"))
+                .collect::<Vec<_>>()
+                .join(",")
         ),
         freqs.iter().enumerate().map(|(i, f)| {
             let v: Vec<String> = zetas
@@ -319,7 +331,8 @@ fn fig09(dir: &Path, out: &mut Outputs) -> Result<()> {
         "C2 string stopped to {f0} Hz (Z0 = 1.39 kg/s, c_R/c = {}, Q_R = {}), β = 1/9.21",
         CELLO_C2.torsion_speed_ratio, CELLO_C2.torsion_q
     );
-    let mut chart = admittance::chart_bow_point("wolf", &what, &rows, f0, "normalised frequency f/f0");
+    let mut chart =
+        admittance::chart_bow_point("wolf", &what, &rows, f0, "normalised frequency f/f0");
     chart.legend = LegendAt::LowerRight;
     out.png(&dir.join("fig09_bowpoint_torsion.png"), &chart)?;
     out.entry(
@@ -383,8 +396,11 @@ fn fig22(dir: &Path, out: &mut Outputs) -> Result<()> {
         png: None,
     };
     let t = qfactors::table(&args)?;
-    out.files
-        .push(qfactors::write_csv(&dir.join("fig22_qfactors.csv"), &t.modes, true)?);
+    out.files.push(qfactors::write_csv(
+        &dir.join("fig22_qfactors.csv"),
+        &t.modes,
+        true,
+    )?);
     out.png(&dir.join("fig22_qfactors.png"), &qfactors::chart(&t, true))?;
     out.entry(
         "fig22_qfactors",

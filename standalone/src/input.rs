@@ -130,7 +130,10 @@ pub fn resolve_set(name: &str) -> Result<&'static StringSet> {
         let names: Vec<&str> = STRING_SETS.iter().map(|s| s.name).collect();
         InputError::option(
             "--strings",
-            format!("unknown string set `{name}`; the sets are {}", names.join(", ")),
+            format!(
+                "unknown string set `{name}`; the sets are {}",
+                names.join(", ")
+            ),
         )
         .into()
     })
@@ -198,9 +201,7 @@ impl Grid {
         // The last point is `to` when the span is a whole number of steps (to 1e-9).
         let steps = ((to_hz - from_hz) / step_hz + 1e-9).floor();
         ensure_option(steps < MAX_POINTS as f64, "--step", || {
-            format!(
-                "{steps} steps from {from_hz} to {to_hz} Hz is more than {MAX_POINTS} points"
-            )
+            format!("{steps} steps from {from_hz} to {to_hz} Hz is more than {MAX_POINTS} points")
         })?;
         Ok(Self {
             from_hz,

@@ -230,22 +230,31 @@ pub fn chart_eq5_eq11(sweep: &Sweep, points: &[MinForcePoint]) -> Chart {
     );
     chart.subtitle = Some(subtitle(sweep));
     chart.vlines = plot::semitones_hz(lo, hi);
-    chart.series.push(Series::line(
-        "F_max, Eq. 4",
-        points.iter().map(|p| (p.f0_hz, p.max_force_n)).collect(),
-        BLUE,
-    ).pattern(Line::Dotted));
+    chart.series.push(
+        Series::line(
+            "F_max, Eq. 4",
+            points.iter().map(|p| (p.f0_hz, p.max_force_n)).collect(),
+            BLUE,
+        )
+        .pattern(Line::Dotted),
+    );
     chart.series.push(
         Series::line(
             "F_min, Eq. 5 (Woodhouse)",
-            points.iter().map(|p| (p.f0_hz, p.min_force_eq5_n)).collect(),
+            points
+                .iter()
+                .map(|p| (p.f0_hz, p.min_force_eq5_n))
+                .collect(),
             RED,
         )
         .pattern(Line::Dashed),
     );
     chart.series.push(Series::line(
         "F_min, Eq. 11 (Mansour, with ζ)",
-        points.iter().map(|p| (p.f0_hz, p.min_force_eq11_n)).collect(),
+        points
+            .iter()
+            .map(|p| (p.f0_hz, p.min_force_eq11_n))
+            .collect(),
         BLACK,
     ));
     chart.legend = LegendAt::UpperLeft;
@@ -273,7 +282,10 @@ pub fn chart_sympathetic(
     chart.series.push(
         Series::line(
             "without sympathetic strings",
-            without.iter().map(|p| (p.f0_hz, p.min_force_eq11_n)).collect(),
+            without
+                .iter()
+                .map(|p| (p.f0_hz, p.min_force_eq11_n))
+                .collect(),
             RED,
         )
         .pattern(Line::Dashed),

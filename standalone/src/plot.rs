@@ -210,12 +210,8 @@ impl Chart {
 fn register_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font(
-            FONT,
-            FontStyle::Normal,
-            epaint_default_fonts::UBUNTU_LIGHT,
-        )
-        .is_ok()
+        plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .is_ok()
     });
     if ok {
         Ok(())
@@ -243,9 +239,7 @@ pub fn write(path: &Path, chart: &Chart) -> Result<PendingFile> {
         (Scale::Linear, Scale::Linear) => draw(&temp, chart, xlo..xhi, ylo..yhi),
         (Scale::Linear, Scale::Log) => draw(&temp, chart, xlo..xhi, log_axis(ylo, yhi)),
         (Scale::Log, Scale::Linear) => draw(&temp, chart, log_axis(xlo, xhi), ylo..yhi),
-        (Scale::Log, Scale::Log) => {
-            draw(&temp, chart, log_axis(xlo, xhi), log_axis(ylo, yhi))
-        }
+        (Scale::Log, Scale::Log) => draw(&temp, chart, log_axis(xlo, xhi), log_axis(ylo, yhi)),
     };
     result.with_context(|| format!("cannot draw the plot `{}`", path.display()))?;
     Ok(pending)
@@ -308,12 +302,20 @@ fn fitted_range(chart: &Chart, x_axis: bool) -> Result<(f64, f64)> {
     }
     Ok(match axis.scale {
         Scale::Linear => {
-            let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+            let pad = if hi > lo {
+                0.05 * (hi - lo)
+            } else {
+                0.5 * lo.abs().max(1.0)
+            };
             (lo - pad, hi + pad)
         }
         Scale::Log => {
             let pad = 10f64.powf(0.1);
-            let (lo, hi) = if hi > lo { (lo, hi) } else { (lo / 2.0, hi * 2.0) };
+            let (lo, hi) = if hi > lo {
+                (lo, hi)
+            } else {
+                (lo / 2.0, hi * 2.0)
+            };
             // At most MAX_LOG_DECADES decades: the deep antiresonances of a lossless
             // string would otherwise squash every curve to the top of the plot.
             let lo = lo.max(hi / 10f64.powi(MAX_LOG_DECADES));
@@ -362,12 +364,12 @@ where
     let (header, body) = root.split_vertically(header_px);
     let centre = (chart.size.0 / 2) as i32;
     let top = |size: u32| {
-        TextStyle::from((FONT, size).into_font())
-            .color(&BLACK)
-            .pos(plotters::style::text_anchor::Pos::new(
+        TextStyle::from((FONT, size).into_font()).color(&BLACK).pos(
+            plotters::style::text_anchor::Pos::new(
                 plotters::style::text_anchor::HPos::Center,
                 plotters::style::text_anchor::VPos::Top,
-            ))
+            ),
+        )
     };
     header
         .draw_text(&chart.title, &top(26), (centre, 10))
@@ -400,8 +402,11 @@ where
     let grey = RGBColor(200, 200, 200);
     for &vx in &chart.vlines {
         if vx >= xlo && vx <= xhi {
-            ctx.draw_series(LineSeries::new([(vx, ylo), (vx, yhi)], grey.stroke_width(1)))
-                .map_err(|e| err(&e))?;
+            ctx.draw_series(LineSeries::new(
+                [(vx, ylo), (vx, yhi)],
+                grey.stroke_width(1),
+            ))
+            .map_err(|e| err(&e))?;
         }
     }
 
@@ -440,7 +445,11 @@ where
                     label_once(a, s, &mut first);
                 }
                 Line::Dashed | Line::Dotted => {
-                    let (dash, gap) = if s.line == Line::Dashed { (10, 6) } else { (3, 4) };
+                    let (dash, gap) = if s.line == Line::Dashed {
+                        (10, 6)
+                    } else {
+                        (3, 4)
+                    };
                     let a = ctx
                         .draw_series(DashedLineSeries::new(run.iter().copied(), dash, gap, style))
                         .map_err(|e| err(&e))?;
@@ -461,9 +470,7 @@ where
                 }
                 Marker::Circle => {
                     let a = ctx
-                        .draw_series(
-                            run.iter().map(|&p| Circle::new(p, 4, color.filled())),
-                        )
+                        .draw_series(run.iter().map(|&p| Circle::new(p, 4, color.filled())))
                         .map_err(|e| err(&e))?;
                     label_once(a, s, &mut first);
                 }
@@ -513,7 +520,11 @@ fn label_once<'a, DB: DrawingBackend + 'a>(
     }
     let color = s.color;
     let on = move |visible: bool, w: u32, filled: bool| ShapeStyle {
-        color: if visible { color.to_rgba() } else { TRANSPARENT },
+        color: if visible {
+            color.to_rgba()
+        } else {
+            TRANSPARENT
+        },
         filled,
         stroke_width: w,
     };
