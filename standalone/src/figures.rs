@@ -75,7 +75,7 @@ impl Outputs {
         );
         if let Some(cmd) = equivalent {
             s.push_str(&format!(
-                " The same CSV (and a like PNG) comes from\n\n```\n{cmd}\n```"
+                " The nearest single command (its CSV has its own columns):\n\n```\n{cmd}\n```"
             ));
         }
         self.readme.push(s);
