@@ -1,3 +1,13 @@
-//! Offline analysis of simulated or measured signals (§6). May allocate.
+//! Offline analysis of simulated or measured signals (§6), and the Guettler and Schelleng
+//! simulation studies built on it. May allocate; never runs on the audio thread.
+//!
+//! - [`motion`]: slip onsets, the regime classifier, transient length, sawtoothness;
+//! - [`pitch`]: DTFT pitch, harmonic amplitudes, decay Q;
+//! - [`sweep`]: grids, shards, the study instrument and the parallel cell runner;
+//! - [`guettler`], [`schelleng`]: one cell of each study.
 
+pub mod guettler;
+pub mod motion;
 pub mod pitch;
+pub mod schelleng;
+pub mod sweep;

@@ -1,0 +1,243 @@
+//! Guettler diagrams: transients from rest over bow acceleration × bow force at fixed β
+//! (PHYSICS.md §5.5, §6.2, §6.3; [S0] §9.6.3).
+//!
+//! A cell is one transient from rest on a fresh clone of the study's prototype instrument,
+//! run at the internal rate. Slip onsets come from the contact's stick state (§6.1). The
+//! run stops early once the class is settled: [`GuettlerConfig::settle_periods`]
+//! consecutive Helmholtz periods make a success, and the transient length is the time from
+//! the first slip to the start of that run. A run that does not settle is judged at the end
+//! of the record by the §6.2 rule (Helmholtz from some onset to the end, at least
+//! [`MIN_HELMHOLTZ_PERIODS`] periods), and a failure is classified over its last
+//! [`ANALYSIS_PERIODS`] periods.
+
+use super::motion::{
+    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, classify_window, helmholtz_jump_n,
+    is_force_decayed, transient_length_periods,
+};
+use super::sweep::{StudyInstrument, SweepError};
+use crate::bow::ContactSolution;
+use crate::controls::MAX_STRINGS;
+use crate::instrument::{BowState, Instrument};
+
+/// Record length of a Guettler transient, s ([S0]: "after 0.25 s", §5.5).
+pub const DEFAULT_DURATION_S: f64 = 0.25;
+
+/// Consecutive Helmholtz periods that settle a cell as a success (early exit). The §9.5
+/// T-SIM-4 prototype used the same criterion ("success = 10 consecutive Helmholtz
+/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`]).
+pub const DEFAULT_SETTLE_PERIODS: usize = 10;
+
+/// Samples between housekeeping calls (denormal flush and finiteness check).
+const HOUSEKEEPING_INTERVAL: usize = 64;
+
+/// The bowing gesture of a transient (§5.5). The cell's `x` is the acceleration, except for
+/// [`Gesture::ForceOnset`], where it is the constant bow speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Gesture {
+    /// Guettler: v_b = a t, constant F_b [S0, Gu02].
+    Guettler,
+    /// Modified Guettler [EUPH 9.9.1]: v_b = v_0(1 − e^{−t/t_v}) with t_v = v_0/a, so the
+    /// initial acceleration is the cell's a; constant F_b.
+    ModifiedGuettler {
+        /// Final bow speed v_0, m/s.
+        final_speed_mps: f64,
+    },
+    /// String-crossing-like onset [EUPH 9.9.1]: constant v_b (the cell's x, m/s) and
+    /// F_b = F_0(1 − e^{−t/t_f}).
+    ForceOnset {
+        /// Force rise time t_f, s.
+        rise_time_s: f64,
+    },
+}
+
+impl Gesture {
+    /// Bow speed and force at time `t_s` for cell value `x` and force `force_n`.
+    #[inline]
+    pub fn bow_at(&self, x: f64, force_n: f64, t_s: f64) -> BowState {
+        match *self {
+            Self::Guettler => BowState { speed_mps: x * t_s, force_n },
+            Self::ModifiedGuettler { final_speed_mps: v0 } => {
+                let tv = v0 / x;
+                BowState { speed_mps: v0 * (1.0 - (-t_s / tv).exp()), force_n }
+            }
+            Self::ForceOnset { rise_time_s } => {
+                BowState { speed_mps: x, force_n: force_n * (1.0 - (-t_s / rise_time_s).exp()) }
+            }
+        }
+    }
+
+    /// Name of the cell's `x` column: `accel_mps2`, or `bow_speed_mps` for the force onset.
+    pub fn x_column(&self) -> &'static str {
+        match self {
+            Self::ForceOnset { .. } => "bow_speed_mps",
+            _ => "accel_mps2",
+        }
+    }
+
+    /// Axis label of `x` with its unit.
+    pub fn x_label(&self) -> &'static str {
+        match self {
+            Self::ForceOnset { .. } => "bow speed (m/s)",
+            _ => "bow acceleration (m/s²)",
+        }
+    }
+}
+
+/// Everything fixed for a Guettler study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuettlerConfig {
+    /// The bowed instrument.
+    pub instrument: StudyInstrument,
+    /// Played note f_0, Hz (the open string for the datum case). T_1 = 1/f_0.
+    pub pitch_hz: f64,
+    /// Bow position β.
+    pub beta: f64,
+    /// Record length, s.
+    pub duration_s: f64,
+    /// The gesture.
+    pub gesture: Gesture,
+    /// Early exit after this many consecutive Helmholtz periods (0: always run the whole
+    /// record).
+    pub settle_periods: usize,
+}
+
+/// One cell of the diagram.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuettlerCell {
+    /// Bow acceleration a, m/s² (bow speed v_b, m/s, for [`Gesture::ForceOnset`]).
+    pub x: f64,
+    /// Bow force F_b (final value for the force onset), N.
+    pub force_n: f64,
+}
+
+/// The result of one transient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuettlerOutcome {
+    /// Helmholtz (a successful transient) or the class of the failure's last periods.
+    pub class: MotionClass,
+    /// Transient length in periods, for a success only.
+    pub transient_periods: Option<f64>,
+    /// Time of the first slip, s.
+    pub first_slip_s: Option<f64>,
+    /// Simulated time (shorter than the record after an early exit), s.
+    pub simulated_s: f64,
+}
+
+/// A Guettler study: the configuration and the prototype instrument every cell clones.
+#[derive(Debug, Clone)]
+pub struct GuettlerStudy {
+    config: GuettlerConfig,
+    prototype: Instrument,
+    period_samples: f64,
+    total_samples: usize,
+}
+
+impl GuettlerStudy {
+    /// Check the configuration and build the prototype.
+    ///
+    /// - Allocates: the instrument (thermal tables are built once here).
+    pub fn new(config: GuettlerConfig) -> Result<Self, SweepError> {
+        if !(config.duration_s > 0.0 && config.duration_s.is_finite()) {
+            return Err(SweepError::BadParameter(format!("duration {} s: need > 0", config.duration_s)));
+        }
+        match config.gesture {
+            Gesture::ModifiedGuettler { final_speed_mps } if !(final_speed_mps > 0.0) => {
+                return Err(SweepError::BadParameter("modified Guettler: final bow speed must be > 0".into()));
+            }
+            Gesture::ForceOnset { rise_time_s } if !(rise_time_s > 0.0) => {
+                return Err(SweepError::BadParameter("force onset: rise time must be > 0".into()));
+            }
+            _ => {}
+        }
+        let prototype = config.instrument.build(config.pitch_hz, config.beta)?;
+        let fs = prototype.sample_rate_hz();
+        Ok(Self {
+            period_samples: fs / config.pitch_hz,
+            total_samples: (config.duration_s * fs).round() as usize,
+            config,
+            prototype,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &GuettlerConfig {
+        &self.config
+    }
+
+    /// The cells of an `xs` × `forces` grid in their fixed order: `x` outer, force inner.
+    pub fn grid(xs: &[f64], forces: &[f64]) -> Vec<GuettlerCell> {
+        xs.iter().flat_map(|&x| forces.iter().map(move |&force_n| GuettlerCell { x, force_n })).collect()
+    }
+
+    /// Run one transient. Deterministic: depends on the configuration and `cell` only.
+    pub fn run_cell(&self, cell: &GuettlerCell) -> GuettlerOutcome {
+        let mut inst = self.prototype.clone();
+        let fs = inst.sample_rate_hz();
+        let dt = 1.0 / fs;
+        let p = self.period_samples;
+        let n = self.total_samples;
+        let gesture = self.config.gesture;
+        let x = if cell.x.is_finite() { cell.x.max(0.0) } else { 0.0 };
+        let force = if cell.force_n.is_finite() { cell.force_n.max(0.0) } else { 0.0 };
+        let mut bows = [BowState::default(); MAX_STRINGS];
+        let mut contacts = [ContactSolution::default(); MAX_STRINGS];
+        let mut onsets = Vec::new();
+        let mut run = HelmholtzRun::new(p);
+        let mut was_stuck = false;
+        // The bridge force of the last ANALYSIS_PERIODS periods, for the decay criterion.
+        let tail_len = ((ANALYSIS_PERIODS as f64 * p).round() as usize).min(n);
+        let mut tail = vec![0.0; tail_len];
+        let settle = self.config.settle_periods;
+        let mut i = 0;
+        while i < n {
+            bows[0] = gesture.bow_at(x, force, i as f64 * dt);
+            let f_br = inst.tick(&bows, &mut contacts);
+            if tail_len > 0 {
+                tail[i % tail_len] = f_br;
+            }
+            let stuck = contacts[0].stuck;
+            if was_stuck && !stuck {
+                onsets.push(i);
+                if run.push(i) >= settle && settle > 0 {
+                    return GuettlerOutcome {
+                        class: MotionClass::Helmholtz,
+                        transient_periods: run.transient_periods(),
+                        first_slip_s: run.first_onset().map(|t| t as f64 * dt),
+                        simulated_s: (i + 1) as f64 * dt,
+                    };
+                }
+            }
+            was_stuck = stuck;
+            i += 1;
+            if i % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
+                // A numerical failure: report it as the worst class, never as a success.
+                return GuettlerOutcome {
+                    class: MotionClass::Raucous,
+                    transient_periods: None,
+                    first_slip_s: onsets.first().map(|&t| t as f64 * dt),
+                    simulated_s: i as f64 * dt,
+                };
+            }
+        }
+        let first_slip_s = onsets.first().map(|&t| t as f64 * dt);
+        let simulated_s = n as f64 * dt;
+        if let Some(len) = transient_length_periods(&onsets, n, p) {
+            return GuettlerOutcome { class: MotionClass::Helmholtz, transient_periods: Some(len), first_slip_s, simulated_s };
+        }
+        let start = n.saturating_sub(tail_len);
+        let mut class = classify_window(&onsets, start, n, p);
+        let v_end = gesture.bow_at(x, force, simulated_s).speed_mps;
+        let jump = helmholtz_jump_n(inst.strings()[0].z0(), v_end, self.config.beta);
+        if class == MotionClass::Helmholtz {
+            // Fewer than MIN_HELMHOLTZ_PERIODS Helmholtz periods at the very end cannot
+            // happen with a window of ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS periods;
+            // guard anyway: not a success.
+            debug_assert!(ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS);
+            class = MotionClass::Raucous;
+        }
+        if class != MotionClass::Decaying && jump > 0.0 && is_force_decayed(&tail, jump) {
+            class = MotionClass::Decaying;
+        }
+        GuettlerOutcome { class, transient_periods: None, first_slip_s, simulated_s }
+    }
+}

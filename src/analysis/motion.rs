@@ -1,0 +1,551 @@
+//! Slip events, regime classification, transient length and sawtoothness (PHYSICS.md §6.1,
+//! §6.2, §6.5, §6.6).
+//!
+//! Everything works on sample indices at one sample rate: onsets are the first slipping
+//! sample of each slip episode, a window is `[start, end)` in samples and the nominal period
+//! T_1 is given in samples (fractional). The thresholds of §6.2 are the named constants
+//! below; they are [ENG] choices of the spec, not measured values.
+
+use super::pitch::cents;
+use realfft::RealFftPlanner;
+
+/// Helmholtz tolerance on each onset interval: |Δ_k/T_1 − 1| < 0.05 (§6.2; allows for
+/// pitch flattening and sharpening).
+pub const HELMHOLTZ_PERIOD_TOLERANCE: f64 = 0.05;
+
+/// An interval longer than this many nominal periods is a prolonged period (raucous, §6.2):
+/// 1 + [`HELMHOLTZ_PERIOD_TOLERANCE`].
+pub const PROLONGED_PERIOD_FACTOR: f64 = 1.0 + HELMHOLTZ_PERIOD_TOLERANCE;
+
+/// Multiple slip repeats every T_1: an onset t_k must have a partner within this fraction of
+/// T_1 of t_k + T_1 (§6.2, same ±5 % as Helmholtz).
+pub const REPEAT_TOLERANCE: f64 = HELMHOLTZ_PERIOD_TOLERANCE;
+
+/// Fewer onsets than this in a window is "decaying / no stick-slip" (§6.2).
+pub const MIN_ONSETS: usize = 2;
+
+/// A window whose last slip is more than this many periods before its end has stopped
+/// stick-slipping (dragging or continuous sliding): decaying [ENG]. Shorter silences are
+/// prolonged periods.
+pub const DECAY_GAP_PERIODS: f64 = 3.0;
+
+/// Bridge-force RMS below this fraction of the Helmholtz RMS J/√3 is decaying (§6.2).
+pub const DECAY_RMS_FRACTION: f64 = 0.01;
+
+/// A Guettler transient counts as successful only when Helmholtz lasts at least this many
+/// periods up to the end of the record (§6.2).
+pub const MIN_HELMHOLTZ_PERIODS: usize = 5;
+
+/// Bridge-force slip detection: a fall of at least this fraction of J (§6.1).
+pub const BRIDGE_DROP_FRACTION: f64 = 0.3;
+
+/// Bridge-force slip detection: the fall must happen within this fraction of T_1 (§6.1).
+pub const BRIDGE_DROP_WINDOW_PERIODS: f64 = 0.05;
+
+/// Sawtoothness and the final classification use the last this-many periods (§6.5 [ENG]).
+pub const ANALYSIS_PERIODS: usize = 10;
+
+/// The motion regime of a window (§6.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MotionClass {
+    /// One slip per period, every interval within ±5 % of T_1 (S-motion included).
+    Helmholtz,
+    /// More than one slip per period, the pattern repeating every T_1.
+    MultipleSlip,
+    /// Prolonged periods (an interval > 1.05 T_1) or an aperiodic interval pattern.
+    Raucous,
+    /// Fewer than two slips, stick-slip stopped, or a negligible bridge force.
+    Decaying,
+}
+
+impl MotionClass {
+    /// Every class, in CSV order.
+    pub const ALL: [Self; 4] = [Self::Helmholtz, Self::MultipleSlip, Self::Raucous, Self::Decaying];
+
+    /// The CSV name: `helmholtz`, `multiple-slip`, `raucous` or `decaying`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Helmholtz => "helmholtz",
+            Self::MultipleSlip => "multiple-slip",
+            Self::Raucous => "raucous",
+            Self::Decaying => "decaying",
+        }
+    }
+
+    /// The class with CSV name `name`.
+    pub fn by_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+impl std::fmt::Display for MotionClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Slip onsets from the simulation's stick state (§6.1): the indices `i` where `stuck`
+/// goes from true (at `i − 1`) to false (at `i`).
+pub fn slip_onsets_from_stuck(stuck: &[bool]) -> Vec<usize> {
+    (1..stuck.len()).filter(|&i| stuck[i - 1] && !stuck[i]).collect()
+}
+
+/// The Helmholtz bridge-force jump J = 2 Z_0 v_b/β, N (§6.1; T-SIM-1: 1.095 N for D3 at
+/// β = 0.1, v_b = 0.1 m/s).
+pub fn helmholtz_jump_n(z0_ns_m: f64, bow_speed_mps: f64, beta: f64) -> f64 {
+    2.0 * z0_ns_m * bow_speed_mps.abs() / beta
+}
+
+/// How large a bridge-force fall must be to count as a slip (§6.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DropThreshold {
+    /// A fixed fall, N: [`BRIDGE_DROP_FRACTION`] × [`helmholtz_jump_n`] at constant bow speed.
+    Absolute(f64),
+    /// A fraction of the peak-to-peak force over the preceding period (for a ramping bow
+    /// speed, where J changes): [`BRIDGE_DROP_FRACTION`] is the usual value.
+    PeakToPeak(f64),
+}
+
+/// Slip onsets from a bridge-force signal (measured-data style, §6.1): a fall of at least
+/// the threshold within [`BRIDGE_DROP_WINDOW_PERIODS`] × T_1. The onset is the sample where
+/// the fall starts (the local maximum before it); one fall gives one onset.
+///
+/// - `period_samples`: nominal period T_1 in samples.
+pub fn slip_onsets_from_bridge_force(force_n: &[f64], period_samples: f64, threshold: DropThreshold) -> Vec<usize> {
+    let w = ((BRIDGE_DROP_WINDOW_PERIODS * period_samples).round() as usize).max(1);
+    let p = (period_samples.round() as usize).max(1);
+    let mut onsets = Vec::new();
+    let mut armed = true;
+    let mut i = w;
+    while i < force_n.len() {
+        let (peak_idx, peak) = force_n[i - w..i]
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |b, (j, &v)| if v > b.1 { (j, v) } else { b });
+        let thr = match threshold {
+            DropThreshold::Absolute(t) => t,
+            DropThreshold::PeakToPeak(frac) => {
+                let seg = &force_n[i.saturating_sub(p)..i];
+                let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+                frac * (hi - lo)
+            }
+        };
+        let falling = thr > 0.0 && peak - force_n[i] >= thr;
+        if falling && armed {
+            let onset = i - w + peak_idx;
+            if onsets.last().is_none_or(|&last| onset > last) {
+                onsets.push(onset);
+            }
+            armed = false;
+        } else if !falling {
+            armed = true;
+        }
+        i += 1;
+    }
+    onsets
+}
+
+/// Classify the onsets of the window `[start, end)` (§6.2) for a nominal period of
+/// `period_samples`. `onsets` may extend beyond the window; only those inside count.
+///
+/// - Decaying: fewer than [`MIN_ONSETS`] onsets, or no slip in the last
+///   [`DECAY_GAP_PERIODS`] periods.
+/// - Helmholtz: every interval, and the gaps from `start` to the first onset and from the
+///   last onset to `end`, at most one period (intervals within ±5 % of T_1).
+/// - Raucous: a gap or interval longer than [`PROLONGED_PERIOD_FACTOR`] T_1, or a pattern
+///   that does not repeat every T_1.
+/// - Multiple slip: otherwise (shorter intervals, repeating every T_1).
+pub fn classify_window(onsets: &[usize], start: usize, end: usize, period_samples: f64) -> MotionClass {
+    let inside: Vec<f64> = onsets.iter().filter(|&&t| t >= start && t < end).map(|&t| t as f64).collect();
+    let t1 = period_samples;
+    if inside.len() < MIN_ONSETS {
+        return MotionClass::Decaying;
+    }
+    let (first, last) = (inside[0], inside[inside.len() - 1]);
+    let (start, end) = (start as f64, end as f64);
+    if end - last > DECAY_GAP_PERIODS * t1 {
+        return MotionClass::Decaying;
+    }
+    let lead = first - start;
+    let trail = end - last;
+    let helmholtz_interval = |d: f64| (d / t1 - 1.0).abs() < HELMHOLTZ_PERIOD_TOLERANCE;
+    let intervals: Vec<f64> = inside.windows(2).map(|w| w[1] - w[0]).collect();
+    let gaps_ok = lead <= PROLONGED_PERIOD_FACTOR * t1 && trail <= PROLONGED_PERIOD_FACTOR * t1;
+    if gaps_ok && intervals.iter().all(|&d| helmholtz_interval(d)) {
+        return MotionClass::Helmholtz;
+    }
+    if !gaps_ok || intervals.iter().any(|&d| d >= PROLONGED_PERIOD_FACTOR * t1) {
+        return MotionClass::Raucous;
+    }
+    // Shorter intervals: multiple slip if every onset recurs one period later.
+    let tol = REPEAT_TOLERANCE * t1;
+    let mut checked = 0;
+    for &t in &inside {
+        if t + t1 + tol >= end {
+            break;
+        }
+        checked += 1;
+        let target = t + t1;
+        if !inside.iter().any(|&u| (u - target).abs() <= tol) {
+            return MotionClass::Raucous;
+        }
+    }
+    if checked == 0 { MotionClass::Raucous } else { MotionClass::MultipleSlip }
+}
+
+/// Guettler transient length (§6.2): the smallest onset index k* from which every interval
+/// to the end of the record is Helmholtz, with at least [`MIN_HELMHOLTZ_PERIODS`] intervals
+/// and the last onset within a period of `end`; returns (t_{k*} − t_first)/T_1 in periods,
+/// or `None` (failure) when there is no such k*.
+pub fn transient_length_periods(onsets: &[usize], end: usize, period_samples: f64) -> Option<f64> {
+    let last = *onsets.last()?;
+    if (end - last) as f64 > PROLONGED_PERIOD_FACTOR * period_samples {
+        return None;
+    }
+    let mut k = onsets.len() - 1;
+    while k > 0 && is_helmholtz_interval(onsets[k] - onsets[k - 1], period_samples) {
+        k -= 1;
+    }
+    if onsets.len() - 1 - k < MIN_HELMHOLTZ_PERIODS {
+        return None;
+    }
+    Some((onsets[k] - onsets[0]) as f64 / period_samples)
+}
+
+/// True when an onset interval of `interval_samples` is a Helmholtz period (±5 %, §6.2).
+#[inline]
+pub fn is_helmholtz_interval(interval_samples: usize, period_samples: f64) -> bool {
+    (interval_samples as f64 / period_samples - 1.0).abs() < HELMHOLTZ_PERIOD_TOLERANCE
+}
+
+/// Online tracking of slip onsets for early exit (§6.2): the current run of consecutive
+/// Helmholtz intervals and where it started.
+#[derive(Debug, Clone)]
+pub struct HelmholtzRun {
+    period_samples: f64,
+    first_onset: Option<usize>,
+    last_onset: Option<usize>,
+    run_start: usize,
+    run_intervals: usize,
+}
+
+impl HelmholtzRun {
+    /// A tracker for nominal period `period_samples`.
+    pub fn new(period_samples: f64) -> Self {
+        Self { period_samples, first_onset: None, last_onset: None, run_start: 0, run_intervals: 0 }
+    }
+
+    /// Record an onset at sample `t` (increasing); returns the number of consecutive
+    /// Helmholtz intervals ending at `t`.
+    pub fn push(&mut self, t: usize) -> usize {
+        match self.last_onset {
+            None => {
+                self.first_onset = Some(t);
+                self.run_start = t;
+                self.run_intervals = 0;
+            }
+            Some(prev) => {
+                if is_helmholtz_interval(t - prev, self.period_samples) {
+                    self.run_intervals += 1;
+                } else {
+                    self.run_start = t;
+                    self.run_intervals = 0;
+                }
+            }
+        }
+        self.last_onset = Some(t);
+        self.run_intervals
+    }
+
+    /// The first onset seen.
+    pub fn first_onset(&self) -> Option<usize> {
+        self.first_onset
+    }
+
+    /// Where the current Helmholtz run starts, and the transient length to it in periods.
+    pub fn transient_periods(&self) -> Option<f64> {
+        self.first_onset.map(|f| (self.run_start - f) as f64 / self.period_samples)
+    }
+}
+
+/// Mean onset interval over `onsets`, samples (the measured period), or `None` with fewer
+/// than two onsets.
+pub fn mean_period_samples(onsets: &[usize]) -> Option<f64> {
+    (onsets.len() >= 2).then(|| (onsets[onsets.len() - 1] - onsets[0]) as f64 / (onsets.len() - 1) as f64)
+}
+
+/// Pitch deviation of the measured period from f_0 in cents, 1200 log₂(f_meas/f_0) (§6.6).
+pub fn pitch_deviation_cents(onsets: &[usize], sample_rate_hz: f64, f0_hz: f64) -> Option<f64> {
+    mean_period_samples(onsets).map(|p| cents(sample_rate_hz / p, f0_hz))
+}
+
+/// True when the RMS of `force_n` (mean removed) is below [`DECAY_RMS_FRACTION`] of the
+/// Helmholtz value J/√3 (§6.2).
+pub fn is_force_decayed(force_n: &[f64], jump_n: f64) -> bool {
+    if force_n.is_empty() {
+        return true;
+    }
+    let n = force_n.len() as f64;
+    let mean = force_n.iter().sum::<f64>() / n;
+    let rms = (force_n.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / n).sqrt();
+    rms < DECAY_RMS_FRACTION * jump_n / 3f64.sqrt()
+}
+
+/// Amplitudes of harmonics 0..=`max_harmonic` of `x` over its last `num_periods` periods of
+/// f_0 (one real FFT of round(num_periods f_s/f_0) samples; harmonic n is bin
+/// n·num_periods). Amplitude convention: a sinusoid of amplitude A gives A. `None` when `x`
+/// is too short or the harmonics exceed Nyquist.
+pub fn harmonic_amplitudes(
+    x: &[f64],
+    sample_rate_hz: f64,
+    f0_hz: f64,
+    num_periods: usize,
+    max_harmonic: usize,
+) -> Option<Vec<f64>> {
+    let n = (num_periods as f64 * sample_rate_hz / f0_hz).round() as usize;
+    if n < 4 || n > x.len() || max_harmonic * num_periods > n / 2 {
+        return None;
+    }
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut input = x[x.len() - n..].to_vec();
+    let mut spectrum = fft.make_output_vec();
+    fft.process(&mut input, &mut spectrum).ok()?;
+    Some(
+        (0..=max_harmonic)
+            .map(|h| {
+                let scale = if h == 0 { 1.0 } else { 2.0 };
+                scale * spectrum[h * num_periods].norm() / n as f64
+            })
+            .collect(),
+    )
+}
+
+/// Sawtoothness S = (|F̂(f_0)|/|F̂(2f_0)|)/2 of the bridge force over its last
+/// [`ANALYSIS_PERIODS`] periods (§6.5): 1 for a perfect sawtooth, < 1 for a weak
+/// fundamental. `f0_hz` should be the measured pitch (e.g. from
+/// [`mean_period_samples`]) so the record spans whole periods. `None` when the record is
+/// shorter than that or the second harmonic vanishes.
+pub fn sawtoothness(bridge_force_n: &[f64], sample_rate_hz: f64, f0_hz: f64) -> Option<f64> {
+    let a = harmonic_amplitudes(bridge_force_n, sample_rate_hz, f0_hz, ANALYSIS_PERIODS, 2)?;
+    (a[2] > 0.0).then(|| a[1] / a[2] / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    const FS: f64 = 96_000.0;
+    const F0: f64 = 146.8;
+
+    fn period() -> f64 {
+        FS / F0
+    }
+
+    /// Ideal Helmholtz bow-point velocity: v_b for (1−β)T, −v_b(1−β)/β for βT; stuck
+    /// while it equals v_b.
+    fn helmholtz_stuck(n: usize, beta: f64, period: f64) -> Vec<bool> {
+        (0..n).map(|i| (i as f64 / period).fract() < 1.0 - beta).collect()
+    }
+
+    /// Double slip: two slips of βT per period, T/2 apart.
+    fn double_slip_stuck(n: usize, beta: f64, period: f64) -> Vec<bool> {
+        (0..n)
+            .map(|i| {
+                let ph = (i as f64 / period).fract();
+                !((0.5 - beta..0.5).contains(&ph) || (1.0 - beta..1.0).contains(&ph))
+            })
+            .collect()
+    }
+
+    mod onsets {
+        use super::*;
+
+        #[test]
+        fn stuck_transitions() {
+            let s = [false, true, true, false, false, true, false];
+            assert_eq!(slip_onsets_from_stuck(&s), vec![3, 6]);
+        }
+
+        /// An ideal sawtooth bridge force: one onset per period, at the jump (±1 sample).
+        #[test]
+        fn bridge_force_sawtooth() {
+            let j = helmholtz_jump_n(0.55, 0.1, 0.1);
+            let p = period();
+            let f: Vec<f64> = (0..(20.0 * p) as usize).map(|i| j * ((i as f64 / p).fract() - 0.5)).collect();
+            let on = slip_onsets_from_bridge_force(&f, p, DropThreshold::Absolute(BRIDGE_DROP_FRACTION * j));
+            assert_eq!(on.len(), 19, "{on:?}");
+            for (k, &t) in on.iter().enumerate() {
+                let expect = (k + 1) as f64 * p;
+                assert!((t as f64 - expect).abs() <= 1.5, "{t} vs {expect}");
+            }
+            let on2 = slip_onsets_from_bridge_force(&f, p, DropThreshold::PeakToPeak(BRIDGE_DROP_FRACTION));
+            assert_eq!(on, on2);
+            assert_eq!(classify_window(&on, 0, f.len(), p), MotionClass::Helmholtz);
+        }
+
+        /// A slowly ramping, smoothed fall (over 0.02 T) is still one onset per period;
+        /// the ripple of a cosine at 10 f_0 with 5 % of J is not detected.
+        #[test]
+        fn bridge_force_ripple_ignored() {
+            let j = 1.0;
+            let p = period();
+            let f: Vec<f64> = (0..(10.0 * p) as usize)
+                .map(|i| {
+                    let ph = (i as f64 / p).fract();
+                    let saw = if ph < 0.98 { ph / 0.98 } else { (1.0 - ph) / 0.02 };
+                    j * (saw - 0.5) + 0.05 * (2.0 * PI * 10.0 * ph).cos()
+                })
+                .collect();
+            let on = slip_onsets_from_bridge_force(&f, p, DropThreshold::Absolute(0.3));
+            assert_eq!(on.len(), 10, "{on:?}");
+        }
+    }
+
+    mod classify {
+        use super::*;
+
+        #[test]
+        fn ideal_helmholtz() {
+            let p = period();
+            let stuck = helmholtz_stuck((30.0 * p) as usize, 0.1, p);
+            let on = slip_onsets_from_stuck(&stuck);
+            assert_eq!(on.len(), 30);
+            assert_eq!(classify_window(&on, 0, stuck.len(), p), MotionClass::Helmholtz);
+            // 3 % flat is still Helmholtz (±5 %); 6 % flat is not.
+            assert_eq!(classify_window(&on, 0, stuck.len(), p * 1.03), MotionClass::Helmholtz);
+            assert_ne!(classify_window(&on, 0, stuck.len(), p * 1.06), MotionClass::Helmholtz);
+            let c = pitch_deviation_cents(&on, FS, F0).unwrap();
+            assert!(c.abs() < 0.5, "{c} cents");
+        }
+
+        #[test]
+        fn double_slip() {
+            let p = period();
+            let stuck = double_slip_stuck((20.0 * p) as usize, 0.08, p);
+            let on = slip_onsets_from_stuck(&stuck);
+            assert_eq!(on.len(), 40);
+            assert_eq!(classify_window(&on, 0, stuck.len(), p), MotionClass::MultipleSlip);
+        }
+
+        /// Aperiodic slips (intervals drawn from 0.3–0.9 T by an LCG) are raucous.
+        #[test]
+        fn aperiodic() {
+            let p = period();
+            let mut seed = 12345u64;
+            let mut t = 0.0;
+            let mut on = Vec::new();
+            while t < 20.0 * p {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                t += (0.3 + 0.6 * u) * p;
+                on.push(t as usize);
+            }
+            let end = (20.0 * p) as usize;
+            assert_eq!(classify_window(&on, 0, end, p), MotionClass::Raucous);
+        }
+
+        /// Prolonged periods (1.3 T) are raucous.
+        #[test]
+        fn prolonged() {
+            let p = period();
+            let on: Vec<usize> = (0..15).map(|k| (k as f64 * 1.3 * p) as usize).collect();
+            assert_eq!(classify_window(&on, 0, (19.5 * p) as usize, p), MotionClass::Raucous);
+        }
+
+        /// Decaying: Helmholtz that stops after 5 periods (the string sticks, then no more
+        /// slips), a single slip, and no slips at all.
+        #[test]
+        fn decaying() {
+            let p = period();
+            let n = (20.0 * p) as usize;
+            let mut stuck = helmholtz_stuck(n, 0.1, p);
+            for s in &mut stuck[(5.0 * p) as usize..] {
+                *s = true;
+            }
+            let on = slip_onsets_from_stuck(&stuck);
+            assert_eq!(classify_window(&on, 0, n, p), MotionClass::Decaying);
+            assert_eq!(classify_window(&[100], 0, n, p), MotionClass::Decaying);
+            assert_eq!(classify_window(&[], 0, n, p), MotionClass::Decaying);
+            // A decaying sinusoid of 0.5 % of J/√3 RMS is decayed by the force criterion.
+            let j = 1.0;
+            let f: Vec<f64> = (0..n).map(|i| 0.005 * j * (2.0 * PI * i as f64 / p).sin()).collect();
+            assert!(is_force_decayed(&f, j));
+            let g: Vec<f64> = f.iter().map(|x| x * 10.0).collect();
+            assert!(!is_force_decayed(&g, j));
+        }
+
+        #[test]
+        fn names_round_trip() {
+            for c in MotionClass::ALL {
+                assert_eq!(MotionClass::by_name(c.name()), Some(c));
+            }
+        }
+    }
+
+    mod transient {
+        use super::*;
+
+        /// 7 irregular slips, then Helmholtz to the end: length = time from the first slip
+        /// to the start of the Helmholtz run, in periods.
+        #[test]
+        fn irregular_then_helmholtz() {
+            let p = period();
+            let mut on: Vec<usize> = vec![0, 200, 330, 900, 1200, 1500, 2400];
+            let start = 2400.0;
+            for k in 1..20 {
+                on.push((start + k as f64 * p).round() as usize);
+            }
+            let end = (start + 19.5 * p) as usize;
+            let len = transient_length_periods(&on, end, p).unwrap();
+            assert!((len - 2400.0 / p).abs() < 1e-12, "{len}");
+            // The online tracker agrees.
+            let mut run = HelmholtzRun::new(p);
+            let mut best = 0;
+            for &t in &on {
+                best = run.push(t);
+            }
+            assert_eq!(best, 19);
+            assert!((run.transient_periods().unwrap() - len).abs() < 1e-12);
+        }
+
+        /// Perfect: Helmholtz from the first slip is 0 periods.
+        #[test]
+        fn perfect_and_failures() {
+            let p = period();
+            let on: Vec<usize> = (0..10).map(|k| (k as f64 * p).round() as usize).collect();
+            let end = on[9] + 100;
+            assert_eq!(transient_length_periods(&on, end, p), Some(0.0));
+            // Only 4 Helmholtz intervals at the end: failure.
+            assert_eq!(transient_length_periods(&on[5..], end, p), None);
+            // The slips stopped long before the end of the record: failure.
+            assert_eq!(transient_length_periods(&on, end + 2 * p as usize, p), None);
+            assert_eq!(transient_length_periods(&[], end, p), None);
+        }
+    }
+
+    mod sawtooth {
+        use super::*;
+
+        /// A sawtooth has S = 1 (±10⁻³ from the 1-sample discretisation of the jump); a
+        /// sawtooth plus extra fundamental has S > 1.
+        #[test]
+        fn sawtooth_is_one() {
+            let p = period();
+            let n = (12.0 * p) as usize;
+            let f: Vec<f64> = (0..n).map(|i| (i as f64 / p).fract() - 0.5).collect();
+            let s = sawtoothness(&f, FS, F0).unwrap();
+            assert!((s - 1.0).abs() < 1e-3, "{s}");
+            let g: Vec<f64> = f.iter().enumerate().map(|(i, x)| x - 0.1 * (2.0 * PI * i as f64 / p).sin()).collect();
+            let s2 = sawtoothness(&g, FS, F0).unwrap();
+            // The sawtooth is −(1/π) Σ sin(nωt)/n, so |F̂_1| = 1/π + 0.1 and
+            // S = 1 + 0.1π = 1.314.
+            assert!((s2 - (1.0 + 0.1 * PI)).abs() < 2e-3, "{s2}");
+            let a = harmonic_amplitudes(&f, FS, F0, 10, 3).unwrap();
+            for h in 1..=3 {
+                assert!((a[h] - 1.0 / (PI * h as f64)).abs() < 2e-3, "{h}: {}", a[h]);
+            }
+            assert!(sawtoothness(&f[..(5.0 * p) as usize], FS, F0).is_none());
+        }
+    }
+}

@@ -1,0 +1,233 @@
+//! Schelleng diagrams: steady bowing over log β × log bow force from primed Helmholtz
+//! motion, optionally over a list of played notes (PHYSICS.md §5.5, §6.4, §6.5; [S1] §3.2
+//! Fig. 7), and the Eq. 4, 5 and 11 lines drawn over them (§7).
+//!
+//! A cell stops its string to f_0, bows it at β, then (§5.5):
+//! 1. primes: for [`SchellengConfig::prime_periods`] periods the bow-point velocity is
+//!    prescribed as the ideal Helmholtz rectangle (v_b for (1−β)T_1, then −v_b(1−β)/β for
+//!    βT_1), so the string starts in Helmholtz motion;
+//! 2. switches to the friction law and discards [`SchellengConfig::discard_periods`];
+//! 3. classifies the last [`SchellengConfig::analyse_periods`] periods (§6.2) and measures
+//!    the sawtoothness of the bridge force there (§6.5).
+
+use super::motion::{
+    MotionClass, classify_window, helmholtz_jump_n, is_force_decayed, mean_period_samples, sawtoothness,
+    slip_onsets_from_stuck,
+};
+use super::pitch::cents;
+use super::sweep::{StudyInstrument, SweepError, set_note};
+use crate::body::admittance;
+use crate::bow::{ContactSolution, FrictionCurve, FrictionKind};
+use crate::controls::MAX_STRINGS;
+use crate::instrument::{BowState, Instrument};
+use crate::playability::{Bowing, DeltaMu, MinForceSolver, SlipSpeed, Torsion};
+
+/// Default bow speed of the [S1] protocol, m/s (§6.4).
+pub const DEFAULT_BOW_SPEED_MPS: f64 = 0.05;
+/// Periods of prescribed Helmholtz motion (§5.5).
+pub const DEFAULT_PRIME_PERIODS: usize = 10;
+/// Periods discarded after switching to friction (§5.5).
+pub const DEFAULT_DISCARD_PERIODS: usize = 20;
+/// Periods analysed at the end (§6.5).
+pub const DEFAULT_ANALYSE_PERIODS: usize = 10;
+
+/// Samples between housekeeping calls (denormal flush and finiteness check).
+const HOUSEKEEPING_INTERVAL: usize = 64;
+
+/// Everything fixed for a Schelleng study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SchellengConfig {
+    /// The bowed instrument.
+    pub instrument: StudyInstrument,
+    /// Constant bow speed v_b, m/s.
+    pub bow_speed_mps: f64,
+    /// Priming periods.
+    pub prime_periods: usize,
+    /// Discarded periods after priming.
+    pub discard_periods: usize,
+    /// Analysed periods (≥ 10 for the sawtoothness).
+    pub analyse_periods: usize,
+}
+
+/// One cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SchellengCell {
+    /// Played note f_0, Hz.
+    pub f0_hz: f64,
+    /// Bow position β.
+    pub beta: f64,
+    /// Bow force F_b, N.
+    pub force_n: f64,
+}
+
+/// The result of one steady run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SchellengOutcome {
+    /// Class of the analysed window (§6.2).
+    pub class: MotionClass,
+    /// Sawtoothness of the bridge force over the analysed window (§6.5), at the measured
+    /// pitch for Helmholtz motion, else at f_0; `None` for decaying motion.
+    pub sawtoothness: Option<f64>,
+    /// Measured pitch relative to f_0, cents (§6.6), from the onsets in the window.
+    pub pitch_cents: Option<f64>,
+}
+
+/// A Schelleng study: configuration and prototype.
+#[derive(Debug, Clone)]
+pub struct SchellengStudy {
+    config: SchellengConfig,
+    prototype: Instrument,
+}
+
+impl SchellengStudy {
+    /// Check the configuration and build the prototype (open string, β = 0.1).
+    ///
+    /// - Allocates: the instrument.
+    pub fn new(config: SchellengConfig) -> Result<Self, SweepError> {
+        if !(config.bow_speed_mps > 0.0 && config.bow_speed_mps.is_finite()) {
+            return Err(SweepError::BadParameter(format!("bow speed {} m/s: need > 0", config.bow_speed_mps)));
+        }
+        if config.analyse_periods < super::motion::ANALYSIS_PERIODS {
+            return Err(SweepError::BadParameter(format!(
+                "analyse at least {} periods (the sawtoothness window)",
+                super::motion::ANALYSIS_PERIODS
+            )));
+        }
+        let open = config.instrument.string.open_freq_hz;
+        let prototype = config.instrument.build(open, 0.1)?;
+        Ok(Self { config, prototype })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SchellengConfig {
+        &self.config
+    }
+
+    /// The cells of a notes × β × force grid in their fixed order (f_0, then β, then force).
+    pub fn grid(notes_hz: &[f64], betas: &[f64], forces: &[f64]) -> Vec<SchellengCell> {
+        let mut cells = Vec::with_capacity(notes_hz.len() * betas.len() * forces.len());
+        for &f0_hz in notes_hz {
+            for &beta in betas {
+                for &force_n in forces {
+                    cells.push(SchellengCell { f0_hz, beta, force_n });
+                }
+            }
+        }
+        cells
+    }
+
+    /// Check that every note and β of a grid can be played (f_0 ≥ the open string, β above
+    /// the smallest the delay lines allow).
+    pub fn check(&self, notes_hz: &[f64], betas: &[f64]) -> Result<(), SweepError> {
+        for &f0 in notes_hz {
+            for &b in betas {
+                let mut inst = self.prototype.clone();
+                if f0 < self.config.instrument.string.open_freq_hz * 0.9999 {
+                    return Err(SweepError::BadParameter(format!(
+                        "note {f0} Hz is below the open {} string ({} Hz)",
+                        self.config.instrument.string.name, self.config.instrument.string.open_freq_hz
+                    )));
+                }
+                if !(b > 0.0 && b < 0.5) {
+                    return Err(SweepError::BadParameter(format!("beta {b}: need 0 < beta < 0.5")));
+                }
+                set_note(&mut inst, f0, b)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Run one cell. Deterministic: depends on the configuration and `cell` only.
+    pub fn run_cell(&self, cell: &SchellengCell) -> SchellengOutcome {
+        let mut inst = self.prototype.clone();
+        let decayed = SchellengOutcome { class: MotionClass::Decaying, sawtoothness: None, pitch_cents: None };
+        if set_note(&mut inst, cell.f0_hz, cell.beta).is_err() {
+            return decayed;
+        }
+        let fs = inst.sample_rate_hz();
+        let p = fs / cell.f0_hz;
+        let c = &self.config;
+        let vb = c.bow_speed_mps;
+        let beta = inst.strings()[0].beta();
+        let force = cell.force_n.max(0.0);
+        let mut bows = [BowState::default(); MAX_STRINGS];
+        bows[0] = BowState { speed_mps: vb, force_n: force };
+        let mut contacts = [ContactSolution::default(); MAX_STRINGS];
+        let prime = (c.prime_periods as f64 * p).round() as usize;
+        let run = ((c.discard_periods + c.analyse_periods) as f64 * p).round() as usize;
+        let slip_speed = -vb * (1.0 - beta) / beta;
+        for i in 0..prime {
+            let ph = (i as f64 / p).fract();
+            let v = if ph < 1.0 - beta { vb } else { slip_speed };
+            inst.tick_primed(&bows, 0, v, &mut contacts);
+            if (i + 1) % HOUSEKEEPING_INTERVAL == 0 {
+                inst.housekeeping();
+            }
+        }
+        let mut stuck = Vec::with_capacity(run);
+        let mut force_br = Vec::with_capacity(run);
+        for i in 0..run {
+            force_br.push(inst.tick(&bows, &mut contacts));
+            stuck.push(contacts[0].stuck);
+            if (i + 1) % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
+                return SchellengOutcome { class: MotionClass::Raucous, sawtoothness: None, pitch_cents: None };
+            }
+        }
+        let onsets = slip_onsets_from_stuck(&stuck);
+        let start = run.saturating_sub((c.analyse_periods as f64 * p).round() as usize);
+        let mut class = classify_window(&onsets, start, run, p);
+        let jump = helmholtz_jump_n(inst.strings()[0].z0(), vb, beta);
+        if is_force_decayed(&force_br[start..], jump) {
+            class = MotionClass::Decaying;
+        }
+        if class == MotionClass::Decaying {
+            return decayed;
+        }
+        let inside: Vec<usize> = onsets.iter().copied().filter(|&t| t >= start).collect();
+        let measured = mean_period_samples(&inside);
+        let pitch_cents = measured.map(|m| cents(fs / m, cell.f0_hz));
+        let f_saw = match (class, measured) {
+            (MotionClass::Helmholtz, Some(m)) => fs / m,
+            _ => cell.f0_hz,
+        };
+        SchellengOutcome { class, sawtoothness: sawtoothness(&force_br, fs, f_saw), pitch_cents }
+    }
+
+    /// The Δμ the overlays use (§7.4): the friction curve's Δμ at the Helmholtz slip speed
+    /// v_b/β for [`FrictionKind::Curve`]; for the thermal models, which have no curve,
+    /// FC-H's (their steady-sliding calibration targets the same data, §4.3).
+    pub fn delta_mu(&self) -> DeltaMu {
+        let curve = match self.config.instrument.friction.kind {
+            FrictionKind::Curve => self.config.instrument.friction.curve,
+            _ => FrictionCurve::FC_H,
+        };
+        DeltaMu::Curve { curve, slip: SlipSpeed::Relative }
+    }
+
+    /// The analytic limits at note `f0_hz` and position `beta` (§7): Eq. 4 (F_max), Eq. 5
+    /// and Eq. 11 (F_min), torsion ignored ([S1] §4.1), for this study's body and bow speed.
+    pub fn limits(&self, solver: &mut MinForceSolver, f0_hz: f64, beta: f64) -> Limits {
+        let c = &self.config;
+        let bowing = Bowing {
+            bow_velocity_mps: c.bow_speed_mps,
+            beta,
+            z0_ns_m: c.instrument.string.z0_ns_m(),
+            delta_mu: self.delta_mu(),
+            torsion: Torsion::Ignored,
+        };
+        let modes = &c.instrument.body_modes;
+        let p = solver.point(&bowing, f0_hz, |f| admittance(modes, f));
+        Limits { max_force_eq4_n: p.max_force_n, min_force_eq5_n: p.min_force_eq5_n, min_force_eq11_n: p.min_force_eq11_n }
+    }
+}
+
+/// The analytic bow-force limits at one (f_0, β) (§7.1–7.3), N.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Schelleng's F_max, Eq. 4.
+    pub max_force_eq4_n: f64,
+    /// Woodhouse's F_min, Eq. 5.
+    pub min_force_eq5_n: f64,
+    /// Mansour's revised F_min, Eq. 11.
+    pub min_force_eq11_n: f64,
+}

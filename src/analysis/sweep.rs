@@ -1,0 +1,334 @@
+//! Parameter sweeps: grids, shards, the study instrument and the parallel cell runner
+//! (PHYSICS.md §6.3, §6.4; issue 5 "Scale").
+//!
+//! A study is a list of cells in a fixed, deterministic order. Each cell is one simulation
+//! on a fresh clone of a prototype [`Instrument`], so its result depends on its parameters
+//! only: not on the thread, the order of completion or the shard. [`run_cells`] computes a
+//! list of cells on a rayon pool and hands every result to a callback on the calling
+//! thread as it finishes (so a caller can write rows as they come and show progress).
+
+use crate::body::Mode;
+use crate::bow::FrictionConfig;
+use crate::instrument::Instrument;
+use crate::string::StringParams;
+use crate::string::waveguide::WaveguideOptions;
+use rayon::prelude::*;
+
+/// Default internal rate without torsion, Hz (§5.4: 96 kHz covers β ≥ 0.01 for cello strings
+/// and is the least the thermal models need).
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 96_000.0;
+
+/// Internal rate recommended with torsion, Hz (§5.4).
+pub const TORSION_SAMPLE_RATE_HZ: f64 = 192_000.0;
+
+/// Errors of a study setup.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepError {
+    /// Torsion was asked for but the waveguide has no torsional waves yet.
+    TorsionUnavailable,
+    /// A range or shard string is malformed; the message says why.
+    BadSpec(String),
+    /// A parameter is out of range; the message names it.
+    BadParameter(String),
+}
+
+impl std::fmt::Display for SweepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::TorsionUnavailable => f.write_str(
+                "torsion is not yet available: the waveguide has no torsional waves on this branch \
+                 (WaveguideOptions::torsion lands with the torsion work)",
+            ),
+            Self::BadSpec(m) | Self::BadParameter(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+/// `count` values from `from` to `to` inclusive, linearly spaced (one value: `from`).
+pub fn linspace(from: f64, to: f64, count: usize) -> Vec<f64> {
+    match count {
+        0 => Vec::new(),
+        1 => vec![from],
+        _ => (0..count).map(|i| from + (to - from) * i as f64 / (count - 1) as f64).collect(),
+    }
+}
+
+/// `count` values from `from` to `to` inclusive, spaced evenly in log (both > 0).
+pub fn logspace(from: f64, to: f64, count: usize) -> Vec<f64> {
+    let (a, b) = (from.ln(), to.ln());
+    linspace(a, b, count).into_iter().map(f64::exp).collect()
+}
+
+/// A `from:to:count` range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RangeSpec {
+    /// First value.
+    pub from: f64,
+    /// Last value (inclusive).
+    pub to: f64,
+    /// Number of values ≥ 1.
+    pub count: usize,
+}
+
+impl RangeSpec {
+    /// Parse `from:to:count`, or a single value `x` (= `x:x:1`).
+    pub fn parse(s: &str) -> Result<Self, SweepError> {
+        let bad = |why: &str| SweepError::BadSpec(format!("range `{s}`: {why} (expected FROM:TO:COUNT, e.g. 0.1:3.0:50)"));
+        let parts: Vec<&str> = s.split(':').collect();
+        let num = |p: &str| p.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+        match parts.as_slice() {
+            [x] => {
+                let v = num(x).ok_or_else(|| bad("not a number"))?;
+                Ok(Self { from: v, to: v, count: 1 })
+            }
+            [a, b, n] => {
+                let from = num(a).ok_or_else(|| bad("FROM is not a number"))?;
+                let to = num(b).ok_or_else(|| bad("TO is not a number"))?;
+                let count = n.trim().parse::<usize>().map_err(|_| bad("COUNT is not a whole number"))?;
+                if count == 0 {
+                    return Err(bad("COUNT must be at least 1"));
+                }
+                Ok(Self { from, to, count })
+            }
+            _ => Err(bad("wrong number of fields")),
+        }
+    }
+
+    /// The values, linearly spaced.
+    pub fn linear(&self) -> Vec<f64> {
+        linspace(self.from, self.to, self.count)
+    }
+
+    /// The values, log-spaced (requires from, to > 0).
+    pub fn log(&self) -> Result<Vec<f64>, SweepError> {
+        if self.from > 0.0 && self.to > 0.0 {
+            Ok(logspace(self.from, self.to, self.count))
+        } else {
+            Err(SweepError::BadSpec(format!("log range {self}: FROM and TO must be > 0")))
+        }
+    }
+}
+
+impl std::fmt::Display for RangeSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}:{}", self.from, self.to, self.count)
+    }
+}
+
+/// Played notes `START:STEP:COUNT`, STEP in Hz or in cents with a `c` suffix (the [S1]
+/// Fig. 7 protocol is `162.35:20c:24`, §6.4).
+pub fn parse_notes(s: &str) -> Result<Vec<f64>, SweepError> {
+    let bad = |why: &str| SweepError::BadSpec(format!("notes `{s}`: {why} (expected START_HZ:STEP:COUNT, STEP in Hz or e.g. 20c for cents)"));
+    let parts: Vec<&str> = s.split(':').map(str::trim).collect();
+    let [a, step, n] = parts.as_slice() else {
+        return Err(bad("wrong number of fields"));
+    };
+    let start: f64 = a.parse().ok().filter(|x: &f64| x.is_finite() && *x > 0.0).ok_or_else(|| bad("START must be a frequency > 0"))?;
+    let count: usize = n.parse().ok().filter(|&c| c >= 1).ok_or_else(|| bad("COUNT must be a whole number ≥ 1"))?;
+    if let Some(c) = step.strip_suffix('c') {
+        let cents: f64 = c.parse().ok().filter(|x: &f64| x.is_finite()).ok_or_else(|| bad("bad cents step"))?;
+        Ok((0..count).map(|j| start * 2f64.powf(cents * j as f64 / 1200.0)).collect())
+    } else {
+        let hz: f64 = step.parse().ok().filter(|x: &f64| x.is_finite()).ok_or_else(|| bad("bad Hz step"))?;
+        Ok((0..count).map(|j| start + hz * j as f64).collect())
+    }
+}
+
+/// One slice of a study: cells `index`, `index + count`, `index + 2·count`, … (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// K, 0 ≤ K < N.
+    pub index: usize,
+    /// N ≥ 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole study.
+    pub const ALL: Self = Self { index: 0, count: 1 };
+
+    /// Parse `K/N` with 0 ≤ K < N.
+    pub fn parse(s: &str) -> Result<Self, SweepError> {
+        let bad = |why: &str| SweepError::BadSpec(format!("shard `{s}`: {why} (expected K/N with 0 <= K < N, e.g. 0/4)"));
+        let (k, n) = s.split_once('/').ok_or_else(|| bad("missing `/`"))?;
+        let index: usize = k.trim().parse().map_err(|_| bad("K is not a whole number"))?;
+        let count: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
+        if count == 0 || index >= count {
+            return Err(bad("need 0 <= K < N"));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// True when cell number `cell_idx` belongs to this shard.
+    pub fn contains(&self, cell_idx: usize) -> bool {
+        cell_idx % self.count == self.index
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// The instrument a study bows: one string on a body (no sympathetic strings), run directly
+/// at the internal rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyInstrument {
+    /// The bowed string.
+    pub string: StringParams,
+    /// Bridge admittance modes (empty = rigid).
+    pub body_modes: Vec<Mode>,
+    /// Friction law and contact.
+    pub friction: FrictionConfig,
+    /// Bending stiffness on (§1.3).
+    pub stiffness: bool,
+    /// Finger-stopped damping η_F × 3 on stopped notes (§1.4).
+    pub finger_stopped: bool,
+    /// Torsional waves (§1.2). Not available yet: [`Self::build`] rejects it.
+    // TODO: pass through to `WaveguideOptions::torsion` when the torsion branch lands.
+    pub torsion: bool,
+    /// Internal sample rate, Hz.
+    pub sample_rate_hz: f64,
+}
+
+impl StudyInstrument {
+    /// The instrument ready to be bowed at β = `beta`, stopped to sound `pitch_hz`.
+    ///
+    /// - Allocates: the instrument (delay lines, body, friction tables).
+    pub fn build(&self, pitch_hz: f64, beta: f64) -> Result<Instrument, SweepError> {
+        if self.torsion {
+            return Err(SweepError::TorsionUnavailable);
+        }
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz >= 8_000.0) {
+            return Err(SweepError::BadParameter(format!("sample rate {} Hz: need ≥ 8000 Hz", self.sample_rate_hz)));
+        }
+        if !(beta > 0.0 && beta < 0.5) {
+            return Err(SweepError::BadParameter(format!("beta {beta}: need 0 < beta < 0.5")));
+        }
+        if !(pitch_hz.is_finite() && pitch_hz >= self.string.open_freq_hz * 0.9999) {
+            return Err(SweepError::BadParameter(format!(
+                "pitch {pitch_hz} Hz is below the open {} string ({} Hz)",
+                self.string.name, self.string.open_freq_hz
+            )));
+        }
+        // `..Default` so the torsion flag (another branch) slots in without touching this.
+        let options = WaveguideOptions {
+            stiffness: self.stiffness,
+            finger_stopped: self.finger_stopped,
+            ..WaveguideOptions::default()
+        };
+        let mut inst = Instrument::new(&[self.string], &self.body_modes, self.sample_rate_hz, options, &self.friction);
+        set_note(&mut inst, pitch_hz, beta)?;
+        Ok(inst)
+    }
+}
+
+/// Stop the (only) string of `inst` to sound `pitch_hz` and bow it at β = `beta`; errors
+/// when β is below the smallest the delay lines allow.
+pub fn set_note(inst: &mut Instrument, pitch_hz: f64, beta: f64) -> Result<(), SweepError> {
+    let w = &mut inst.strings_mut()[0];
+    w.set_pitch(pitch_hz);
+    if beta < w.min_beta() {
+        return Err(SweepError::BadParameter(format!(
+            "beta {beta} is below the smallest this sample rate allows at {pitch_hz} Hz ({:.4})",
+            w.min_beta()
+        )));
+    }
+    w.set_beta(beta);
+    Ok(())
+}
+
+/// Compute `compute(cell)` for every cell on `threads` rayon threads (0 = rayon's default),
+/// calling `done(cell_idx, result)` on the calling thread as each finishes (in completion
+/// order). Returns when every cell is done.
+pub fn run_cells<C, R, F, D>(cells: &[C], threads: usize, compute: F, mut done: D) -> Result<(), SweepError>
+where
+    C: Sync,
+    R: Send,
+    F: Fn(&C) -> R + Sync,
+    D: FnMut(usize, R),
+{
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::BadParameter(format!("cannot start {threads} threads: {e}")))?;
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
+    std::thread::scope(|scope| {
+        let compute = &compute;
+        scope.spawn(move || {
+            pool.install(|| {
+                cells.par_iter().enumerate().for_each_with(tx, |tx, (idx, cell)| {
+                    // A closed receiver only means the caller stopped listening.
+                    let _ = tx.send((idx, compute(cell)));
+                });
+            });
+        });
+        for (idx, result) in rx {
+            done(idx, result);
+        }
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges() {
+        let r = RangeSpec::parse("0.1:3.0:50").unwrap();
+        let v = r.linear();
+        assert_eq!(v.len(), 50);
+        assert_eq!(v[0], 0.1);
+        assert!((v[49] - 3.0).abs() < 1e-15);
+        let l = RangeSpec::parse("0.016:0.19:20").unwrap().log().unwrap();
+        assert!((l[19] / 0.19 - 1.0).abs() < 1e-12 && (l[1] / l[0] - l[19] / l[18]).abs() < 1e-12);
+        assert_eq!(RangeSpec::parse("2").unwrap().linear(), vec![2.0]);
+        for bad in ["", "1:2", "a:2:3", "1:2:0", "1:2:x", "1:2:3:4"] {
+            assert!(RangeSpec::parse(bad).is_err(), "{bad}");
+        }
+        assert!(RangeSpec::parse("0:1:3").unwrap().log().is_err());
+    }
+
+    /// The [S1] Fig. 7 notes: 162.35 … 211.76 Hz in 24 steps of 20 cents (§6.4).
+    #[test]
+    fn notes() {
+        let n = parse_notes("162.35:20c:24").unwrap();
+        assert_eq!(n.len(), 24);
+        assert!((n[23] - 211.76).abs() < 0.01, "{}", n[23]);
+        assert!((n[8] - 172.0 - 6.06).abs() < 0.01, "{}", n[8]);
+        assert_eq!(parse_notes("100:2:3").unwrap(), vec![100.0, 102.0, 104.0]);
+        assert!(parse_notes("100:2").is_err() && parse_notes("-1:2c:3").is_err());
+    }
+
+    #[test]
+    fn shards() {
+        let s = Shard::parse("1/3").unwrap();
+        let cells: Vec<usize> = (0..10).filter(|&i| s.contains(i)).collect();
+        assert_eq!(cells, vec![1, 4, 7]);
+        for bad in ["3/3", "1", "a/2", "0/0", "-1/2"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        // The shards partition the cells.
+        let n = 4;
+        for i in 0..50 {
+            let owners = (0..n).filter(|&k| Shard { index: k, count: n }.contains(i)).count();
+            assert_eq!(owners, 1);
+        }
+    }
+
+    #[test]
+    fn runner_visits_every_cell_once() {
+        let cells: Vec<u64> = (0..100).collect();
+        let mut seen = vec![0u32; 100];
+        run_cells(&cells, 2, |&c| c * c, |i, r| {
+            assert_eq!(r, (i as u64) * (i as u64));
+            seen[i] += 1;
+        })
+        .unwrap();
+        assert!(seen.iter().all(|&n| n == 1));
+    }
+}
