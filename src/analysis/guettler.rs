@@ -2,7 +2,8 @@
 //! (PHYSICS.md §5.5, §6.2, §6.3; [S0] §9.6.3).
 //!
 //! A cell is one transient from rest on a fresh clone of the study's prototype instrument,
-//! run at the internal rate. Slip onsets come from the contact's stick state (§6.1). The
+//! run at the internal rate. Slip onsets come from the contact's stick state (§6.1), counting
+//! only slips that move the string against the bow ([`SlipDetector`]). The
 //! run stops early once the class is settled: [`GuettlerConfig::settle_periods`]
 //! consecutive Helmholtz periods make a success, and the transient length is the time from
 //! the first slip to the start of that run. A run that does not settle is judged at the end
@@ -11,8 +12,8 @@
 //! [`ANALYSIS_PERIODS`] periods.
 
 use super::motion::{
-    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, classify_window, helmholtz_jump_n,
-    is_force_decayed, transient_length_periods,
+    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, SlipDetector, classify_window,
+    helmholtz_jump_n, is_force_decayed, transient_length_periods,
 };
 use super::sweep::{StudyInstrument, SweepError};
 use crate::bow::ContactSolution;
@@ -183,7 +184,7 @@ impl GuettlerStudy {
         let mut contacts = [ContactSolution::default(); MAX_STRINGS];
         let mut onsets = Vec::new();
         let mut run = HelmholtzRun::new(p);
-        let mut was_stuck = false;
+        let mut slips = SlipDetector::new();
         // The bridge force of the last ANALYSIS_PERIODS periods, for the decay criterion.
         let tail_len = ((ANALYSIS_PERIODS as f64 * p).round() as usize).min(n);
         let mut tail = vec![0.0; tail_len];
@@ -195,10 +196,10 @@ impl GuettlerStudy {
             if tail_len > 0 {
                 tail[i % tail_len] = f_br;
             }
-            let stuck = contacts[0].stuck;
-            if was_stuck && !stuck {
-                onsets.push(i);
-                if run.push(i) >= settle && settle > 0 {
+            let v = bows[0].speed_mps + contacts[0].dv_mps;
+            if let Some(t) = slips.push(i, contacts[0].stuck, v, bows[0].speed_mps) {
+                onsets.push(t);
+                if run.push(t) >= settle && settle > 0 {
                     return GuettlerOutcome {
                         class: MotionClass::Helmholtz,
                         transient_periods: run.transient_periods(),
@@ -207,7 +208,6 @@ impl GuettlerStudy {
                     };
                 }
             }
-            was_stuck = stuck;
             i += 1;
             if i % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
                 // A numerical failure: report it as the worst class, never as a success.
@@ -239,5 +239,72 @@ impl GuettlerStudy {
             class = MotionClass::Decaying;
         }
         GuettlerOutcome { class, transient_periods: None, first_slip_s, simulated_s }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ;
+    use crate::body::body_preset;
+    use crate::bow::{FrictionConfig, FrictionKind};
+    use crate::string::presets::CELLO_D3;
+
+    /// The datum study of [S0] §B: D3 open, `cello` body, β = 0.0899, 0.25 s.
+    pub(crate) fn datum(kind: FrictionKind) -> GuettlerConfig {
+        GuettlerConfig {
+            instrument: StudyInstrument {
+                string: CELLO_D3,
+                body_modes: body_preset("cello").unwrap().modes.to_vec(),
+                friction: FrictionConfig { kind, ..FrictionConfig::default() },
+                stiffness: true,
+                finger_stopped: false,
+                torsion: false,
+                sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
+            },
+            pitch_hz: CELLO_D3.open_freq_hz,
+            beta: 0.0899,
+            duration_s: DEFAULT_DURATION_S,
+            gesture: Gesture::Guettler,
+            settle_periods: DEFAULT_SETTLE_PERIODS,
+        }
+    }
+
+    /// A cell is deterministic: the same outcome twice, and the same through the parallel
+    /// runner as sequentially.
+    #[test]
+    fn deterministic() {
+        use crate::analysis::sweep::{linspace, run_cells};
+        let s = GuettlerStudy::new(GuettlerConfig { duration_s: 0.08, ..datum(FrictionKind::ThermalEnhanced) }).unwrap();
+        let cells = GuettlerStudy::grid(&linspace(1.0, 3.0, 3), &linspace(0.5, 1.5, 2));
+        let seq: Vec<GuettlerOutcome> = cells.iter().map(|c| s.run_cell(c)).collect();
+        let mut par = vec![None; cells.len()];
+        run_cells(&cells, 2, |c| s.run_cell(c), |i, r| par[i] = Some(r)).unwrap();
+        for (a, b) in seq.iter().zip(&par) {
+            assert_eq!(Some(*a), *b);
+        }
+        assert_eq!(s.run_cell(&cells[0]), seq[0]);
+    }
+
+    /// Torsion is rejected until the waveguide has it.
+    #[test]
+    fn torsion_not_yet_available() {
+        let mut c = datum(FrictionKind::Curve);
+        c.instrument.torsion = true;
+        assert_eq!(GuettlerStudy::new(c).unwrap_err(), SweepError::TorsionUnavailable);
+    }
+
+    /// Gestures (§5.5): the modified Guettler starts at slope a and tends to v_0; the force
+    /// onset rises to F_0 with time constant t_f.
+    #[test]
+    fn gestures() {
+        let g = Gesture::ModifiedGuettler { final_speed_mps: 0.2 };
+        let (a, dt) = (2.0, 1e-6);
+        assert!((g.bow_at(a, 1.0, dt).speed_mps / dt - a).abs() < 1e-4);
+        assert!((g.bow_at(a, 1.0, 10.0).speed_mps - 0.2).abs() < 1e-12);
+        let f = Gesture::ForceOnset { rise_time_s: 0.01 };
+        let b = f.bow_at(0.1, 2.0, 0.01);
+        assert!((b.force_n - 2.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-12 && b.speed_mps == 0.1);
+        assert_eq!(Gesture::Guettler.bow_at(a, 1.0, 0.5).speed_mps, 1.0);
     }
 }

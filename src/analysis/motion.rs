@@ -90,6 +90,52 @@ pub fn slip_onsets_from_stuck(stuck: &[bool]) -> Vec<usize> {
     (1..stuck.len()).filter(|&i| stuck[i - 1] && !stuck[i]).collect()
 }
 
+/// Slip onsets from the stick state, counting only slips that reverse the string: a
+/// stuck → slipping transition starts an episode, and the episode counts when the bow-point
+/// velocity moves against the bow (v·sign(v_b) < 0) before the string sticks again. This is
+/// the §6.1 stick-state rule with the "velocity opposite to the bow" test of the Woodhouse
+/// (1993) classifier (§6.2): forward micro-slips during the sticking phase (Schelleng
+/// ripples lifting the string off the hair for a few samples) are not slip episodes.
+#[derive(Debug, Clone, Default)]
+pub struct SlipDetector {
+    was_stuck: bool,
+    /// Start of the current slip episode, if it has not reversed yet.
+    pending: Option<usize>,
+}
+
+impl SlipDetector {
+    /// A detector before the first sample (not stuck).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Feed sample `idx`: the stick state, the bow-point string velocity and the bow speed
+    /// (m/s). Returns the onset index of a slip episode when it is confirmed here.
+    #[inline]
+    pub fn push(&mut self, idx: usize, stuck: bool, velocity_mps: f64, bow_speed_mps: f64) -> Option<usize> {
+        let mut confirmed = None;
+        if stuck {
+            self.pending = None;
+        } else {
+            if self.was_stuck {
+                self.pending = Some(idx);
+            }
+            let reversed = if bow_speed_mps >= 0.0 { velocity_mps < 0.0 } else { velocity_mps > 0.0 };
+            if reversed {
+                confirmed = self.pending.take();
+            }
+        }
+        self.was_stuck = stuck;
+        confirmed
+    }
+}
+
+/// Offline form of [`SlipDetector`] over whole records.
+pub fn reversing_slip_onsets(stuck: &[bool], velocity_mps: &[f64], bow_speed_mps: &[f64]) -> Vec<usize> {
+    let mut d = SlipDetector::new();
+    (0..stuck.len()).filter_map(|i| d.push(i, stuck[i], velocity_mps[i], bow_speed_mps[i])).collect()
+}
+
 /// The Helmholtz bridge-force jump J = 2 Z_0 v_b/β, N (§6.1; T-SIM-1: 1.095 N for D3 at
 /// β = 0.1, v_b = 0.1 m/s).
 pub fn helmholtz_jump_n(z0_ns_m: f64, bow_speed_mps: f64, beta: f64) -> f64 {
@@ -360,6 +406,16 @@ mod tests {
 
     mod onsets {
         use super::*;
+
+        /// A forward micro-slip (the string never moves against the bow) is not an episode.
+        #[test]
+        fn micro_slips_ignored() {
+            let stuck = [false, true, true, false, false, true, true, false, false, false, true];
+            let v = [0.0, 0.1, 0.1, 0.12, 0.11, 0.1, 0.1, 0.05, -0.5, -0.6, 0.1];
+            let vb = [0.1; 11];
+            assert_eq!(reversing_slip_onsets(&stuck, &v, &vb), vec![7]);
+            assert_eq!(slip_onsets_from_stuck(&stuck), vec![3, 7]);
+        }
 
         #[test]
         fn stuck_transitions() {

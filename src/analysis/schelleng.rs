@@ -12,7 +12,7 @@
 
 use super::motion::{
     MotionClass, classify_window, helmholtz_jump_n, is_force_decayed, mean_period_samples, sawtoothness,
-    slip_onsets_from_stuck,
+    reversing_slip_onsets,
 };
 use super::pitch::cents;
 use super::sweep::{StudyInstrument, SweepError, set_note};
@@ -165,15 +165,17 @@ impl SchellengStudy {
             }
         }
         let mut stuck = Vec::with_capacity(run);
+        let mut velocity = Vec::with_capacity(run);
         let mut force_br = Vec::with_capacity(run);
         for i in 0..run {
             force_br.push(inst.tick(&bows, &mut contacts));
             stuck.push(contacts[0].stuck);
+            velocity.push(vb + contacts[0].dv_mps);
             if (i + 1) % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
                 return SchellengOutcome { class: MotionClass::Raucous, sawtoothness: None, pitch_cents: None };
             }
         }
-        let onsets = slip_onsets_from_stuck(&stuck);
+        let onsets = reversing_slip_onsets(&stuck, &velocity, &vec![vb; run]);
         let start = run.saturating_sub((c.analyse_periods as f64 * p).round() as usize);
         let mut class = classify_window(&onsets, start, run, p);
         let jump = helmholtz_jump_n(inst.strings()[0].z0(), vb, beta);

@@ -1,0 +1,77 @@
+//! Guettler and Schelleng studies on small grids (PHYSICS.md §9.5 T-SIM-2, T-SIM-3, T-SIM-4
+//! as directions of change). Grids are coarse to keep the suite short; each test states
+//! what it asserts and prints its counts.
+
+use rosin::analysis::guettler::{
+    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerConfig, GuettlerOutcome, GuettlerStudy,
+};
+use rosin::analysis::motion::MotionClass;
+use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
+use rosin::body::body_preset;
+use rosin::bow::{ContactParams, FrictionConfig, FrictionKind};
+use rosin::string::presets::CELLO_D3;
+
+/// The datum Guettler study of [S0] §B: D3 open, `cello` body, 0.25 s, stiffness on.
+fn guettler(kind: FrictionKind, beta: f64, contact: ContactParams) -> GuettlerConfig {
+    GuettlerConfig {
+        instrument: StudyInstrument {
+            string: CELLO_D3,
+            body_modes: body_preset("cello").unwrap().modes.to_vec(),
+            friction: FrictionConfig { kind, contact, ..FrictionConfig::default() },
+            stiffness: true,
+            finger_stopped: false,
+            torsion: false,
+            sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
+        },
+        pitch_hz: CELLO_D3.open_freq_hz,
+        beta,
+        duration_s: DEFAULT_DURATION_S,
+        gesture: Gesture::Guettler,
+        settle_periods: DEFAULT_SETTLE_PERIODS,
+    }
+}
+
+/// N_H and the force centroid F̄ of the successes on an 8 × 8 grid, a ∈ [0.25, 3] m/s²,
+/// F_b ∈ [0.2, 2.6] N.
+fn playable(config: GuettlerConfig) -> (usize, f64) {
+    let xs = linspace(0.25, 3.0, 8);
+    let fs = linspace(0.2, 2.6, 8);
+    let cells = GuettlerStudy::grid(&xs, &fs);
+    let study = GuettlerStudy::new(config).unwrap();
+    let mut out: Vec<Option<GuettlerOutcome>> = vec![None; cells.len()];
+    run_cells(&cells, 2, |c| study.run_cell(c), |i, r| out[i] = Some(r)).unwrap();
+    let ok: Vec<f64> = out
+        .iter()
+        .zip(&cells)
+        .filter(|(o, _)| o.unwrap().class == MotionClass::Helmholtz)
+        .map(|(_, c)| c.force_n)
+        .collect();
+    for o in out.iter().flatten() {
+        assert_eq!(o.class == MotionClass::Helmholtz, o.transient_periods.is_some());
+    }
+    let centroid = if ok.is_empty() { f64::NAN } else { ok.iter().sum::<f64>() / ok.len() as f64 };
+    (ok.len(), centroid)
+}
+
+/// T-SIM-4: the original thermal model has a larger Guettler region than the friction
+/// curve (β = 0.0899, same string and body).
+#[test]
+fn t_sim_4_original_thermal_beats_friction_curve() {
+    let (n_curve, _) = playable(guettler(FrictionKind::Curve, 0.0899, ContactParams::default()));
+    let (n_orig, _) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, ContactParams::default()));
+    println!("N_H: friction curve {n_curve}, original thermal {n_orig} of 64");
+    assert!(n_orig > n_curve, "original {n_orig} vs curve {n_curve}");
+}
+
+/// T-SIM-3: contact area ×2 lowers the force centroid of the successes (original model,
+/// β = 0.0899).
+#[test]
+fn t_sim_3_contact_area_lowers_force_centroid() {
+    let datum = ContactParams::default();
+    let doubled = ContactParams { area_scale: 2.0, ..datum };
+    let (n1, f1) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, datum));
+    let (n2, f2) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, doubled));
+    println!("datum: N_H {n1}, F̄ {f1:.3} N; area ×2: N_H {n2}, F̄ {f2:.3} N");
+    assert!(n1 >= 3 && n2 >= 3, "too few successes to compare: {n1}, {n2}");
+    assert!(f2 < f1, "F̄ {f2} (×2) vs {f1} (datum)");
+}
