@@ -75,3 +75,64 @@ fn t_sim_3_contact_area_lowers_force_centroid() {
     assert!(n1 >= 3 && n2 >= 3, "too few successes to compare: {n1}, {n2}");
     assert!(f2 < f1, "F̄ {f2} (×2) vs {f1} (datum)");
 }
+
+/// T-SIM-2 on a reduced grid ([S1] Fig. 7 protocol, §6.4): finger-stopped C2, no stiffness,
+/// the single-mode `wolf` body, FC-H, v_b = 5 cm/s; notes −9.65 Hz and +6.06 Hz from the
+/// body mode; 7 β values log-spaced 0.016–0.19; 9 forces log-spaced 0.05–11 N. Asserts
+/// that no Helmholtz point lies more than 5 % below Eq. 11, and that Helmholtz occurs at
+/// all for each note (so the check is not vacuous). Prints the Helmholtz count per β for
+/// the split-range observation at +6.06 Hz (not asserted: too coarse to resolve).
+#[test]
+fn t_sim_2_no_helmholtz_below_eq11() {
+    use rosin::analysis::schelleng::{
+        DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig, SchellengStudy,
+    };
+    use rosin::analysis::sweep::logspace;
+    use rosin::playability::MinForceSolver;
+    use rosin::string::presets::CELLO_C2;
+    let config = SchellengConfig {
+        instrument: StudyInstrument {
+            string: CELLO_C2,
+            body_modes: body_preset("wolf").unwrap().modes.to_vec(),
+            friction: FrictionConfig::default(),
+            stiffness: false,
+            finger_stopped: true,
+            torsion: false,
+            sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
+        },
+        bow_speed_mps: 0.05,
+        prime_periods: DEFAULT_PRIME_PERIODS,
+        discard_periods: DEFAULT_DISCARD_PERIODS,
+        analyse_periods: DEFAULT_ANALYSE_PERIODS,
+    };
+    let study = SchellengStudy::new(config).unwrap();
+    let notes = [162.35, 162.35 * 2f64.powf(160.0 / 1200.0)];
+    let betas = logspace(0.016, 0.19, 7);
+    let forces = logspace(0.05, 11.0, 9);
+    let cells = SchellengStudy::grid(&notes, &betas, &forces);
+    let mut out = vec![None; cells.len()];
+    run_cells(&cells, 2, |c| study.run_cell(c), |i, r| out[i] = Some(r)).unwrap();
+    let mut solver = MinForceSolver::default();
+    let mut worst: f64 = f64::INFINITY;
+    for (ni, &f0) in notes.iter().enumerate() {
+        let mut helmholtz = 0;
+        let mut per_beta = Vec::new();
+        for (bi, &b) in betas.iter().enumerate() {
+            let lim = study.limits(&mut solver, f0, b);
+            let mut n = 0;
+            for (fi, &f) in forces.iter().enumerate() {
+                let o = out[(ni * betas.len() + bi) * forces.len() + fi].unwrap();
+                if o.class == MotionClass::Helmholtz {
+                    n += 1;
+                    worst = worst.min(f / lim.min_force_eq11_n);
+                }
+            }
+            per_beta.push(n);
+            helmholtz += n;
+        }
+        println!("f0 {f0:.2} Hz ({:+.2} Hz): Helmholtz per β {per_beta:?}", f0 - 172.0);
+        assert!(helmholtz > 0, "no Helmholtz at {f0} Hz");
+    }
+    println!("lowest F/F_min(Eq. 11) among Helmholtz points: {worst:.3}");
+    assert!(worst > 0.95, "a Helmholtz point at {worst:.3} × Eq. 11");
+}

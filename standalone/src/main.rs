@@ -5,8 +5,13 @@
 //! Exit codes: 0 on success, 2 for a malformed score or command line (the message names
 //! the file, line and key), 1 for any other failure (I/O, a failed render).
 
+mod guettler;
+mod merge;
 mod output;
 mod render;
+mod schelleng;
+mod sweep_io;
+mod sweep_plot;
 
 use clap::{Parser, Subcommand};
 use rosin::score::ScoreError;
@@ -25,6 +30,12 @@ struct Cli {
 enum Command {
     /// Render a score (TOML) offline to a 32-bit float WAV, optionally with probe channels.
     Render(render::RenderArgs),
+    /// Guettler diagram: transients from rest over bow acceleration × bow force (CSV, PNG).
+    Guettler(Box<guettler::GuettlerArgs>),
+    /// Schelleng diagram: steady bowing over log β × log bow force from primed Helmholtz motion.
+    Schelleng(Box<schelleng::SchellengArgs>),
+    /// Join the shard CSVs of one study into the full result (and plot).
+    Merge(merge::MergeArgs),
 }
 
 /// Exit code for a malformed score (clap uses the same for a bad command line).
@@ -36,6 +47,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(args) => render::run(args),
+        Command::Guettler(args) => guettler::run(args),
+        Command::Schelleng(args) => schelleng::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -43,6 +57,9 @@ fn main() -> ExitCode {
             // A score error's Display is already `FILE:LINE: key `x`: message`.
             if let Some(score_err) = err.downcast_ref::<ScoreError>() {
                 eprintln!("error: {score_err}");
+                ExitCode::from(EXIT_BAD_SCORE)
+            } else if let Some(usage) = err.downcast_ref::<sweep_io::UsageError>() {
+                eprintln!("error: {usage}");
                 ExitCode::from(EXIT_BAD_SCORE)
             } else {
                 eprintln!("error: {err:#}");

@@ -1,0 +1,186 @@
+//! `rosin guettler`: a Guettler diagram (bow acceleration × bow force at fixed β, each cell
+//! a transient from rest, PHYSICS.md §5.5, §6.3) to CSV and PNG; parallel, resumable and
+//! shardable (see [`crate::sweep_io`]).
+
+use crate::sweep_io::{
+    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage, usage_bail,
+};
+use anyhow::Result;
+use clap::Args;
+use rosin::analysis::guettler::{
+    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig, GuettlerOutcome, GuettlerStudy,
+};
+use rosin::analysis::sweep::{RangeSpec, run_cells};
+use std::path::PathBuf;
+
+/// Arguments of `rosin guettler`.
+#[derive(Debug, Clone, Args)]
+pub struct GuettlerArgs {
+    #[command(flatten)]
+    pub instrument: InstrumentArgs,
+    /// Bow position β (bridge distance / string length).
+    #[arg(long, default_value_t = 0.0899)]
+    pub beta: f64,
+    /// Played note, Hz (default: the open string).
+    #[arg(long)]
+    pub pitch_hz: Option<f64>,
+    /// Bow accelerations FROM:TO:COUNT, m/s² (bow speeds, m/s, for `--gesture force-onset`).
+    #[arg(long, default_value = "0.1:3.0:50")]
+    pub accel: String,
+    /// Bow forces FROM:TO:COUNT, N.
+    #[arg(long, default_value = "0.1:3.0:50")]
+    pub force: String,
+    /// Record length per cell, s.
+    #[arg(long, default_value_t = DEFAULT_DURATION_S)]
+    pub duration: f64,
+    /// Gesture: guettler (v = a t), modified (v = v0 (1 − e^(−t a/v0))) or force-onset
+    /// (constant v, F = F0 (1 − e^(−t/tf))).
+    #[arg(long, default_value = "guettler")]
+    pub gesture: String,
+    /// Final bow speed v0 of `--gesture modified`, m/s.
+    #[arg(long, default_value_t = 0.2)]
+    pub final_speed_mps: f64,
+    /// Force rise time tf of `--gesture force-onset`, s.
+    #[arg(long, default_value_t = 0.02)]
+    pub rise_time_s: f64,
+    /// Stop a cell after this many consecutive Helmholtz periods (0: run the whole record).
+    #[arg(long, default_value_t = DEFAULT_SETTLE_PERIODS)]
+    pub settle_periods: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Draw this other Guettler CSV beside the result in the PNG (the seed's left/right layout).
+    #[arg(long, value_name = "OTHER.csv")]
+    pub compare: Option<PathBuf>,
+}
+
+/// The CSV columns after the cell's x and force.
+const RESULT_COLUMNS: &str = "class,transient_periods";
+
+/// Flags (no value) among the parameter keys.
+pub const FLAGS: &[&str] = &["finger-stopped", "torsion"];
+
+/// A checked study: the core study, its cells and the file spec.
+pub struct Prepared {
+    pub study: GuettlerStudy,
+    pub cells: Vec<GuettlerCell>,
+    pub spec: StudySpec,
+}
+
+impl GuettlerArgs {
+    fn gesture(&self) -> Result<Gesture> {
+        Ok(match self.gesture.to_ascii_lowercase().as_str() {
+            "guettler" => Gesture::Guettler,
+            "modified" => Gesture::ModifiedGuettler { final_speed_mps: self.final_speed_mps },
+            "force-onset" => Gesture::ForceOnset { rise_time_s: self.rise_time_s },
+            other => usage_bail!("--gesture `{other}`: unknown; valid: guettler, modified, force-onset"),
+        })
+    }
+
+    /// Check everything and build the study (no simulation yet).
+    pub fn prepare(&self) -> Result<Prepared> {
+        let instrument = self.instrument.instrument()?;
+        let gesture = self.gesture()?;
+        let xs = RangeSpec::parse(&self.accel).map_err(usage)?;
+        let fs = RangeSpec::parse(&self.force).map_err(usage)?;
+        let (xs, fs) = (xs.linear(), fs.linear());
+        require(xs.iter().all(|&x| x > 0.0 && x.is_finite()), "--accel: values must be > 0")?;
+        require(fs.iter().all(|&f| f >= 0.0 && f.is_finite()), "--force: values must be >= 0")?;
+        require(self.duration > 0.0 && self.duration <= 10.0, "--duration: must be in (0, 10] s")?;
+        let pitch_hz = self.pitch_hz.unwrap_or(instrument.string.open_freq_hz);
+        let config = GuettlerConfig {
+            instrument,
+            pitch_hz,
+            beta: self.beta,
+            duration_s: self.duration,
+            gesture,
+            settle_periods: self.settle_periods,
+        };
+        let study = GuettlerStudy::new(config).map_err(usage)?;
+        let cells = GuettlerStudy::grid(&xs, &fs);
+        let mut params = self.instrument.params();
+        params.extend([
+            ("beta".to_owned(), key_value(self.beta)),
+            ("pitch-hz".to_owned(), key_value(pitch_hz)),
+            ("accel".to_owned(), self.accel.clone()),
+            ("force".to_owned(), self.force.clone()),
+            ("duration".to_owned(), key_value(self.duration)),
+            ("gesture".to_owned(), self.gesture.to_ascii_lowercase()),
+        ]);
+        match gesture {
+            Gesture::ModifiedGuettler { .. } => params.push(("final-speed-mps".into(), key_value(self.final_speed_mps))),
+            Gesture::ForceOnset { .. } => params.push(("rise-time-s".into(), key_value(self.rise_time_s))),
+            Gesture::Guettler => {}
+        }
+        params.push(("settle-periods".into(), self.settle_periods.to_string()));
+        let spec = StudySpec {
+            kind: "guettler",
+            params,
+            header: format!("{},force_n,{RESULT_COLUMNS}", gesture.x_column()),
+            key_columns: 2,
+            keys: cells.iter().map(cell_key).collect(),
+        };
+        Ok(Prepared { study, cells, spec })
+    }
+}
+
+/// The key columns of a cell.
+pub fn cell_key(c: &GuettlerCell) -> String {
+    format!("{},{}", key_value(c.x), key_value(c.force_n))
+}
+
+/// One CSV row.
+pub fn row(c: &GuettlerCell, o: &GuettlerOutcome) -> String {
+    let t = o.transient_periods.map(|t| format!("{t:.3}")).unwrap_or_default();
+    format!("{},{},{t}", cell_key(c), o.class.name())
+}
+
+/// Run `rosin guettler`.
+pub fn run(args: &GuettlerArgs) -> Result<()> {
+    let prepared = args.prepare()?;
+    let shard = shard(&args.run)?;
+    if let Some(other) = &args.compare {
+        require(other.exists(), format!("--compare `{}`: no such file", other.display()))?;
+    }
+    let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
+    println!("{} cells of {} in `{}`", rows.len(), prepared.cells.len(), args.run.csv.display());
+    if let Some(png) = &args.run.png {
+        let this = crate::sweep_plot::GuettlerMap::from_csv(&args.run.csv)?;
+        let other = match &args.compare {
+            Some(p) => Some(crate::sweep_plot::GuettlerMap::from_csv(p)?),
+            None => None,
+        };
+        crate::sweep_plot::draw_guettler(png, &this, other.as_ref())?;
+        println!("plot in `{}`", png.display());
+    }
+    Ok(())
+}
+
+/// Compute the shard's missing cells into `csv` (resuming it) and return its rows.
+pub fn compute(
+    p: &Prepared,
+    shard: rosin::analysis::sweep::Shard,
+    threads: usize,
+    csv: &std::path::Path,
+) -> Result<Vec<String>> {
+    let mut spec = p.spec.clone();
+    let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
+    spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
+    let mut writer = StudyWriter::open(csv, &spec)?;
+    let todo: Vec<GuettlerCell> = mine.iter().map(|&i| p.cells[i]).filter(|c| !writer.has(&cell_key(c))).collect();
+    let bar = progress(todo.len(), "guettler");
+    let mut err = None;
+    run_cells(&todo, threads, |c| p.study.run_cell(c), |i, o| {
+        if err.is_none() {
+            if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
+                err = Some(e);
+            }
+        }
+        bar.inc(1);
+    })
+    .map_err(usage)?;
+    bar.finish_and_clear();
+    if let Some(e) = err {
+        return Err(e);
+    }
+    writer.finish(&spec)
+}

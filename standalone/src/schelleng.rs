@@ -1,0 +1,145 @@
+//! `rosin schelleng`: a Schelleng diagram (log β × log bow force at constant bow speed,
+//! each cell started from primed Helmholtz motion, PHYSICS.md §5.5, §6.4), optionally over
+//! a list of played notes, to CSV and PNG with the Eq. 4, 5 and 11 lines; parallel,
+//! resumable and shardable (see [`crate::sweep_io`]).
+
+use crate::sweep_io::{InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage};
+use anyhow::Result;
+use clap::Args;
+use rosin::analysis::schelleng::{
+    DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
+    SchellengConfig, SchellengOutcome, SchellengStudy,
+};
+use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes, run_cells};
+
+/// Arguments of `rosin schelleng`.
+#[derive(Debug, Clone, Args)]
+pub struct SchellengArgs {
+    #[command(flatten)]
+    pub instrument: InstrumentArgs,
+    /// Constant bow speed, m/s.
+    #[arg(long, default_value_t = DEFAULT_BOW_SPEED_MPS)]
+    pub bow_speed: f64,
+    /// Bow positions FROM:TO:COUNT, log-spaced.
+    #[arg(long, default_value = "0.016:0.19:20")]
+    pub beta: String,
+    /// Bow forces FROM:TO:COUNT, N, log-spaced.
+    #[arg(long, default_value = "0.05:11:30")]
+    pub force: String,
+    /// Played notes START_HZ:STEP:COUNT, STEP in Hz or cents (`20c`); default: the open string.
+    #[arg(long)]
+    pub notes: Option<String>,
+    /// Periods of prescribed Helmholtz motion before friction takes over.
+    #[arg(long, default_value_t = DEFAULT_PRIME_PERIODS)]
+    pub prime_periods: usize,
+    /// Periods discarded after priming.
+    #[arg(long, default_value_t = DEFAULT_DISCARD_PERIODS)]
+    pub discard_periods: usize,
+    /// Periods analysed at the end (at least 10).
+    #[arg(long, default_value_t = DEFAULT_ANALYSE_PERIODS)]
+    pub analyse_periods: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Flags (no value) among the parameter keys.
+pub const FLAGS: &[&str] = &["finger-stopped", "torsion"];
+
+/// A checked study.
+pub struct Prepared {
+    pub study: SchellengStudy,
+    pub cells: Vec<SchellengCell>,
+    pub spec: StudySpec,
+}
+
+impl SchellengArgs {
+    /// Check everything and build the study (no simulation yet).
+    pub fn prepare(&self) -> Result<Prepared> {
+        let instrument = self.instrument.instrument()?;
+        let betas = RangeSpec::parse(&self.beta).map_err(usage)?.log().map_err(usage)?;
+        let forces = RangeSpec::parse(&self.force).map_err(usage)?.log().map_err(usage)?;
+        let open = instrument.string.open_freq_hz;
+        let notes = match &self.notes {
+            Some(n) => parse_notes(n).map_err(usage)?,
+            None => vec![open],
+        };
+        require(self.bow_speed > 0.0 && self.bow_speed.is_finite(), "--bow-speed: must be > 0")?;
+        let config = SchellengConfig {
+            instrument,
+            bow_speed_mps: self.bow_speed,
+            prime_periods: self.prime_periods,
+            discard_periods: self.discard_periods,
+            analyse_periods: self.analyse_periods,
+        };
+        let study = SchellengStudy::new(config).map_err(usage)?;
+        study.check(&notes, &betas).map_err(usage)?;
+        let cells = SchellengStudy::grid(&notes, &betas, &forces);
+        let mut params = self.instrument.params();
+        params.extend([
+            ("bow-speed".to_owned(), key_value(self.bow_speed)),
+            ("beta".to_owned(), self.beta.clone()),
+            ("force".to_owned(), self.force.clone()),
+            ("notes".to_owned(), self.notes.clone().unwrap_or_else(|| format!("{open}:0:1"))),
+            ("prime-periods".to_owned(), self.prime_periods.to_string()),
+            ("discard-periods".to_owned(), self.discard_periods.to_string()),
+            ("analyse-periods".to_owned(), self.analyse_periods.to_string()),
+        ]);
+        let spec = StudySpec {
+            kind: "schelleng",
+            params,
+            header: "f0_hz,beta,force_n,class,sawtoothness".to_owned(),
+            key_columns: 3,
+            keys: cells.iter().map(cell_key).collect(),
+        };
+        Ok(Prepared { study, cells, spec })
+    }
+}
+
+/// The key columns of a cell.
+pub fn cell_key(c: &SchellengCell) -> String {
+    format!("{},{},{}", key_value(c.f0_hz), key_value(c.beta), key_value(c.force_n))
+}
+
+/// One CSV row.
+pub fn row(c: &SchellengCell, o: &SchellengOutcome) -> String {
+    let s = o.sawtoothness.map(|s| format!("{s:.4}")).unwrap_or_default();
+    format!("{},{},{s}", cell_key(c), o.class.name())
+}
+
+/// Run `rosin schelleng`.
+pub fn run(args: &SchellengArgs) -> Result<()> {
+    let prepared = args.prepare()?;
+    let shard = shard(&args.run)?;
+    let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
+    println!("{} cells of {} in `{}`", rows.len(), prepared.cells.len(), args.run.csv.display());
+    if let Some(png) = &args.run.png {
+        crate::sweep_plot::draw_schelleng(png, &prepared.study, &rows)?;
+        println!("plot in `{}`", png.display());
+    }
+    Ok(())
+}
+
+/// Compute the shard's missing cells into `csv` (resuming it) and return its rows.
+pub fn compute(p: &Prepared, shard: Shard, threads: usize, csv: &std::path::Path) -> Result<Vec<String>> {
+    let mut spec = p.spec.clone();
+    let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
+    spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
+    let mut writer = StudyWriter::open(csv, &spec)?;
+    let todo: Vec<SchellengCell> = mine.iter().map(|&i| p.cells[i]).filter(|c| !writer.has(&cell_key(c))).collect();
+    let bar = progress(todo.len(), "schelleng");
+    let mut err = None;
+    run_cells(&todo, threads, |c| p.study.run_cell(c), |i, o| {
+        if err.is_none() {
+            if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
+                err = Some(e);
+            }
+        }
+        bar.inc(1);
+    })
+    .map_err(usage)?;
+    bar.finish_and_clear();
+    if let Some(e) = err {
+        return Err(e);
+    }
+    writer.finish(&spec)
+}

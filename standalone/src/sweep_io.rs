@@ -1,0 +1,379 @@
+//! Study CSV files shared by `rosin guettler`, `rosin schelleng` and `rosin merge`: the
+//! instrument options, the parameter line, resumable writing, canonical order and the
+//! progress bar.
+//!
+//! A study CSV is
+//!
+//! ```text
+//! # rosin guettler strings=cello string=D … (every option that changes a result)
+//! accel_mps2,force_n,class,transient_periods
+//! 0.1,0.1,raucous,
+//! ```
+//!
+//! Rows are appended and flushed as cells finish, so an interrupted run keeps what it had
+//! done; run again with the same options, it checks the parameter line, drops a truncated
+//! last row, skips the cells already written and appends the rest. When every cell of the
+//! shard is done the file is rewritten in the study's fixed cell order, so a finished run,
+//! a resumed run and merged shards are byte-identical. The parameter line never contains
+//! `--shard`, `--threads` or output paths: shards of one study share it and `rosin merge`
+//! checks it.
+
+use crate::output::PendingFile;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, SweepError};
+use rosin::body::{BODY_PRESETS, body_preset};
+use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
+use rosin::string::{STRING_SETS, string_set};
+use std::collections::HashMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A malformed command line or parameter: `main` exits with code 2.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// A usage error from a core setup error.
+pub fn usage(e: SweepError) -> anyhow::Error {
+    UsageError(e.to_string()).into()
+}
+
+/// Bail with a usage error (exit 2).
+macro_rules! usage_bail {
+    ($($t:tt)*) => { return Err(anyhow::Error::new($crate::sweep_io::UsageError(format!($($t)*)))) };
+}
+pub(crate) use usage_bail;
+
+/// The friction models by command-line name (the score's `friction-curve` and the thermal
+/// names of [`FrictionKind::by_name`]).
+pub const FRICTION_NAMES: &[(&str, FrictionKind)] = &[
+    ("friction-curve", FrictionKind::Curve),
+    ("thermal-original", FrictionKind::ThermalOriginal),
+    ("thermal-enhanced", FrictionKind::ThermalEnhanced),
+];
+
+/// The instrument options every study takes (the score's `[instrument]` and `[contact]`
+/// keys).
+#[derive(Debug, Clone, Args)]
+pub struct InstrumentArgs {
+    /// String set: cello or violin.
+    #[arg(long, default_value = "cello")]
+    pub strings: String,
+    /// The bowed string of the set (C, G, D, A / G, D, A, E).
+    #[arg(long, default_value = "D")]
+    pub string: String,
+    /// Body preset: rigid, wolf, wolf-mild or cello.
+    #[arg(long, default_value = "cello")]
+    pub body: String,
+    /// Friction model: friction-curve, thermal-original or thermal-enhanced.
+    #[arg(long, default_value = "friction-curve")]
+    pub friction: String,
+    /// Friction curve for `friction-curve`: fc-h, fc-sw or fc-wg.
+    #[arg(long, default_value = "fc-h")]
+    pub friction_curve: String,
+    /// Contact footprint law of the thermal models: coulomb or hertz.
+    #[arg(long, default_value = "coulomb")]
+    pub contact_law: String,
+    /// Footprint area multiplier (1 = the 0.26 mm datum circle at 1 N).
+    #[arg(long, default_value_t = 1.0)]
+    pub contact_area_scale: f64,
+    /// Footprint aspect ratio b/a at constant area (1 = circle).
+    #[arg(long, default_value_t = 1.0)]
+    pub aspect_ratio: f64,
+    /// Rosin layer thickness δ, m.
+    #[arg(long, default_value_t = 1e-6)]
+    pub rosin_thickness_m: f64,
+    /// Finger-stopped damping (η_F × 3) on stopped notes.
+    #[arg(long)]
+    pub finger_stopped: bool,
+    /// Bending stiffness (dispersion): true or false.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub stiffness: bool,
+    /// Torsional waves (not yet available: rejected with an error).
+    #[arg(long)]
+    pub torsion: bool,
+    /// Internal sample rate, Hz (default 96000; 192000 with torsion).
+    #[arg(long)]
+    pub rate: Option<f64>,
+}
+
+impl InstrumentArgs {
+    /// The study instrument, or a usage error naming the bad option.
+    pub fn instrument(&self) -> Result<StudyInstrument> {
+        let Some(set) = string_set(&self.strings) else {
+            usage_bail!("--strings `{}`: unknown; valid: {}", self.strings, names(STRING_SETS.iter().map(|s| s.name)));
+        };
+        let Some((_, string)) = set.find(&self.string) else {
+            usage_bail!("--string `{}`: not in the {} set; valid: {}", self.string, set.name, names(set.strings.iter().map(|s| s.name)));
+        };
+        let Some(body) = body_preset(&self.body) else {
+            usage_bail!("--body `{}`: unknown; valid: {}", self.body, names(BODY_PRESETS.iter().map(|b| b.name)));
+        };
+        let Some(&(_, kind)) = FRICTION_NAMES.iter().find(|(n, _)| n.eq_ignore_ascii_case(&self.friction)) else {
+            usage_bail!("--friction `{}`: unknown; valid: {}", self.friction, names(FRICTION_NAMES.iter().map(|f| f.0)));
+        };
+        let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
+            usage_bail!("--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg", self.friction_curve);
+        };
+        let Some(law) = ContactLaw::by_name(&self.contact_law) else {
+            usage_bail!("--contact-law `{}`: unknown; valid: coulomb, hertz", self.contact_law);
+        };
+        for (name, v) in [
+            ("--contact-area-scale", self.contact_area_scale),
+            ("--aspect-ratio", self.aspect_ratio),
+            ("--rosin-thickness-m", self.rosin_thickness_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                usage_bail!("{name} {v}: must be a number > 0");
+            }
+        }
+        if self.torsion {
+            return Err(usage(SweepError::TorsionUnavailable));
+        }
+        let rate = self.rate.unwrap_or(DEFAULT_SAMPLE_RATE_HZ);
+        if !(rate.is_finite() && rate >= 8_000.0) {
+            usage_bail!("--rate {rate}: must be at least 8000 Hz");
+        }
+        if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
+            usage_bail!("--rate {rate}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)");
+        }
+        Ok(StudyInstrument {
+            string: *string,
+            body_modes: body.modes.to_vec(),
+            friction: FrictionConfig {
+                kind,
+                curve,
+                contact: ContactParams {
+                    law,
+                    area_scale: self.contact_area_scale,
+                    aspect_ratio: self.aspect_ratio,
+                    rosin_thickness_m: self.rosin_thickness_m,
+                },
+            },
+            stiffness: self.stiffness,
+            finger_stopped: self.finger_stopped,
+            torsion: self.torsion,
+            sample_rate_hz: rate,
+        })
+    }
+
+    /// The options as parameter-line pairs (long name, value).
+    pub fn params(&self) -> Vec<(String, String)> {
+        let mut p = vec![
+            ("strings".into(), self.strings.to_ascii_lowercase()),
+            ("string".into(), self.string.to_ascii_uppercase()),
+            ("body".into(), self.body.to_ascii_lowercase()),
+            ("friction".into(), self.friction.to_ascii_lowercase()),
+            ("friction-curve".into(), self.friction_curve.to_ascii_lowercase()),
+            ("contact-law".into(), self.contact_law.to_ascii_lowercase()),
+            ("contact-area-scale".into(), self.contact_area_scale.to_string()),
+            ("aspect-ratio".into(), self.aspect_ratio.to_string()),
+            ("rosin-thickness-m".into(), self.rosin_thickness_m.to_string()),
+            ("finger-stopped".into(), self.finger_stopped.to_string()),
+            ("stiffness".into(), self.stiffness.to_string()),
+            ("rate".into(), self.rate.unwrap_or(DEFAULT_SAMPLE_RATE_HZ).to_string()),
+        ];
+        if self.torsion {
+            p.push(("torsion".into(), "true".into()));
+        }
+        p
+    }
+}
+
+/// Options of every study run: threads, shard, outputs.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Worker threads (default: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Compute only cells K, K+N, K+2N, … (0 <= K < N), for array jobs; join with `rosin merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output CSV (resumed if it exists with the same parameters).
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: PathBuf,
+    /// Also draw the result as a PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub png: Option<PathBuf>,
+}
+
+fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
+    it.collect::<Vec<_>>().join(", ")
+}
+
+/// A study as files see it: its kind, parameter line, header and cell keys in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudySpec {
+    /// `guettler` or `schelleng`.
+    pub kind: &'static str,
+    /// Every option that changes a result, in a fixed order.
+    pub params: Vec<(String, String)>,
+    /// The CSV header.
+    pub header: String,
+    /// Number of leading columns that identify a cell.
+    pub key_columns: usize,
+    /// Cell keys (the leading columns joined by commas), in the study's fixed order.
+    pub keys: Vec<String>,
+}
+
+impl StudySpec {
+    /// The parameter line (without newline).
+    pub fn params_line(&self) -> String {
+        let body: Vec<String> = self.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        format!("# rosin {} {}", self.kind, body.join(" "))
+    }
+
+    /// The key of a row (its leading columns), or `None` for a short row.
+    pub fn row_key(&self, row: &str) -> Option<String> {
+        let fields: Vec<&str> = row.split(',').collect();
+        (fields.len() == self.header.split(',').count()).then(|| fields[..self.key_columns].join(","))
+    }
+}
+
+/// Parse a parameter line into (kind, pairs).
+pub fn parse_params_line(line: &str) -> Option<(String, Vec<(String, String)>)> {
+    let rest = line.strip_prefix("# rosin ")?;
+    let mut words = rest.split_whitespace();
+    let kind = words.next()?.to_owned();
+    let pairs = words.map(|w| w.split_once('=').map(|(k, v)| (k.to_owned(), v.to_owned()))).collect::<Option<Vec<_>>>()?;
+    Some((kind, pairs))
+}
+
+/// The parameter pairs as command-line arguments for clap (`--key value`, flags as
+/// `--key` when true).
+pub fn params_to_args(kind: &str, pairs: &[(String, String)], flags: &[&str]) -> Vec<String> {
+    let mut args = vec!["rosin".to_owned(), kind.to_owned()];
+    for (k, v) in pairs {
+        if flags.contains(&k.as_str()) {
+            if v == "true" {
+                args.push(format!("--{k}"));
+            }
+        } else {
+            args.push(format!("--{k}={v}"));
+        }
+    }
+    args
+}
+
+/// Read a study CSV: (parameter line, header, complete rows). A last line without a newline
+/// (an interrupted write) is dropped.
+pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    let mut lines = complete.lines();
+    let params = lines.next().unwrap_or_default().to_owned();
+    let header = lines.next().unwrap_or_default().to_owned();
+    Ok((params, header, lines.filter(|l| !l.trim().is_empty()).map(str::to_owned).collect()))
+}
+
+/// Rows of a study being written: the file, and every row so far by key.
+pub struct StudyWriter {
+    path: PathBuf,
+    file: File,
+    rows: HashMap<String, String>,
+}
+
+impl StudyWriter {
+    /// Open `path` for `spec`: create it, or resume it when its parameter line and header
+    /// match (keeping its complete, well-formed rows). Errors (exit 2) when it exists with
+    /// other parameters.
+    pub fn open(path: &Path, spec: &StudySpec) -> Result<Self> {
+        let mut rows = HashMap::new();
+        if path.exists() {
+            let (params, header, existing) = read_csv(path)?;
+            if params != spec.params_line() || header != spec.header {
+                usage_bail!(
+                    "`{}` exists with different parameters or columns; remove it or choose another --csv\n  file:     {params}\n  this run: {}",
+                    path.display(),
+                    spec.params_line()
+                );
+            }
+            let valid: std::collections::HashSet<&String> = spec.keys.iter().collect();
+            for row in existing {
+                if let Some(key) = spec.row_key(&row).filter(|k| valid.contains(k)) {
+                    rows.insert(key, row);
+                }
+            }
+        }
+        // Rewrite what is kept (this drops a truncated row), then append from there.
+        write_rows(path, spec, &rows)?;
+        let file = OpenOptions::new().append(true).open(path).with_context(|| format!("cannot append to `{}`", path.display()))?;
+        Ok(Self { path: path.to_path_buf(), file, rows })
+    }
+
+    /// True when the cell with `key` is already written.
+    pub fn has(&self, key: &str) -> bool {
+        self.rows.contains_key(key)
+    }
+
+    /// Append one row (flushed to the OS at once).
+    pub fn push(&mut self, key: String, row: String) -> Result<()> {
+        self.file.write_all(format!("{row}\n").as_bytes()).with_context(|| format!("cannot write `{}`", self.path.display()))?;
+        self.file.flush()?;
+        self.rows.insert(key, row);
+        Ok(())
+    }
+
+    /// Rewrite the file in the study's cell order (atomically) and return the rows in
+    /// that order.
+    pub fn finish(self, spec: &StudySpec) -> Result<Vec<String>> {
+        drop(self.file);
+        write_rows(&self.path, spec, &self.rows)?;
+        Ok(spec.keys.iter().filter_map(|k| self.rows.get(k).cloned()).collect())
+    }
+}
+
+/// Write `spec`'s parameter line, header and `rows` (in cell order) to `path`, atomically.
+pub fn write_rows(path: &Path, spec: &StudySpec, rows: &HashMap<String, String>) -> Result<()> {
+    let (pending, mut w) = PendingFile::create(path)?;
+    writeln!(w, "{}", spec.params_line())?;
+    writeln!(w, "{}", spec.header)?;
+    for key in &spec.keys {
+        if let Some(row) = rows.get(key) {
+            writeln!(w, "{row}")?;
+        }
+    }
+    pending.commit(w)
+}
+
+/// The shard of `--shard`, or all cells.
+pub fn shard(args: &RunArgs) -> Result<rosin::analysis::sweep::Shard> {
+    match &args.shard {
+        Some(s) => rosin::analysis::sweep::Shard::parse(s).map_err(usage),
+        None => Ok(rosin::analysis::sweep::Shard::ALL),
+    }
+}
+
+/// A progress bar over `total` cells (hidden when stderr is not a terminal).
+pub fn progress(total: usize, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} cells, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(what.to_owned());
+    bar
+}
+
+/// Format a parameter value exactly (shortest round-trip form), so a resumed run finds it.
+pub fn key_value(x: f64) -> String {
+    format!("{x}")
+}
+
+/// Error unless `cond`, as a usage error.
+pub fn require(cond: bool, msg: impl Into<String>) -> Result<()> {
+    if cond { Ok(()) } else { bail!(UsageError(msg.into())) }
+}
