@@ -233,3 +233,54 @@ pub struct Limits {
     /// Mansour's revised F_min, Eq. 11.
     pub min_force_eq11_n: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ;
+    use crate::body::body_preset;
+    use crate::bow::FrictionConfig;
+    use crate::string::presets::CELLO_C2;
+
+    fn config(body: &str) -> SchellengConfig {
+        SchellengConfig {
+            instrument: StudyInstrument {
+                string: CELLO_C2,
+                body_modes: body_preset(body).unwrap().modes.to_vec(),
+                friction: FrictionConfig::default(),
+                stiffness: false,
+                finger_stopped: true,
+                torsion: false,
+                sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
+            },
+            bow_speed_mps: 0.05,
+            prime_periods: DEFAULT_PRIME_PERIODS,
+            discard_periods: DEFAULT_DISCARD_PERIODS,
+            analyse_periods: DEFAULT_ANALYSE_PERIODS,
+        }
+    }
+
+    /// Rigid bridge, 162.35 Hz, β = 0.1, F_b = 1 N (well inside Eq. 4): the motion settles
+    /// to Helmholtz with sawtoothness 1 ± 0.03 and pitch within 2 cents (§6.5: a rigid
+    /// bridge sees the exact sawtooth).
+    #[test]
+    fn rigid_bridge_helmholtz_is_a_sawtooth() {
+        let s = SchellengStudy::new(config("rigid")).unwrap();
+        let o = s.run_cell(&SchellengCell { f0_hz: 162.35, beta: 0.1, force_n: 1.0 });
+        assert_eq!(o.class, MotionClass::Helmholtz, "{o:?}");
+        let saw = o.sawtoothness.unwrap();
+        assert!((saw - 1.0).abs() < 0.03, "{saw}");
+        assert!(o.pitch_cents.unwrap().abs() < 2.0, "{o:?}");
+    }
+
+    /// Cells are deterministic and bad notes are rejected.
+    #[test]
+    fn deterministic_and_checked() {
+        let s = SchellengStudy::new(config("wolf")).unwrap();
+        let c = SchellengCell { f0_hz: 178.07, beta: 0.08, force_n: 2.0 };
+        assert_eq!(s.run_cell(&c), s.run_cell(&c));
+        assert!(s.check(&[60.0], &[0.1]).is_err());
+        assert!(s.check(&[170.0], &[0.6]).is_err());
+        assert!(s.check(&[170.0], &[0.016, 0.19]).is_ok());
+    }
+}

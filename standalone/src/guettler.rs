@@ -184,3 +184,76 @@ pub fn compute(
     }
     writer.finish(&spec)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: GuettlerArgs,
+    }
+
+    fn args(extra: &[&str], csv: &std::path::Path) -> GuettlerArgs {
+        let mut argv = vec!["rosin", "--friction", "friction-curve", "--accel", "0.5:3:4", "--force", "0.3:2.5:3", "--duration", "0.06"];
+        argv.extend_from_slice(extra);
+        let csv = format!("--csv={}", csv.display());
+        argv.push(&csv);
+        Cli::try_parse_from(argv).unwrap().args
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("rosin-guettler-test-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join(name);
+        let _ = std::fs::remove_file(&p);
+        p
+    }
+
+    /// Shards 0/3, 1/3, 2/3 merged equal the unsharded run byte for byte, and a run
+    /// resumed from a truncated CSV (half a row cut off) equals it too.
+    #[test]
+    fn shard_merge_and_resume_are_bit_identical() {
+        let full = tmp("full.csv");
+        let a = args(&[], &full);
+        let p = a.prepare().unwrap();
+        compute(&p, rosin::analysis::sweep::Shard::ALL, 2, &full).unwrap();
+        let reference = std::fs::read(&full).unwrap();
+        assert_eq!(String::from_utf8_lossy(&reference).lines().count(), 2 + 12);
+        let shards: Vec<PathBuf> = (0..3)
+            .map(|k| {
+                let s = tmp(&format!("s{k}.csv"));
+                compute(&p, rosin::analysis::sweep::Shard { index: k, count: 3 }, 1, &s).unwrap();
+                s
+            })
+            .collect();
+        let merged = tmp("merged.csv");
+        crate::merge::run(&crate::merge::MergeArgs { shards, csv: merged.clone(), png: None }).unwrap();
+        assert_eq!(std::fs::read(&merged).unwrap(), reference);
+        // Truncate in the middle of a row, resume.
+        let cut = tmp("cut.csv");
+        let len = reference.len() * 2 / 3;
+        std::fs::write(&cut, &reference[..len]).unwrap();
+        compute(&p, rosin::analysis::sweep::Shard::ALL, 2, &cut).unwrap();
+        assert_eq!(std::fs::read(&cut).unwrap(), reference);
+        // Other parameters on an existing file: a usage error, file untouched.
+        let b = args(&["--beta", "0.1"], &full).prepare().unwrap();
+        let err = compute(&b, rosin::analysis::sweep::Shard::ALL, 1, &full).unwrap_err();
+        assert!(err.downcast_ref::<crate::sweep_io::UsageError>().is_some(), "{err}");
+        assert_eq!(std::fs::read(&full).unwrap(), reference);
+    }
+
+    /// Torsion and bad values are usage errors.
+    #[test]
+    fn bad_arguments() {
+        let csv = tmp("bad.csv");
+        for extra in [&["--torsion"][..], &["--beta", "0.7"], &["--gesture", "wiggle"], &["--contact-law", "glue"]] {
+            let err = args(extra, &csv).prepare().err().expect("must fail");
+            assert!(err.downcast_ref::<crate::sweep_io::UsageError>().is_some(), "{extra:?}: {err}");
+        }
+        let err = args(&["--torsion"], &csv).prepare().err().unwrap();
+        assert!(err.to_string().contains("not yet available"), "{err}");
+    }
+}
