@@ -1,6 +1,7 @@
-//! The `rosin` command: offline rendering and the analytic research tools (`minforce`,
-//! `admittance`, `qfactors`, `figures`); live play and the other research tools (`play`,
-//! `guettler`, `schelleng`, `merge`) slot in as one module and one [`Command`] variant each.
+//! The `rosin` command: offline rendering, the analytic research tools (`minforce`,
+//! `admittance`, `qfactors`, `figures`) and the simulation studies (`guettler`,
+//! `schelleng`, `merge`); live play (`play`) slots in as one more module and [`Command`]
+//! variant.
 //!
 //! Exit codes: 0 on success, 2 for a malformed score, body file or command line (the
 //! message names the file, line and key, or the option), 1 for any other failure (I/O, a
@@ -11,10 +12,15 @@ mod bodyfile;
 mod figures;
 mod input;
 mod minforce;
+mod guettler;
+mod merge;
 mod output;
 mod plot;
 mod qfactors;
 mod render;
+mod schelleng;
+mod sweep_io;
+mod sweep_plot;
 
 use clap::{Parser, Subcommand};
 use rosin::score::ScoreError;
@@ -44,6 +50,12 @@ enum Command {
     Qfactors(qfactors::QfactorsArgs),
     /// Regenerate the figures of examples/figures (PNG + CSV + README).
     Figures(figures::FiguresArgs),
+    /// Guettler diagram: transients from rest over bow acceleration × bow force (CSV, PNG).
+    Guettler(Box<guettler::GuettlerArgs>),
+    /// Schelleng diagram: steady bowing over log β × log bow force from primed Helmholtz motion.
+    Schelleng(Box<schelleng::SchellengArgs>),
+    /// Join the shard CSVs of one study into the full result (and plot).
+    Merge(merge::MergeArgs),
 }
 
 /// Exit code for a malformed score, body file or option value (clap uses the same for a
@@ -60,6 +72,9 @@ fn main() -> ExitCode {
         Command::Admittance(args) => admittance::run(args),
         Command::Qfactors(args) => qfactors::run(args),
         Command::Figures(args) => figures::run(args),
+        Command::Guettler(args) => guettler::run(args),
+        Command::Schelleng(args) => schelleng::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -70,6 +85,9 @@ fn main() -> ExitCode {
                 ExitCode::from(EXIT_BAD_SCORE)
             } else if let Some(input_err) = err.downcast_ref::<input::InputError>() {
                 eprintln!("error: {input_err}");
+                ExitCode::from(EXIT_BAD_SCORE)
+            } else if let Some(usage) = err.downcast_ref::<sweep_io::UsageError>() {
+                eprintln!("error: {usage}");
                 ExitCode::from(EXIT_BAD_SCORE)
             } else {
                 eprintln!("error: {err:#}");
