@@ -286,12 +286,15 @@ mod tests {
         assert_eq!(s.run_cell(&cells[0]), seq[0]);
     }
 
-    /// Torsion is rejected until the waveguide has it.
+    /// Torsion needs the 192 kHz internal rate (§5.4): rejected below, accepted at it.
     #[test]
-    fn torsion_not_yet_available() {
+    fn torsion_needs_192_khz() {
         let mut c = datum(FrictionKind::Curve);
         c.instrument.torsion = true;
-        assert_eq!(GuettlerStudy::new(c).unwrap_err(), SweepError::TorsionUnavailable);
+        c.instrument.sample_rate_hz = 96_000.0;
+        assert!(matches!(GuettlerStudy::new(c.clone()).unwrap_err(), SweepError::BadParameter(_)));
+        c.instrument.sample_rate_hz = 192_000.0;
+        assert!(GuettlerStudy::new(c).is_ok());
     }
 
     /// Gestures (§5.5): the modified Guettler starts at slope a and tends to v_0; the force

@@ -24,8 +24,7 @@ pub const TORSION_SAMPLE_RATE_HZ: f64 = 192_000.0;
 /// Errors of a study setup.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepError {
-    /// Torsion was asked for but the waveguide has no torsional waves yet.
-    TorsionUnavailable,
+
     /// A range or shard string is malformed; the message says why.
     BadSpec(String),
     /// A parameter is out of range; the message names it.
@@ -35,10 +34,6 @@ pub enum SweepError {
 impl std::fmt::Display for SweepError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::TorsionUnavailable => f.write_str(
-                "torsion is not yet available: the waveguide has no torsional waves on this branch \
-                 (WaveguideOptions::torsion lands with the torsion work)",
-            ),
             Self::BadSpec(m) | Self::BadParameter(m) => f.write_str(m),
         }
     }
@@ -187,8 +182,7 @@ pub struct StudyInstrument {
     pub stiffness: bool,
     /// Finger-stopped damping η_F × 3 on stopped notes (§1.4).
     pub finger_stopped: bool,
-    /// Torsional waves (§1.2). Not available yet: [`Self::build`] rejects it.
-    // TODO: pass through to `WaveguideOptions::torsion` when the torsion branch lands.
+    /// Torsional waves (§1.2); needs an internal rate ≥ 192 kHz (§5.4).
     pub torsion: bool,
     /// Internal sample rate, Hz.
     pub sample_rate_hz: f64,
@@ -199,8 +193,12 @@ impl StudyInstrument {
     ///
     /// - Allocates: the instrument (delay lines, body, friction tables).
     pub fn build(&self, pitch_hz: f64, beta: f64) -> Result<Instrument, SweepError> {
-        if self.torsion {
-            return Err(SweepError::TorsionUnavailable);
+        if self.torsion && self.sample_rate_hz < crate::engine::TORSION_MIN_INTERNAL_RATE_HZ {
+            return Err(SweepError::BadParameter(format!(
+                "torsion needs an internal rate of at least {} Hz (§5.4), not {} Hz",
+                crate::engine::TORSION_MIN_INTERNAL_RATE_HZ,
+                self.sample_rate_hz
+            )));
         }
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz >= 8_000.0) {
             return Err(SweepError::BadParameter(format!("sample rate {} Hz: need ≥ 8000 Hz", self.sample_rate_hz)));
@@ -214,10 +212,10 @@ impl StudyInstrument {
                 self.string.name, self.string.open_freq_hz
             )));
         }
-        // `..Default` so the torsion flag (another branch) slots in without touching this.
         let options = WaveguideOptions {
             stiffness: self.stiffness,
             finger_stopped: self.finger_stopped,
+            torsion: self.torsion,
             ..WaveguideOptions::default()
         };
         let mut inst = Instrument::new(&[self.string], &self.body_modes, self.sample_rate_hz, options, &self.friction);

@@ -195,3 +195,56 @@ mod tests {
         }
     }
 }
+
+/// Ideal Helmholtz motion of a string of impedance Z_0 bowed at speed v_b and position β
+/// (§1.1): the bridge-force jump J = 2 Z_0 v_b/β, its fundamental J/π, the string velocity
+/// during slip −v_b(1−β)/β and the ≈ 1/β Schelleng ripples per period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdealHelmholtz {
+    /// Bridge-force jump J, N.
+    pub jump_n: f64,
+    /// Amplitude of the bridge force's fundamental, J/π, N.
+    pub fundamental_n: f64,
+    /// String velocity at the bow during slip, m/s.
+    pub slip_velocity_mps: f64,
+    /// Largest relative sliding speed v_b/β, m/s.
+    pub max_sliding_speed_mps: f64,
+    /// Schelleng ripples per period, 1/β.
+    pub ripples_per_period: f64,
+}
+
+/// The ideal Helmholtz motion (§1.1) for impedance `z0_ns_m`, bow speed `bow_velocity_mps`
+/// and position `beta`.
+pub fn ideal_helmholtz(z0_ns_m: f64, bow_velocity_mps: f64, beta: f64) -> IdealHelmholtz {
+    let jump_n = 2.0 * z0_ns_m * bow_velocity_mps / beta;
+    IdealHelmholtz {
+        jump_n,
+        fundamental_n: jump_n / std::f64::consts::PI,
+        slip_velocity_mps: -bow_velocity_mps * (1.0 - beta) / beta,
+        max_sliding_speed_mps: bow_velocity_mps / beta,
+        ripples_per_period: 1.0 / beta,
+    }
+}
+
+#[cfg(test)]
+mod ideal_tests {
+    use super::*;
+    use crate::string::presets::CELLO_D3;
+
+    /// T-STR-3: the ideal Helmholtz numbers of the D3 string at v_b = 0.1 m/s.
+    #[test]
+    fn t_str_3_ideal_helmholtz() {
+        let z0 = CELLO_D3.z0_ns_m();
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        let h = ideal_helmholtz(z0, 0.1, 0.1);
+        assert!(rel(h.jump_n, 1.094897) < 1e-4);
+        assert!(rel(h.fundamental_n, 0.348517) < 1e-4);
+        assert!(rel(h.slip_velocity_mps, -0.9) < 1e-12);
+        let h = ideal_helmholtz(z0, 0.1, 0.0899);
+        assert!(rel(h.jump_n, 1.217906) < 1e-4);
+        assert!(rel(h.fundamental_n, 0.3876714) < 1e-4);
+        assert!(rel(h.slip_velocity_mps, -1.012347) < 1e-5);
+        assert!(rel(h.max_sliding_speed_mps, 1.112347) < 1e-5);
+        assert!((h.ripples_per_period - 11.12).abs() < 0.01);
+    }
+}

@@ -245,15 +245,14 @@ mod tests {
         assert_eq!(std::fs::read(&full).unwrap(), reference);
     }
 
-    /// Torsion and bad values are usage errors.
+    /// Bad values are usage errors; torsion below 192 kHz too.
     #[test]
     fn bad_arguments() {
         let csv = tmp("bad.csv");
-        for extra in [&["--torsion"][..], &["--beta", "0.7"], &["--gesture", "wiggle"], &["--contact-law", "glue"]] {
+        for extra in [&["--torsion", "--rate", "96000"][..], &["--beta", "0.7"], &["--gesture", "wiggle"], &["--contact-law", "glue"]] {
             let err = args(extra, &csv).prepare().err().expect("must fail");
             assert!(err.downcast_ref::<crate::sweep_io::UsageError>().is_some(), "{extra:?}: {err}");
         }
-        let err = args(&["--torsion"], &csv).prepare().err().unwrap();
-        assert!(err.to_string().contains("not yet available"), "{err}");
+        assert!(args(&["--torsion"], &csv).prepare().is_ok());
     }
 }

@@ -137,10 +137,14 @@ impl InstrumentArgs {
                 usage_bail!("{name} {v}: must be a number > 0");
             }
         }
-        if self.torsion {
-            return Err(usage(SweepError::TorsionUnavailable));
+        let rate = self.rate.unwrap_or(if self.torsion {
+            rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ
+        } else {
+            DEFAULT_SAMPLE_RATE_HZ
+        });
+        if self.torsion && rate < rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ {
+            usage_bail!("--rate {rate}: torsion needs at least 192000 Hz (PHYSICS.md §5.4)");
         }
-        let rate = self.rate.unwrap_or(DEFAULT_SAMPLE_RATE_HZ);
         if !(rate.is_finite() && rate >= 8_000.0) {
             usage_bail!("--rate {rate}: must be at least 8000 Hz");
         }
@@ -181,7 +185,7 @@ impl InstrumentArgs {
             ("rosin-thickness-m".into(), self.rosin_thickness_m.to_string()),
             ("finger-stopped".into(), self.finger_stopped.to_string()),
             ("stiffness".into(), self.stiffness.to_string()),
-            ("rate".into(), self.rate.unwrap_or(DEFAULT_SAMPLE_RATE_HZ).to_string()),
+            ("rate".into(), self.rate.unwrap_or(if self.torsion { rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ } else { DEFAULT_SAMPLE_RATE_HZ }).to_string()),
         ];
         if self.torsion {
             p.push(("torsion".into(), "true".into()));

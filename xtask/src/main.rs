@@ -47,6 +47,7 @@ Commands:
                                  cargo xtask bundle rosin-plugin --release
   demo                           setup, release build, bundle CLAP + VST3 into target/bundled/,
                                  render examples/demo.toml to demo.wav
+  figures                        regenerate examples/figures/ (PNG + CSV of the seed figures)
   test [ARGS]                    setup, bundle, then cargo test --workspace [ARGS]
                                  (e.g. cargo xtask test -- --nocapture)
   install [--clap-dir DIR] [--vst3-dir DIR]
@@ -78,6 +79,7 @@ fn dispatch() -> Result<()> {
             nice_plug_xtask::main_with_args("cargo xtask", args)
         }
         Some("demo") => demo(),
+        Some("figures") => figures(),
         Some("test") => test(args.collect()),
         Some("install") => install(args.collect()),
         Some("help" | "-h" | "--help") | None => {
@@ -139,6 +141,16 @@ fn demo() -> Result<()> {
     // tests") once the standalone has `rosin guettler`.
     println!("demo: wrote {}", wav.display());
     println!("demo: plugins in {}", bundled_dir(&root).display());
+    Ok(())
+}
+
+/// `cargo xtask figures`: regenerate `examples/figures/` (PNG + CSV of the seed papers'
+/// figures) with the release standalone.
+fn figures() -> Result<()> {
+    let _root = enter_workspace_root()?;
+    run(Command::new(env!("CARGO"))
+        .args(["run", "-p", STANDALONE_PACKAGE, "--release", "--", "figures", "--out", "examples/figures"]))?;
+    println!("figures: wrote examples/figures/");
     Ok(())
 }
 
