@@ -83,18 +83,7 @@ impl Instrument {
     /// contact into `contacts` and returns the total force on the bridge, N.
     #[inline]
     pub fn tick(&mut self, bows: &[BowState; MAX_STRINGS], contacts: &mut [ContactSolution; MAX_STRINGS]) -> f64 {
-        let n = self.strings.len();
-        let mut incident = [0.0; MAX_STRINGS];
-        let mut reflected = [0.0; MAX_STRINGS];
-        for (a, s) in incident.iter_mut().zip(&self.strings) {
-            *a = s.bridge_incident();
-        }
-        let f = self.bridge.tick(&incident[..n], &self.z0[..n], &mut reflected[..n]);
-        for i in 0..n {
-            contacts[i] = self.strings[i].tick(reflected[i], bows[i].speed_mps, bows[i].force_n);
-        }
-        self.bridge_force_n = f;
-        f
+        self.tick_with(bows, None, contacts)
     }
 
     /// One internal sample with string `primed` driven at a prescribed bow-point velocity
@@ -106,6 +95,18 @@ impl Instrument {
         velocity_mps: f64,
         contacts: &mut [ContactSolution; MAX_STRINGS],
     ) -> f64 {
+        self.tick_with(bows, Some((primed, velocity_mps)), contacts)
+    }
+
+    /// The bridge junction for all strings, then each string's bow junction; `primed`
+    /// names a string whose bow-point velocity is prescribed instead of solved.
+    #[inline]
+    fn tick_with(
+        &mut self,
+        bows: &[BowState; MAX_STRINGS],
+        primed: Option<(usize, f64)>,
+        contacts: &mut [ContactSolution; MAX_STRINGS],
+    ) -> f64 {
         let n = self.strings.len();
         let mut incident = [0.0; MAX_STRINGS];
         let mut reflected = [0.0; MAX_STRINGS];
@@ -114,10 +115,9 @@ impl Instrument {
         }
         let f = self.bridge.tick(&incident[..n], &self.z0[..n], &mut reflected[..n]);
         for i in 0..n {
-            contacts[i] = if i == primed {
-                self.strings[i].tick_prescribed(reflected[i], bows[i].speed_mps, velocity_mps)
-            } else {
-                self.strings[i].tick(reflected[i], bows[i].speed_mps, bows[i].force_n)
+            contacts[i] = match primed {
+                Some((p, v)) if p == i => self.strings[i].tick_prescribed(reflected[i], bows[i].speed_mps, v),
+                _ => self.strings[i].tick(reflected[i], bows[i].speed_mps, bows[i].force_n),
             };
         }
         self.bridge_force_n = f;

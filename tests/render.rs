@@ -136,3 +136,48 @@ fn stiff_helmholtz_mostly_regular() {
     let periods = (onsets[onsets.len() - 1] - onsets[0]) as f64 / 653.95;
     assert!(good as f64 >= 0.9 * periods, "{good} regular intervals in {periods:.1} periods");
 }
+
+/// The ideal Helmholtz starting state (§5.5 priming): free, the bridge force swings by the
+/// jump J = 2Z_0 v_b/β (within 10 %: losses round the corner); bowed at the T-SIM-1
+/// force, the first slip ends the primed stick phase on time ((1−β)T_1 within 5 %) and at
+/// least 7 of the first 10 slip intervals are periods (within 5 %) — from rest the same
+/// bowing needs about 0.4 s (60 periods, T-SIM-1). The filter states start at zero, so a
+/// short transient remains.
+#[test]
+fn helmholtz_state_starts_in_helmholtz_motion() {
+    use rosin::bow::FrictionConfig;
+    use rosin::controls::MAX_STRINGS;
+    use rosin::instrument::{BowState, Instrument};
+    use rosin::string::presets::CELLO_D3;
+    use rosin::string::waveguide::WaveguideOptions;
+    let fs = 96_000.0;
+    let opts = WaveguideOptions { stiffness: false, ..WaveguideOptions::default() };
+    let period = 653.95;
+    for force in [0.0, 0.7] {
+        let mut inst = Instrument::new(&[CELLO_D3], &[], fs, opts, &FrictionConfig::default());
+        inst.strings_mut()[0].set_beta(0.1);
+        inst.strings_mut()[0].refresh_design();
+        inst.strings_mut()[0].set_helmholtz_state(0.1);
+        let mut bows = [BowState::default(); MAX_STRINGS];
+        bows[0] = BowState { speed_mps: 0.1, force_n: force };
+        let mut contacts = Default::default();
+        let n = (10.0 * period) as usize;
+        let mut fb = Vec::with_capacity(n);
+        let mut stuck = Vec::with_capacity(n);
+        for _ in 0..n {
+            fb.push(inst.tick(&bows, &mut contacts));
+            stuck.push(contacts[0].stuck);
+        }
+        if force == 0.0 {
+            let first = &fb[..period as usize];
+            let swing = first.iter().cloned().fold(f64::MIN, f64::max) - first.iter().cloned().fold(f64::MAX, f64::min);
+            assert!((swing / 1.094897 - 1.0).abs() < 0.10, "free swing {swing}");
+        } else {
+            let onsets = slip_onsets(&stuck);
+            assert!(onsets.len() >= 9, "{} onsets", onsets.len());
+            assert!((onsets[0] as f64 / (0.9 * period) - 1.0).abs() < 0.05, "first slip at {}", onsets[0]);
+            let regular = onsets.windows(2).filter(|w| ((w[1] - w[0]) as f64 / period - 1.0).abs() < 0.05).count();
+            assert!(regular >= 7, "{regular} regular intervals in {onsets:?}");
+        }
+    }
+}

@@ -82,11 +82,11 @@ fn t_sim_3_contact_area_lowers_force_centroid() {
 /// that no Helmholtz point lies more than 5 % below Eq. 11, and that Helmholtz occurs at
 /// all for each note (so the check is not vacuous). Prints the Helmholtz count per β for
 /// the split-range observation at +6.06 Hz (not asserted: too coarse to resolve).
-// NOTE: ignored: fails today. After the §5.5 priming (10 prescribed periods) the string
-// falls out of Helmholtz at the switch to friction, so the reduced grid has almost no
-// Helmholtz points on the wolf body (1 of 63 at −9.65 Hz, 0 at +6.07 Hz); the prescribed
-// stick force ramps by ~1 N over the sticking phase (also on a rigid bridge at β = 0.05),
-// more than μ_s F_b allows. Needs a look at the priming (issue 5 follow-up).
+// NOTE: ignored: fails today. The reduced grid has almost no Helmholtz points on the wolf
+// body: 9 of 63 at −9.65 Hz and 0 at +6.07 Hz, also now that priming starts from the ideal
+// Helmholtz state (`Waveguide::set_helmholtz_state`) instead of from rest. The cause is
+// not found yet (issue 5 follow-up): check the classifier's reversing-slip rule on these
+// runs, and the C2 string stopped up to 162–178 Hz on the wolf body at v_b = 5 cm/s.
 #[test]
 #[ignore]
 fn t_sim_2_no_helmholtz_below_eq11() {

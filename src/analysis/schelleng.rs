@@ -3,9 +3,12 @@
 //! Fig. 7), and the Eq. 4, 5 and 11 lines drawn over them (§7).
 //!
 //! A cell stops its string to f_0, bows it at β, then (§5.5):
-//! 1. primes: for [`SchellengConfig::prime_periods`] periods the bow-point velocity is
-//!    prescribed as the ideal Helmholtz rectangle (v_b for (1−β)T_1, then −v_b(1−β)/β for
-//!    βT_1), so the string starts in Helmholtz motion;
+//! 1. primes: the string is put into ideal Helmholtz motion (travelling waves set directly,
+//!    [`crate::string::waveguide::Waveguide::set_helmholtz_state`]; driving it from rest
+//!    leaves the slowly decaying free modes of the two segments in it), then for
+//!    [`SchellengConfig::prime_periods`] periods the bow-point velocity is prescribed as the
+//!    ideal Helmholtz rectangle (v_b for (1−β)T_1, then −v_b(1−β)/β for βT_1), which lets
+//!    the body settle;
 //! 2. switches to the friction law and discards [`SchellengConfig::discard_periods`];
 //! 3. classifies the last [`SchellengConfig::analyse_periods`] periods (§6.2) and measures
 //!    the sawtoothness of the bridge force there (§6.5).
@@ -156,6 +159,7 @@ impl SchellengStudy {
         let prime = (c.prime_periods as f64 * p).round() as usize;
         let run = ((c.discard_periods + c.analyse_periods) as f64 * p).round() as usize;
         let slip_speed = -vb * (1.0 - beta) / beta;
+        inst.strings_mut()[0].set_helmholtz_state(vb);
         for i in 0..prime {
             let ph = (i as f64 / p).fract();
             let v = if ph < 1.0 - beta { vb } else { slip_speed };

@@ -35,6 +35,14 @@ impl DelayLine {
         self.buf[self.head] = x;
     }
 
+    /// Overwrite the sample pushed `delay` pushes ago (clamped like [`Self::read`]).
+    #[inline]
+    pub fn set(&mut self, delay: usize, x: f64) {
+        let d = delay.min(self.mask);
+        let i = self.head.wrapping_sub(d) & self.mask;
+        self.buf[i] = x;
+    }
+
     /// Overwrite the most recent sample.
     #[inline]
     pub fn pop_replace(&mut self, x: f64) {

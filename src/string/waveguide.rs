@@ -554,6 +554,52 @@ impl Waveguide {
         }
     }
 
+    /// Put the string into ideal Helmholtz motion at bow speed `bow_speed_mps` (§1.1), the
+    /// bow just captured (stuck), with the corner leaving the bow toward the finger: the
+    /// starting state of a Schelleng run (§5.5). [ENG] This replaces the prescribed-velocity
+    /// priming of §5.5, which drives a string from rest and leaves the slowly decaying free
+    /// modes of the two segments in it.
+    ///
+    /// With k = v_b/(βL), the velocity field is v = kx behind the corner and −k(L − x) beyond
+    /// it; as travelling waves, v⁻(x) = kx/2 and v⁺(x) = kx/2 − kL [x > βL]. Each delay-line
+    /// sample is set to the wave at the position it stands for (the samples still to be read
+    /// through a filter are placed by the filter's delay at the fundamental); filter and
+    /// torsion states start at zero, the body at rest, so a short transient remains.
+    pub fn set_helmholtz_state(&mut self, bow_speed_mps: f64) {
+        self.reset();
+        let l = self.length_m;
+        let xb = self.beta * l;
+        let k = bow_speed_mps / xb;
+        let dx = self.params.wave_speed_mps() / self.sample_rate_hz;
+        let v_plus = |x: f64| 0.5 * k * x - if x > xb { k * l } else { 0.0 };
+        let v_minus = |x: f64| 0.5 * k * x;
+        // Bow → bridge (left-going on [0, βL]): read at the bridge d_b1 − j steps from now.
+        for j in 0..=self.d_b1_idx {
+            let x = ((self.d_b1_idx - j) as f64 * dx).clamp(0.0, xb);
+            self.to_bridge.set(j, v_minus(x));
+        }
+        // Bridge → bow (right-going on [0, βL]): reaches the bow after its remaining delay
+        // plus the Thiran section and the bridge shelf.
+        let w1 = self.design.w1;
+        let tau_b = allpass::phase_delay(self.bridge_frac.coefficient(), w1) + self.bridge_loss.phase_delay(w1);
+        for i in 0..self.d_b2_idx {
+            let x = (xb - ((self.d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
+            self.from_bridge.set(i, v_plus(x));
+        }
+        // Finger loop (out along v⁺, back along v⁻, stored before the −1 reflection).
+        let tau_f = allpass::phase_delay(self.finger_frac.coefficient(), w1) + self.design.filter_delay_fundamental;
+        let leg = l - xb;
+        for m in 0..=self.d_f_idx {
+            let remaining = ((self.d_f_idx - m + 1) as f64 + tau_f) * dx;
+            let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
+            let stored = if s < leg { v_plus(xb + s) } else { -v_minus(2.0 * l - xb - s) };
+            self.finger.set(m, stored);
+        }
+        self.last = ContactSolution { force_n: 0.0, dv_mps: 0.0, stuck: true };
+        self.friction.prescribe(&self.last);
+        self.last_bow_speed_mps = bow_speed_mps;
+    }
+
     #[inline]
     fn incoming(&mut self, reflected: f64) -> (f64, f64) {
         // Bridge-side loss shelf on the reflected wave.

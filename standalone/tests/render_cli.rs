@@ -201,7 +201,7 @@ const BAD: &[Bad] = &[
     },
     Bad {
         name: "unknown_friction_model",
-        text: "duration_s = 1.0\n[instrument]\nfriction = \"thermal-enhanced\"\n",
+        text: "duration_s = 1.0\n[instrument]\nfriction = \"thermal-magic\"\n",
         line: 3,
         key: "instrument.friction",
     },
