@@ -19,12 +19,18 @@ const OUTPUT_RATE_HZ: f64 = 48_000.0;
 const BLOCK: usize = 64;
 
 /// The D3 string alone on the body.
-static D3_ALONE: StringSet = StringSet { name: "d3", strings: &[CELLO_D3] };
+static D3_ALONE: StringSet = StringSet {
+    name: "d3",
+    strings: &[CELLO_D3],
+};
 
 fn config(strings: &'static StringSet) -> EngineConfig {
     EngineConfig {
         string_set: strings,
-        friction: FrictionConfig { kind: FrictionKind::ThermalEnhanced, ..FrictionConfig::default() },
+        friction: FrictionConfig {
+            kind: FrictionKind::ThermalEnhanced,
+            ..FrictionConfig::default()
+        },
         stiffness: true,
         torsion: true,
         max_block: BLOCK,
@@ -54,7 +60,10 @@ fn bench(crit: &mut Criterion) {
     group.throughput(Throughput::Elements(OUTPUT_RATE_HZ as u64));
     group.sample_size(20);
     let cello = rosin::string::string_set("cello").unwrap();
-    for (name, set, d_idx) in [("d3_torsion_stiff_enhanced_cello_body", &D3_ALONE, 0), ("cello_4_strings_d3_bowed", cello, 2)] {
+    for (name, set, d_idx) in [
+        ("d3_torsion_stiff_enhanced_cello_body", &D3_ALONE, 0),
+        ("cello_4_strings_d3_bowed", cello, 2),
+    ] {
         let cfg = config(set);
         let mut engine = Engine::new(&cfg);
         assert_eq!(engine.oversampling(), 4);

@@ -17,7 +17,10 @@ const RATE: f64 = 48_000.0;
 const BLOCK: usize = 64;
 
 /// The D3 string alone.
-static D_ONLY: StringSet = StringSet { name: "d-only", strings: &[CELLO_D3] };
+static D_ONLY: StringSet = StringSet {
+    name: "d-only",
+    strings: &[CELLO_D3],
+};
 
 fn engine(set: &'static StringSet, body: &str, stiffness: bool) -> (Engine, BowControls) {
     let mut config = EngineConfig::new(RATE);
@@ -67,12 +70,19 @@ fn bench(c: &mut Criterion) {
         let mut buf = vec![0.0; 654];
         buf[3] = 1.0;
         let mut pos = 0;
-        group.bench_function("baseline_delay_loop", |b| b.iter(|| black_box(baseline(&mut buf, &mut pos))));
+        group.bench_function("baseline_delay_loop", |b| {
+            b.iter(|| black_box(baseline(&mut buf, &mut pos)))
+        });
     }
     let cases: [(&str, &'static StringSet, &str, bool); 3] = [
         ("a_curve_rigid_flexible", &D_ONLY, "rigid", false),
         ("b_curve_cello_body_stiff", &D_ONLY, "cello", true),
-        ("cello_4_strings_stiff", string_set("cello").unwrap(), "cello", true),
+        (
+            "cello_4_strings_stiff",
+            string_set("cello").unwrap(),
+            "cello",
+            true,
+        ),
     ];
     for (name, set, body, stiffness) in cases {
         let (mut e, controls) = engine(set, body, stiffness);

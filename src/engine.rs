@@ -72,7 +72,10 @@ impl EngineConfig {
         Self {
             output_rate_hz,
             string_set: string_set("cello").expect("built-in set"),
-            body_modes: crate::body::body_preset("cello").expect("built-in body").modes.to_vec(),
+            body_modes: crate::body::body_preset("cello")
+                .expect("built-in body")
+                .modes
+                .to_vec(),
             friction: FrictionConfig::default(),
             stiffness: true,
             finger_stopped: false,
@@ -165,8 +168,13 @@ impl Engine {
             lossless: false,
             torsion: config.torsion,
         };
-        let instrument =
-            Instrument::new(config.string_set.strings, &config.body_modes, internal, options, &config.friction);
+        let instrument = Instrument::new(
+            config.string_set.strings,
+            &config.body_modes,
+            internal,
+            options,
+            &config.friction,
+        );
         let smoothing_coeff = if config.smoothing_ms > 0.0 {
             (-1.0 / (config.smoothing_ms * 1e-3 * internal)).exp()
         } else {
@@ -230,7 +238,12 @@ impl Engine {
     }
 
     /// As [`Self::process`], also filling `probes` (same length as `out`).
-    pub fn process_with_probes(&mut self, controls: &BowControls, out: &mut [f32], probes: &mut [Probe]) {
+    pub fn process_with_probes(
+        &mut self,
+        controls: &BowControls,
+        out: &mut [f32],
+        probes: &mut [Probe],
+    ) {
         debug_assert_eq!(out.len(), probes.len());
         self.process_inner(controls, out, Some(probes));
     }
@@ -242,8 +255,16 @@ impl Engine {
         let mut loudest = (self.probe_string.min(n.saturating_sub(1)), 0.0);
         for i in 0..n {
             let mut c = controls.strings[i];
-            c.bow_force_n = if c.bow_force_n.is_finite() { c.bow_force_n.max(0.0) } else { 0.0 };
-            c.bow_speed_mps = if c.bow_speed_mps.is_finite() { c.bow_speed_mps } else { 0.0 };
+            c.bow_force_n = if c.bow_force_n.is_finite() {
+                c.bow_force_n.max(0.0)
+            } else {
+                0.0
+            };
+            c.bow_speed_mps = if c.bow_speed_mps.is_finite() {
+                c.bow_speed_mps
+            } else {
+                0.0
+            };
             if !c.beta.is_finite() {
                 c.beta = self.smoothed[i].to.beta;
             }
@@ -257,7 +278,11 @@ impl Engine {
             }
             // A new note: stop the string (bounded redesign, no allocation).
             let w = &mut self.instrument.strings_mut()[i];
-            let pitch = if c.pitch_hz > 0.0 { c.pitch_hz } else { w.params().open_freq_hz };
+            let pitch = if c.pitch_hz > 0.0 {
+                c.pitch_hz
+            } else {
+                w.params().open_freq_hz
+            };
             w.set_pitch(pitch);
             // β moved far from the loop's design: redesign, at most every
             // REDESIGN_INTERVAL_S per string (bounded cost per block).
@@ -272,7 +297,12 @@ impl Engine {
         self.started = true;
     }
 
-    fn process_inner(&mut self, controls: &BowControls, out: &mut [f32], mut probes: Option<&mut [Probe]>) {
+    fn process_inner(
+        &mut self,
+        controls: &BowControls,
+        out: &mut [f32],
+        mut probes: Option<&mut [Probe]>,
+    ) {
         self.begin_block(controls);
         let n_strings = self.instrument.num_strings();
         let total = (out.len() * self.factor).max(1) as f64;
@@ -294,7 +324,10 @@ impl Engine {
                     s.force_n = force + a * (s.force_n - force);
                     s.speed_mps = speed + a * (s.speed_mps - speed);
                     s.beta = beta + a * (s.beta - beta);
-                    bows[i] = BowState { speed_mps: s.speed_mps, force_n: s.force_n.max(0.0) };
+                    bows[i] = BowState {
+                        speed_mps: s.speed_mps,
+                        force_n: s.force_n.max(0.0),
+                    };
                 }
                 let f = self.instrument.tick(&bows, &mut contacts);
                 if let Some(v) = self.decimator.push(f) {
@@ -351,7 +384,10 @@ mod tests {
     /// `min_internal_rate_hz` says; the friction curve keeps the configured floor.
     #[test]
     fn internal_rate_floors() {
-        let thermal = FrictionConfig { kind: FrictionKind::ThermalEnhanced, ..FrictionConfig::default() };
+        let thermal = FrictionConfig {
+            kind: FrictionKind::ThermalEnhanced,
+            ..FrictionConfig::default()
+        };
         let cfg = |out: f64, torsion: bool, friction: FrictionConfig, min: f64| EngineConfig {
             torsion,
             friction,
@@ -377,6 +413,10 @@ mod tests {
         let d3 = crate::string::presets::CELLO_D3;
         let want = crate::string::waveguide::MIN_TORSION_ROUND_TRIP * d3.torsion_speed_mps()
             / (2.0 * d3.open_length_m() * 192_000.0);
-        assert!((w.beta() - want).abs() < 1e-12 && (w.beta() - 0.0079).abs() < 1e-4, "β {}", w.beta());
+        assert!(
+            (w.beta() - want).abs() < 1e-12 && (w.beta() - 0.0079).abs() < 1e-4,
+            "β {}",
+            w.beta()
+        );
     }
 }

@@ -44,14 +44,25 @@ impl Instrument {
         options: WaveguideOptions,
         friction: &FrictionConfig,
     ) -> Self {
-        assert!(!strings.is_empty() && strings.len() <= MAX_STRINGS, "1..=4 strings");
-        let strings: Vec<Waveguide> =
-            strings.iter().map(|p| Waveguide::new(p, sample_rate_hz, options, friction)).collect();
+        assert!(
+            !strings.is_empty() && strings.len() <= MAX_STRINGS,
+            "1..=4 strings"
+        );
+        let strings: Vec<Waveguide> = strings
+            .iter()
+            .map(|p| Waveguide::new(p, sample_rate_hz, options, friction))
+            .collect();
         let mut z0 = [0.0; MAX_STRINGS];
         for (z, s) in z0.iter_mut().zip(&strings) {
             *z = s.z0();
         }
-        Self { strings, z0, bridge: Bridge::new(modes, sample_rate_hz), sample_rate_hz, bridge_force_n: 0.0 }
+        Self {
+            strings,
+            z0,
+            bridge: Bridge::new(modes, sample_rate_hz),
+            sample_rate_hz,
+            bridge_force_n: 0.0,
+        }
     }
 
     /// Internal sample rate, Hz.
@@ -82,7 +93,11 @@ impl Instrument {
     /// One internal sample with the bowing `bows[i]` of every string; writes each string's
     /// contact into `contacts` and returns the total force on the bridge, N.
     #[inline]
-    pub fn tick(&mut self, bows: &[BowState; MAX_STRINGS], contacts: &mut [ContactSolution; MAX_STRINGS]) -> f64 {
+    pub fn tick(
+        &mut self,
+        bows: &[BowState; MAX_STRINGS],
+        contacts: &mut [ContactSolution; MAX_STRINGS],
+    ) -> f64 {
         self.tick_with(bows, None, contacts)
     }
 
@@ -113,10 +128,14 @@ impl Instrument {
         for (a, s) in incident.iter_mut().zip(&self.strings) {
             *a = s.bridge_incident();
         }
-        let f = self.bridge.tick(&incident[..n], &self.z0[..n], &mut reflected[..n]);
+        let f = self
+            .bridge
+            .tick(&incident[..n], &self.z0[..n], &mut reflected[..n]);
         for i in 0..n {
             contacts[i] = match primed {
-                Some((p, v)) if p == i => self.strings[i].tick_prescribed(reflected[i], bows[i].speed_mps, v),
+                Some((p, v)) if p == i => {
+                    self.strings[i].tick_prescribed(reflected[i], bows[i].speed_mps, v)
+                }
                 _ => self.strings[i].tick(reflected[i], bows[i].speed_mps, bows[i].force_n),
             };
         }

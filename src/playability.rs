@@ -38,8 +38,8 @@ pub use mansour::{
     single_mode_pole_admittance, single_mode_zeta_y, wolf_peak_hz, wolf_shift_hz, zeta, zeta_y,
 };
 pub use schelleng::{
-    DeltaMu, IdealHelmholtz, SlipSpeed, Torsion, combined_impedance_ns_m, effective_delta_mu, ideal_helmholtz,
-    schelleng_max_force_n, schelleng_min_force_n, wedge_apex_beta,
+    DeltaMu, IdealHelmholtz, SlipSpeed, Torsion, combined_impedance_ns_m, effective_delta_mu,
+    ideal_helmholtz, schelleng_max_force_n, schelleng_min_force_n, wedge_apex_beta,
 };
 pub use woodhouse::{
     Bowing, DEFAULT_NUM_HARMONICS, DEFAULT_NUM_PHASES, MinForcePoint, MinForceSolver,

@@ -94,7 +94,12 @@ pub fn render(score: &Score) -> Rendered {
     let mut events: Vec<usize> = score
         .notes
         .iter()
-        .flat_map(|n| [(n.start_s * fs).round() as usize, (n.end_s * fs).round() as usize])
+        .flat_map(|n| {
+            [
+                (n.start_s * fs).round() as usize,
+                (n.end_s * fs).round() as usize,
+            ]
+        })
         .filter(|&i| i < total)
         .collect();
     events.sort_unstable();

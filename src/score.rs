@@ -178,7 +178,10 @@ pub const FRICTION_MODELS: &[(&str, FrictionKind)] = &[
 ];
 
 /// The contact laws a score's `[contact] law` can name (§3.4, §4.6).
-pub const CONTACT_LAWS: &[(&str, ContactLaw)] = &[("coulomb", ContactLaw::Coulomb), ("hertz", ContactLaw::Hertz)];
+pub const CONTACT_LAWS: &[(&str, ContactLaw)] = &[
+    ("coulomb", ContactLaw::Coulomb),
+    ("hertz", ContactLaw::Hertz),
+];
 /// Accepted `[contact] area_scale` (multiplier on the footprint area, inclusive). [S0]
 /// varies it by ×2 and ×½ (§9.5 T-SIM-3); a decade either way is allowed.
 pub const AREA_SCALE_RANGE: (f64, f64) = (0.1, 10.0);
@@ -785,8 +788,13 @@ fn parse_contact(cx: &Ctx<'_>, raw: Option<&RawContact>) -> Result<ContactParams
         c.aspect_ratio = cx.number_in(v, "contact.aspect_ratio", ASPECT_RATIO_RANGE, false, "")?;
     }
     if let Some(v) = &raw.rosin_thickness_m {
-        c.rosin_thickness_m =
-            cx.number_in(v, "contact.rosin_thickness_m", ROSIN_THICKNESS_RANGE_M, false, " m")?;
+        c.rosin_thickness_m = cx.number_in(
+            v,
+            "contact.rosin_thickness_m",
+            ROSIN_THICKNESS_RANGE_M,
+            false,
+            " m",
+        )?;
     }
     Ok(c)
 }
@@ -1323,8 +1331,12 @@ beta = [
             assert!(s.instrument.torsion);
             let c = s.instrument.friction.contact;
             assert_eq!(c.law, ContactLaw::Hertz);
-            assert_eq!((c.area_scale, c.aspect_ratio, c.rosin_thickness_m), (2.0, 9.0, 2e-6));
-            let o = parse("duration_s = 1.0\n[instrument]\nfriction = \"thermal-original\"\n").unwrap();
+            assert_eq!(
+                (c.area_scale, c.aspect_ratio, c.rosin_thickness_m),
+                (2.0, 9.0, 2e-6)
+            );
+            let o =
+                parse("duration_s = 1.0\n[instrument]\nfriction = \"thermal-original\"\n").unwrap();
             assert_eq!(o.instrument.friction.kind, FrictionKind::ThermalOriginal);
             assert!(!o.instrument.torsion);
             assert_eq!(o.instrument.friction.contact, ContactParams::default());
@@ -1336,15 +1348,47 @@ beta = [
 
         #[test]
         fn bad_contact() {
-            let e = expect_err("duration_s = 1.0\n[contact]\nlaw = \"glue\"\n", 3, "contact.law");
+            let e = expect_err(
+                "duration_s = 1.0\n[contact]\nlaw = \"glue\"\n",
+                3,
+                "contact.law",
+            );
             assert!(e.message.contains("valid: coulomb, hertz"), "{}", e.message);
-            expect_err("duration_s = 1.0\n[contact]\narea_scale = 50\n", 3, "contact.area_scale");
-            expect_err("duration_s = 1.0\n[contact]\naspect_ratio = 0.0\n", 3, "contact.aspect_ratio");
-            expect_err("duration_s = 1.0\n\n[contact]\nrosin_thickness_m = 1.0\n", 4, "contact.rosin_thickness_m");
-            expect_err("duration_s = 1.0\n[contact]\nsize = 1.0\n", 3, "contact.size");
-            expect_err("duration_s = 1.0\n[instrument]\ntorsion = 1\n", 3, "instrument.torsion");
-            let e = expect_err("duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n", 3, "instrument.friction");
-            assert!(e.message.contains("thermal-original, thermal-enhanced"), "{}", e.message);
+            expect_err(
+                "duration_s = 1.0\n[contact]\narea_scale = 50\n",
+                3,
+                "contact.area_scale",
+            );
+            expect_err(
+                "duration_s = 1.0\n[contact]\naspect_ratio = 0.0\n",
+                3,
+                "contact.aspect_ratio",
+            );
+            expect_err(
+                "duration_s = 1.0\n\n[contact]\nrosin_thickness_m = 1.0\n",
+                4,
+                "contact.rosin_thickness_m",
+            );
+            expect_err(
+                "duration_s = 1.0\n[contact]\nsize = 1.0\n",
+                3,
+                "contact.size",
+            );
+            expect_err(
+                "duration_s = 1.0\n[instrument]\ntorsion = 1\n",
+                3,
+                "instrument.torsion",
+            );
+            let e = expect_err(
+                "duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n",
+                3,
+                "instrument.friction",
+            );
+            assert!(
+                e.message.contains("thermal-original, thermal-enhanced"),
+                "{}",
+                e.message
+            );
         }
 
         #[test]

@@ -41,7 +41,10 @@ static GLOBAL: Counting = Counting;
 fn engine_process_with_torsion_and_thermal_is_allocation_free() {
     for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
         let config = EngineConfig {
-            friction: FrictionConfig { kind, ..FrictionConfig::default() },
+            friction: FrictionConfig {
+                kind,
+                ..FrictionConfig::default()
+            },
             torsion: true,
             max_block: 64,
             ..EngineConfig::new(48_000.0)
@@ -61,7 +64,12 @@ fn engine_process_with_torsion_and_thermal_is_allocation_free() {
             engine.process_with_probes(&c, &mut out, &mut probes);
         }
         let after = ALLOCATIONS.load(Ordering::SeqCst);
-        assert_eq!(after, before, "{kind:?}: {} allocations in process", after - before);
+        assert_eq!(
+            after,
+            before,
+            "{kind:?}: {} allocations in process",
+            after - before
+        );
         assert_eq!(engine.reset_events(), 0);
         assert!(probes.iter().all(|p| p.temperature_k.is_finite()));
     }

@@ -16,7 +16,10 @@ static ALLOCATOR: AllocDisabler = AllocDisabler;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -31,7 +34,10 @@ fn process_never_allocates_and_stays_finite() {
     ] {
         let mut config = EngineConfig::new(rate);
         config.body_modes = body_preset(body).unwrap().modes.to_vec();
-        config.friction = FrictionConfig { kind, ..FrictionConfig::default() };
+        config.friction = FrictionConfig {
+            kind,
+            ..FrictionConfig::default()
+        };
         let mut engine = Engine::new(&config);
         let mut out = vec![0.0f32; 1024];
         let mut rng = Lcg(42);
@@ -42,7 +48,11 @@ fn process_never_allocates_and_stays_finite() {
                 let len = 1 + (rng.next() * 1023.0) as usize;
                 for (i, s) in controls.strings.iter_mut().enumerate() {
                     // Automate force, speed and β; change notes now and then (a redesign).
-                    s.bow_force_n = if rng.next() < 0.2 { 0.0 } else { rng.next() * 3.0 };
+                    s.bow_force_n = if rng.next() < 0.2 {
+                        0.0
+                    } else {
+                        rng.next() * 3.0
+                    };
                     s.bow_speed_mps = (rng.next() - 0.5) * 1.0;
                     s.beta = 0.02 + rng.next() * 0.25;
                     if block % 37 == i {

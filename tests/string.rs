@@ -6,8 +6,8 @@ use rosin::body::{Mode, body_preset};
 use rosin::bow::FrictionConfig;
 use rosin::controls::MAX_STRINGS;
 use rosin::instrument::{BowState, Instrument};
-use rosin::string::presets::{CELLO_C2, CELLO_D3, VIOLIN_E5};
 use rosin::string::StringParams;
+use rosin::string::presets::{CELLO_C2, CELLO_D3, VIOLIN_E5};
 use rosin::string::waveguide::WaveguideOptions;
 
 /// Strike one string at β and record the bridge force for `seconds`.
@@ -27,12 +27,24 @@ fn free_decay(
     inst.strings_mut()[0].strike(1e-4);
     let bows = [BowState::default(); MAX_STRINGS];
     let mut contacts = Default::default();
-    (0..(seconds * fs) as usize).map(|_| inst.tick(&bows, &mut contacts)).collect()
+    (0..(seconds * fs) as usize)
+        .map(|_| inst.tick(&bows, &mut contacts))
+        .collect()
 }
 
 const RIGID: &[Mode] = &[];
-const OPTS_FLEX: WaveguideOptions = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: false, torsion: false };
-const OPTS_STIFF: WaveguideOptions = WaveguideOptions { stiffness: true, finger_stopped: false, lossless: false, torsion: false };
+const OPTS_FLEX: WaveguideOptions = WaveguideOptions {
+    stiffness: false,
+    finger_stopped: false,
+    lossless: false,
+    torsion: false,
+};
+const OPTS_STIFF: WaveguideOptions = WaveguideOptions {
+    stiffness: true,
+    finger_stopped: false,
+    lossless: false,
+    torsion: false,
+};
 
 /// A low string (double-bass-like) so the pitch test reaches 40 Hz; strings are data.
 const BASS_40HZ: StringParams = StringParams {
@@ -61,9 +73,18 @@ fn pitch_within_one_cent_40hz_to_2khz() {
                 let x = free_decay(p, RIGID, fs, opts, f, 0.0731, 1.5);
                 let est = peak_frequency(&x[(0.2 * fs) as usize..], fs, 0.97 * f, 1.03 * f);
                 let l = p.stopped_length_m(f);
-                let want = if opts.stiffness { f * (1.0 + p.inharmonicity(l)).sqrt() } else { f };
+                let want = if opts.stiffness {
+                    f * (1.0 + p.inharmonicity(l)).sqrt()
+                } else {
+                    f
+                };
                 let c = cents(est, want);
-                assert!(c.abs() < 1.0, "{} at {f} Hz, fs {fs}, stiff {}: {c:+.3} cents", p.name, opts.stiffness);
+                assert!(
+                    c.abs() < 1.0,
+                    "{} at {f} Hz, fs {fs}, stiff {}: {c:+.3} cents",
+                    p.name,
+                    opts.stiffness
+                );
             }
         }
     }
@@ -72,7 +93,11 @@ fn pitch_within_one_cent_40hz_to_2khz() {
 /// With stiffness on, partials n ≤ 20 sit within 0.5 cents of n f_0 √(1 + B n²) (§5.2).
 #[test]
 fn stiff_partials_within_half_a_cent() {
-    for (p, fs) in [(&CELLO_D3, 96_000.0), (&CELLO_D3, 192_000.0), (&CELLO_C2, 132_300.0)] {
+    for (p, fs) in [
+        (&CELLO_D3, 96_000.0),
+        (&CELLO_D3, 192_000.0),
+        (&CELLO_C2, 132_300.0),
+    ] {
         let x = free_decay(p, RIGID, fs, OPTS_STIFF, p.open_freq_hz, 0.0731, 1.2);
         let l = p.open_length_m();
         let b = p.inharmonicity(l);
@@ -85,7 +110,11 @@ fn stiff_partials_within_half_a_cent() {
             let est = peak_frequency(seg, fs, want - 0.3 * f0, want + 0.3 * f0);
             worst = worst.max(cents(est, want).abs());
         }
-        assert!(worst < 0.5, "{} fs {fs}: worst partial {worst:.3} cents", p.name);
+        assert!(
+            worst < 0.5,
+            "{} fs {fs}: worst partial {worst:.3} cents",
+            p.name
+        );
     }
 }
 
@@ -95,7 +124,12 @@ fn stiff_partials_within_half_a_cent() {
 fn valette_q_from_free_decay() {
     let p = &CELLO_D3;
     for (stopped, pitch) in [(false, 146.8), (true, 164.81)] {
-        let opts = WaveguideOptions { stiffness: true, finger_stopped: stopped, lossless: false, torsion: false };
+        let opts = WaveguideOptions {
+            stiffness: true,
+            finger_stopped: stopped,
+            lossless: false,
+            torsion: false,
+        };
         let fs = 96_000.0;
         let x = free_decay(p, RIGID, fs, opts, pitch, 0.0731, 3.0);
         let l = p.stopped_length_m(pitch);
@@ -105,7 +139,10 @@ fn valette_q_from_free_decay() {
             let fnn = nf * pitch * (1.0 + b * nf * nf).sqrt();
             let want = p.valette_q(n, l, stopped);
             let got = decay_q(&x, fs, fnn, 0.1).expect("decays");
-            assert!((got / want - 1.0).abs() < 0.05, "stopped {stopped} n {n}: Q {got:.1} vs {want:.1}");
+            assert!(
+                (got / want - 1.0).abs() < 0.05,
+                "stopped {stopped} n {n}: Q {got:.1} vs {want:.1}"
+            );
         }
     }
 }
@@ -114,9 +151,22 @@ fn valette_q_from_free_decay() {
 /// with Q = 320.7 ± 3 % (the §1.5 formula).
 #[test]
 fn t_body_3_junction_decay() {
-    let opts = WaveguideOptions { stiffness: false, finger_stopped: false, lossless: true, torsion: false };
+    let opts = WaveguideOptions {
+        stiffness: false,
+        finger_stopped: false,
+        lossless: true,
+        torsion: false,
+    };
     let fs = 96_000.0;
-    let x = free_decay(&CELLO_D3, &[Mode::new(150.0, 10.0, 1.0)], fs, opts, 146.8, 0.0731, 2.0);
+    let x = free_decay(
+        &CELLO_D3,
+        &[Mode::new(150.0, 10.0, 1.0)],
+        fs,
+        opts,
+        146.8,
+        0.0731,
+        2.0,
+    );
     let f1 = peak_frequency(&x, fs, 140.0, 155.0);
     let q = decay_q(&x, fs, f1, 0.1).unwrap();
     assert!((q / 320.7 - 1.0).abs() < 0.03, "Q = {q}");
@@ -143,7 +193,12 @@ fn body_lowers_q1() {
 #[test]
 fn lossless_string_conserves_energy() {
     for stiffness in [false, true] {
-        let opts = WaveguideOptions { stiffness, finger_stopped: false, lossless: true, torsion: false };
+        let opts = WaveguideOptions {
+            stiffness,
+            finger_stopped: false,
+            lossless: true,
+            torsion: false,
+        };
         let fs = 96_000.0;
         let mut inst = Instrument::new(&[CELLO_D3], RIGID, fs, opts, &FrictionConfig::default());
         inst.strings_mut()[0].set_pitch(151.3);
@@ -161,7 +216,10 @@ fn lossless_string_conserves_energy() {
             }
         }
         worst = worst.max((inst.strings()[0].stored_energy_j() / e0 - 1.0).abs());
-        assert!(worst < 1e-9, "stiffness {stiffness}: relative energy drift {worst:e}");
+        assert!(
+            worst < 1e-9,
+            "stiffness {stiffness}: relative energy drift {worst:e}"
+        );
     }
 }
 
@@ -173,7 +231,12 @@ fn lossless_string_conserves_energy() {
 #[test]
 fn lossless_string_with_torsion_conserves_energy() {
     for stiffness in [false, true] {
-        let opts = WaveguideOptions { stiffness, finger_stopped: false, lossless: true, torsion: true };
+        let opts = WaveguideOptions {
+            stiffness,
+            finger_stopped: false,
+            lossless: true,
+            torsion: true,
+        };
         let fs = 192_000.0;
         let mut inst = Instrument::new(&[CELLO_D3], RIGID, fs, opts, &FrictionConfig::default());
         inst.strings_mut()[0].set_pitch(151.3);
@@ -186,7 +249,10 @@ fn lossless_string_with_torsion_conserves_energy() {
                 &[CELLO_D3],
                 RIGID,
                 fs,
-                WaveguideOptions { torsion: false, ..opts },
+                WaveguideOptions {
+                    torsion: false,
+                    ..opts
+                },
                 &FrictionConfig::default(),
             );
             i2.strings_mut()[0].set_pitch(151.3);
@@ -194,7 +260,10 @@ fn lossless_string_with_torsion_conserves_energy() {
             i2.strings_mut()[0].strike(1e-4);
             i2.strings()[0].stored_energy_j()
         };
-        assert!(e0 > 1.2 * transverse_only, "torsional energy missing: {e0} vs {transverse_only}");
+        assert!(
+            e0 > 1.2 * transverse_only,
+            "torsional energy missing: {e0} vs {transverse_only}"
+        );
         let bows = [BowState::default(); MAX_STRINGS];
         let mut contacts = Default::default();
         let mut worst: f64 = 0.0;
@@ -205,7 +274,10 @@ fn lossless_string_with_torsion_conserves_energy() {
             }
         }
         worst = worst.max((inst.strings()[0].stored_energy_j() / e0 - 1.0).abs());
-        assert!(worst < 1e-9, "stiffness {stiffness}: relative energy drift {worst:e}");
+        assert!(
+            worst < 1e-9,
+            "stiffness {stiffness}: relative energy drift {worst:e}"
+        );
     }
 }
 
@@ -221,15 +293,26 @@ fn torsion_off_is_bit_identical() {
         let mut inst = Instrument::new(&[CELLO_D3], body, fs, opts, &FrictionConfig::default());
         inst.strings_mut()[0].set_beta(0.09);
         let mut bows = [BowState::default(); MAX_STRINGS];
-        bows[0] = BowState { speed_mps: 0.1, force_n: 0.7 };
+        bows[0] = BowState {
+            speed_mps: 0.1,
+            force_n: 0.7,
+        };
         let mut contacts = Default::default();
-        (0..(0.3 * fs) as usize).map(|_| inst.tick(&bows, &mut contacts).to_bits()).collect()
+        (0..(0.3 * fs) as usize)
+            .map(|_| inst.tick(&bows, &mut contacts).to_bits())
+            .collect()
     };
     assert!(!WaveguideOptions::default().torsion);
-    let off = run(WaveguideOptions { torsion: false, ..WaveguideOptions::default() });
+    let off = run(WaveguideOptions {
+        torsion: false,
+        ..WaveguideOptions::default()
+    });
     let default = run(WaveguideOptions::default());
     assert_eq!(off, default);
     // And torsion on is really different (the switch reaches the string).
-    let on = run(WaveguideOptions { torsion: true, ..WaveguideOptions::default() });
+    let on = run(WaveguideOptions {
+        torsion: true,
+        ..WaveguideOptions::default()
+    });
     assert_ne!(off, on);
 }

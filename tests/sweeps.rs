@@ -3,7 +3,8 @@
 //! what it asserts and prints its counts.
 
 use rosin::analysis::guettler::{
-    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerConfig, GuettlerOutcome, GuettlerStudy,
+    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerConfig, GuettlerOutcome,
+    GuettlerStudy,
 };
 use rosin::analysis::motion::MotionClass;
 use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
@@ -17,7 +18,11 @@ fn guettler(kind: FrictionKind, beta: f64, contact: ContactParams) -> GuettlerCo
         instrument: StudyInstrument {
             string: CELLO_D3,
             body_modes: body_preset("cello").unwrap().modes.to_vec(),
-            friction: FrictionConfig { kind, contact, ..FrictionConfig::default() },
+            friction: FrictionConfig {
+                kind,
+                contact,
+                ..FrictionConfig::default()
+            },
             stiffness: true,
             finger_stopped: false,
             torsion: false,
@@ -47,9 +52,16 @@ fn playable(config: GuettlerConfig) -> (usize, f64) {
         .map(|(_, c)| c.force_n)
         .collect();
     for o in out.iter().flatten() {
-        assert_eq!(o.class == MotionClass::Helmholtz, o.transient_periods.is_some());
+        assert_eq!(
+            o.class == MotionClass::Helmholtz,
+            o.transient_periods.is_some()
+        );
     }
-    let centroid = if ok.is_empty() { f64::NAN } else { ok.iter().sum::<f64>() / ok.len() as f64 };
+    let centroid = if ok.is_empty() {
+        f64::NAN
+    } else {
+        ok.iter().sum::<f64>() / ok.len() as f64
+    };
     (ok.len(), centroid)
 }
 
@@ -57,8 +69,16 @@ fn playable(config: GuettlerConfig) -> (usize, f64) {
 /// curve (β = 0.0899, same string and body).
 #[test]
 fn t_sim_4_original_thermal_beats_friction_curve() {
-    let (n_curve, _) = playable(guettler(FrictionKind::Curve, 0.0899, ContactParams::default()));
-    let (n_orig, _) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, ContactParams::default()));
+    let (n_curve, _) = playable(guettler(
+        FrictionKind::Curve,
+        0.0899,
+        ContactParams::default(),
+    ));
+    let (n_orig, _) = playable(guettler(
+        FrictionKind::ThermalOriginal,
+        0.0899,
+        ContactParams::default(),
+    ));
     println!("N_H: friction curve {n_curve}, original thermal {n_orig} of 64");
     assert!(n_orig > n_curve, "original {n_orig} vs curve {n_curve}");
 }
@@ -68,11 +88,17 @@ fn t_sim_4_original_thermal_beats_friction_curve() {
 #[test]
 fn t_sim_3_contact_area_lowers_force_centroid() {
     let datum = ContactParams::default();
-    let doubled = ContactParams { area_scale: 2.0, ..datum };
+    let doubled = ContactParams {
+        area_scale: 2.0,
+        ..datum
+    };
     let (n1, f1) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, datum));
     let (n2, f2) = playable(guettler(FrictionKind::ThermalOriginal, 0.0899, doubled));
     println!("datum: N_H {n1}, F̄ {f1:.3} N; area ×2: N_H {n2}, F̄ {f2:.3} N");
-    assert!(n1 >= 3 && n2 >= 3, "too few successes to compare: {n1}, {n2}");
+    assert!(
+        n1 >= 3 && n2 >= 3,
+        "too few successes to compare: {n1}, {n2}"
+    );
     assert!(f2 < f1, "F̄ {f2} (×2) vs {f1} (datum)");
 }
 
@@ -91,7 +117,8 @@ fn t_sim_3_contact_area_lowers_force_centroid() {
 #[ignore]
 fn t_sim_2_no_helmholtz_below_eq11() {
     use rosin::analysis::schelleng::{
-        DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig, SchellengStudy,
+        DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig,
+        SchellengStudy,
     };
     use rosin::analysis::sweep::logspace;
     use rosin::playability::MinForceSolver;
@@ -136,7 +163,10 @@ fn t_sim_2_no_helmholtz_below_eq11() {
             per_beta.push(n);
             helmholtz += n;
         }
-        println!("f0 {f0:.2} Hz ({:+.2} Hz): Helmholtz per β {per_beta:?}", f0 - 172.0);
+        println!(
+            "f0 {f0:.2} Hz ({:+.2} Hz): Helmholtz per β {per_beta:?}",
+            f0 - 172.0
+        );
         assert!(helmholtz > 0, "no Helmholtz at {f0} Hz");
     }
     println!("lowest F/F_min(Eq. 11) among Helmholtz points: {worst:.3}");

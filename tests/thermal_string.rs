@@ -52,12 +52,16 @@ fn run(friction: &str, torsion: bool, force_n: f64, sample_rate: u32, duration_s
 
 /// Slip onsets (stuck → slipping), sample indices.
 fn slip_onsets(stuck: &[bool]) -> Vec<usize> {
-    (1..stuck.len()).filter(|&i| stuck[i - 1] && !stuck[i]).collect()
+    (1..stuck.len())
+        .filter(|&i| stuck[i - 1] && !stuck[i])
+        .collect()
 }
 
 /// Stick onsets (slipping → stuck), sample indices.
 fn stick_onsets(stuck: &[bool]) -> Vec<usize> {
-    (1..stuck.len()).filter(|&i| !stuck[i - 1] && stuck[i]).collect()
+    (1..stuck.len())
+        .filter(|&i| !stuck[i - 1] && stuck[i])
+        .collect()
 }
 
 /// Period T_1 of the free stiff string, samples at `fs`: 1/(f_0 √(1 + B)).
@@ -75,10 +79,16 @@ fn assert_helmholtz(r: &Rendered, what: &str) -> f64 {
     assert!(onsets.len() >= 25, "{what}: {} slips", onsets.len());
     for w in onsets.windows(2) {
         let d = (w[1] - w[0]) as f64;
-        assert!((d / t1 - 1.0).abs() < 0.05, "{what}: slip interval {d} vs T_1 {t1:.2}");
+        assert!(
+            (d / t1 - 1.0).abs() < 0.05,
+            "{what}: slip interval {d} vs T_1 {t1:.2}"
+        );
     }
     let mean = (onsets[onsets.len() - 1] - onsets[0]) as f64 / (onsets.len() - 1) as f64;
-    assert!((mean / t1 - 1.0).abs() < 0.01, "{what}: mean period {mean:.2} vs {t1:.2}");
+    assert!(
+        (mean / t1 - 1.0).abs() < 0.01,
+        "{what}: mean period {mean:.2} vs {t1:.2}"
+    );
     mean
 }
 
@@ -96,14 +106,30 @@ fn assert_heats_in_slips(r: &Rendered, what: &str) {
     let mut checked = 0;
     for &s in &slips {
         // The stick that ends this slip, and the slip that ends that stick.
-        let Some(&e) = sticks.iter().find(|&&e| e > s) else { break };
-        let Some(&n) = slips.iter().find(|&&n| n > e) else { break };
-        assert!(t[e - 1] > t[s - 1], "{what}: T {:.3} → {:.3} K over a slip", t[s - 1], t[e - 1]);
-        assert!(t[n - 1] < t[e - 1], "{what}: T {:.3} → {:.3} K over a stick", t[e - 1], t[n - 1]);
+        let Some(&e) = sticks.iter().find(|&&e| e > s) else {
+            break;
+        };
+        let Some(&n) = slips.iter().find(|&&n| n > e) else {
+            break;
+        };
+        assert!(
+            t[e - 1] > t[s - 1],
+            "{what}: T {:.3} → {:.3} K over a slip",
+            t[s - 1],
+            t[e - 1]
+        );
+        assert!(
+            t[n - 1] < t[e - 1],
+            "{what}: T {:.3} → {:.3} K over a stick",
+            t[e - 1],
+            t[n - 1]
+        );
         checked += 1;
     }
     assert!(checked >= 20, "{what}: {checked} periods checked");
-    let (lo, hi) = t.iter().fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    let (lo, hi) = t
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
     println!("{what}: temperature swings {lo:.2}..{hi:.2} K");
     assert!(hi - lo > 5.0, "{what}: swing {lo}..{hi} K");
 }
@@ -118,7 +144,10 @@ fn thermal_models_reach_helmholtz_motion() {
             let what = format!("{friction}, torsion {torsion}, 0.7 N");
             let r = run(friction, torsion, 0.7, 96_000, 1.0);
             let mean = assert_helmholtz(&r, &what);
-            println!("{what}: mean period {mean:.2} samples (T_1 {:.2})", string_period(96_000.0));
+            println!(
+                "{what}: mean period {mean:.2} samples (T_1 {:.2})",
+                string_period(96_000.0)
+            );
             assert_heats_in_slips(&r, &what);
         }
     }
@@ -132,7 +161,10 @@ fn thermal_models_reach_helmholtz_motion() {
 #[test]
 fn enhanced_model_holds_t0_until_first_slip() {
     use rosin::bow::{FrictionConfig, FrictionKind, FrictionModel};
-    let enhanced = FrictionConfig { kind: FrictionKind::ThermalEnhanced, ..FrictionConfig::default() };
+    let enhanced = FrictionConfig {
+        kind: FrictionKind::ThermalEnhanced,
+        ..FrictionConfig::default()
+    };
     let t0 = FrictionModel::new(&enhanced, 192_000.0).temperature_k();
     assert!((t0 - 26.2).abs() < 0.01, "T_0 = {t0}");
     for torsion in [false, true] {
@@ -142,8 +174,14 @@ fn enhanced_model_holds_t0_until_first_slip() {
         assert!(stuck[0], "the string starts stuck to the bow");
         let first_slip = stuck.iter().position(|s| !s).expect("a slip");
         assert!(first_slip > 100, "first slip at sample {first_slip}");
-        assert!(t[..first_slip].iter().all(|&x| x == t0), "torsion {torsion}: T left T_0 before the first slip");
-        assert!(t[first_slip] != t0, "torsion {torsion}: the heat balance starts at the first slip");
+        assert!(
+            t[..first_slip].iter().all(|&x| x == t0),
+            "torsion {torsion}: T left T_0 before the first slip"
+        );
+        assert!(
+            t[first_slip] != t0,
+            "torsion {torsion}: the heat balance starts at the first slip"
+        );
         let o = run("thermal-original", torsion, 0.7, 192_000, 0.05);
         let first = o.probes.stuck.iter().position(|s| !s).unwrap();
         assert!(o.probes.temperature_k[..first].iter().all(|&x| x == 0.0));
@@ -157,7 +195,9 @@ fn first_slip_jump(r: &Rendered) -> f64 {
     let stuck = &r.probes.stuck;
     let f = &r.probes.friction_force_n;
     let s = stuck.iter().position(|s| !s).expect("a slip");
-    (s..s + 50).map(|i| (f[i] - f[i - 1]).abs()).fold(0.0, f64::max)
+    (s..s + 50)
+        .map(|i| (f[i] - f[i - 1]).abs())
+        .fold(0.0, f64::max)
 }
 
 /// T-THERM-6 as a direction of change (§4.5 derived prediction, §9.4): in the enhanced
@@ -173,10 +213,18 @@ fn t_therm_6_first_slip_jump_grows_with_force() {
             .map(|&f| first_slip_jump(&run("thermal-enhanced", torsion, f, 192_000, 0.05)))
             .collect();
         let original = first_slip_jump(&run("thermal-original", torsion, 1.5, 192_000, 0.05));
-        println!("torsion {torsion}: enhanced first-slip jumps at 0.5/1.0/1.5 N = {jumps:.4?} N; original at 1.5 N {original:.4} N");
-        assert!(jumps[0] < jumps[1] && jumps[1] < jumps[2], "torsion {torsion}: {jumps:?}");
+        println!(
+            "torsion {torsion}: enhanced first-slip jumps at 0.5/1.0/1.5 N = {jumps:.4?} N; original at 1.5 N {original:.4} N"
+        );
+        assert!(
+            jumps[0] < jumps[1] && jumps[1] < jumps[2],
+            "torsion {torsion}: {jumps:?}"
+        );
         assert!(jumps[2] > 5.0 * jumps[0], "torsion {torsion}: {jumps:?}");
-        assert!(original < 0.2 * jumps[2], "torsion {torsion}: original {original} vs {jumps:?}");
+        assert!(
+            original < 0.2 * jumps[2],
+            "torsion {torsion}: original {original} vs {jumps:?}"
+        );
     }
 }
 
@@ -204,13 +252,17 @@ fn ripple_during_sticks(r: &Rendered, signal: &[f64], shift: usize) -> f64 {
     let slips = slip_onsets(stuck);
     let (mut sum, mut n) = (0.0, 0);
     for &s in &sticks {
-        let Some(&e) = slips.iter().find(|&&e| e > s) else { break };
+        let Some(&e) = slips.iter().find(|&&e| e > s) else {
+            break;
+        };
         let len = e - s;
         let (a, b) = (s + len / 10, e - len / 10);
         let y = &f[a..b];
         let m = y.len();
         // Quadratic least squares in x ∈ [−1, 1] (normal equations, 3×3).
-        let x: Vec<f64> = (0..m).map(|i| 2.0 * i as f64 / (m - 1) as f64 - 1.0).collect();
+        let x: Vec<f64> = (0..m)
+            .map(|i| 2.0 * i as f64 / (m - 1) as f64 - 1.0)
+            .collect();
         let mut ata = nalgebra::Matrix3::<f64>::zeros();
         let mut aty = nalgebra::Vector3::<f64>::zeros();
         for (xi, yi) in x.iter().zip(y) {
@@ -219,7 +271,11 @@ fn ripple_during_sticks(r: &Rendered, signal: &[f64], shift: usize) -> f64 {
             aty += row * *yi;
         }
         let c = ata.lu().solve(&aty).expect("well posed");
-        let rms = (x.iter().zip(y).map(|(xi, yi)| (yi - c[0] - c[1] * xi - c[2] * xi * xi).powi(2)).sum::<f64>()
+        let rms = (x
+            .iter()
+            .zip(y)
+            .map(|(xi, yi)| (yi - c[0] - c[1] * xi - c[2] * xi * xi).powi(2))
+            .sum::<f64>()
             / m as f64)
             .sqrt();
         sum += rms;
@@ -257,9 +313,17 @@ fn torsion_keeps_pitch_and_weakens_schelleng_ripples() {
         let c = cents(p_on, p_off);
         let (r_off, r_on) = (stick_ripple_n(&off), stick_ripple_n(&on));
         let (b_off, b_on) = (bridge_ripple_n(&off), bridge_ripple_n(&on));
-        println!("{what}: pitch {p_off:.3} Hz off, {p_on:.3} Hz on ({c:+.2} cents); stick ripple {r_off:.5} N off, {r_on:.5} N on; bridge ripple {b_off:.5} N off, {b_on:.5} N on");
+        println!(
+            "{what}: pitch {p_off:.3} Hz off, {p_on:.3} Hz on ({c:+.2} cents); stick ripple {r_off:.5} N off, {r_on:.5} N on; bridge ripple {b_off:.5} N off, {b_on:.5} N on"
+        );
         assert!(c.abs() < 2.0, "{what}: {c:+.2} cents");
-        assert!(r_on < 0.9 * r_off, "{what}: stick ripple {r_on} with torsion vs {r_off} without");
-        assert!(b_on < 0.9 * b_off, "{what}: bridge ripple {b_on} with torsion vs {b_off} without");
+        assert!(
+            r_on < 0.9 * r_off,
+            "{what}: stick ripple {r_on} with torsion vs {r_off} without"
+        );
+        assert!(
+            b_on < 0.9 * b_off,
+            "{what}: bridge ripple {b_on} with torsion vs {b_off} without"
+        );
     }
 }

@@ -12,8 +12,8 @@
 //! [`ANALYSIS_PERIODS`] periods.
 
 use super::motion::{
-    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, SlipDetector, classify_window,
-    helmholtz_jump_n, is_force_decayed, transient_length_periods,
+    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, SlipDetector,
+    classify_window, helmholtz_jump_n, is_force_decayed, transient_length_periods,
 };
 use super::sweep::{StudyInstrument, SweepError};
 use crate::bow::ContactSolution;
@@ -56,14 +56,23 @@ impl Gesture {
     #[inline]
     pub fn bow_at(&self, x: f64, force_n: f64, t_s: f64) -> BowState {
         match *self {
-            Self::Guettler => BowState { speed_mps: x * t_s, force_n },
-            Self::ModifiedGuettler { final_speed_mps: v0 } => {
+            Self::Guettler => BowState {
+                speed_mps: x * t_s,
+                force_n,
+            },
+            Self::ModifiedGuettler {
+                final_speed_mps: v0,
+            } => {
                 let tv = v0 / x;
-                BowState { speed_mps: v0 * (1.0 - (-t_s / tv).exp()), force_n }
+                BowState {
+                    speed_mps: v0 * (1.0 - (-t_s / tv).exp()),
+                    force_n,
+                }
             }
-            Self::ForceOnset { rise_time_s } => {
-                BowState { speed_mps: x, force_n: force_n * (1.0 - (-t_s / rise_time_s).exp()) }
-            }
+            Self::ForceOnset { rise_time_s } => BowState {
+                speed_mps: x,
+                force_n: force_n * (1.0 - (-t_s / rise_time_s).exp()),
+            },
         }
     }
 
@@ -139,14 +148,21 @@ impl GuettlerStudy {
     /// - Allocates: the instrument (thermal tables are built once here).
     pub fn new(config: GuettlerConfig) -> Result<Self, SweepError> {
         if !(config.duration_s > 0.0 && config.duration_s.is_finite()) {
-            return Err(SweepError::BadParameter(format!("duration {} s: need > 0", config.duration_s)));
+            return Err(SweepError::BadParameter(format!(
+                "duration {} s: need > 0",
+                config.duration_s
+            )));
         }
         match config.gesture {
             Gesture::ModifiedGuettler { final_speed_mps } if !(final_speed_mps > 0.0) => {
-                return Err(SweepError::BadParameter("modified Guettler: final bow speed must be > 0".into()));
+                return Err(SweepError::BadParameter(
+                    "modified Guettler: final bow speed must be > 0".into(),
+                ));
             }
             Gesture::ForceOnset { rise_time_s } if !(rise_time_s > 0.0) => {
-                return Err(SweepError::BadParameter("force onset: rise time must be > 0".into()));
+                return Err(SweepError::BadParameter(
+                    "force onset: rise time must be > 0".into(),
+                ));
             }
             _ => {}
         }
@@ -167,7 +183,13 @@ impl GuettlerStudy {
 
     /// The cells of an `xs` × `forces` grid in their fixed order: `x` outer, force inner.
     pub fn grid(xs: &[f64], forces: &[f64]) -> Vec<GuettlerCell> {
-        xs.iter().flat_map(|&x| forces.iter().map(move |&force_n| GuettlerCell { x, force_n })).collect()
+        xs.iter()
+            .flat_map(|&x| {
+                forces
+                    .iter()
+                    .map(move |&force_n| GuettlerCell { x, force_n })
+            })
+            .collect()
     }
 
     /// Run one transient. Deterministic: depends on the configuration and `cell` only.
@@ -178,8 +200,16 @@ impl GuettlerStudy {
         let p = self.period_samples;
         let n = self.total_samples;
         let gesture = self.config.gesture;
-        let x = if cell.x.is_finite() { cell.x.max(0.0) } else { 0.0 };
-        let force = if cell.force_n.is_finite() { cell.force_n.max(0.0) } else { 0.0 };
+        let x = if cell.x.is_finite() {
+            cell.x.max(0.0)
+        } else {
+            0.0
+        };
+        let force = if cell.force_n.is_finite() {
+            cell.force_n.max(0.0)
+        } else {
+            0.0
+        };
         let mut bows = [BowState::default(); MAX_STRINGS];
         let mut contacts = [ContactSolution::default(); MAX_STRINGS];
         let mut onsets = Vec::new();
@@ -222,7 +252,12 @@ impl GuettlerStudy {
         let first_slip_s = onsets.first().map(|&t| t as f64 * dt);
         let simulated_s = n as f64 * dt;
         if let Some(len) = transient_length_periods(&onsets, n, p) {
-            return GuettlerOutcome { class: MotionClass::Helmholtz, transient_periods: Some(len), first_slip_s, simulated_s };
+            return GuettlerOutcome {
+                class: MotionClass::Helmholtz,
+                transient_periods: Some(len),
+                first_slip_s,
+                simulated_s,
+            };
         }
         let start = n.saturating_sub(tail_len);
         let mut class = classify_window(&onsets, start, n, p);
@@ -238,7 +273,12 @@ impl GuettlerStudy {
         if class != MotionClass::Decaying && jump > 0.0 && is_force_decayed(&tail, jump) {
             class = MotionClass::Decaying;
         }
-        GuettlerOutcome { class, transient_periods: None, first_slip_s, simulated_s }
+        GuettlerOutcome {
+            class,
+            transient_periods: None,
+            first_slip_s,
+            simulated_s,
+        }
     }
 }
 
@@ -256,7 +296,10 @@ mod tests {
             instrument: StudyInstrument {
                 string: CELLO_D3,
                 body_modes: body_preset("cello").unwrap().modes.to_vec(),
-                friction: FrictionConfig { kind, ..FrictionConfig::default() },
+                friction: FrictionConfig {
+                    kind,
+                    ..FrictionConfig::default()
+                },
                 stiffness: true,
                 finger_stopped: false,
                 torsion: false,
@@ -275,7 +318,11 @@ mod tests {
     #[test]
     fn deterministic() {
         use crate::analysis::sweep::{linspace, run_cells};
-        let s = GuettlerStudy::new(GuettlerConfig { duration_s: 0.08, ..datum(FrictionKind::ThermalEnhanced) }).unwrap();
+        let s = GuettlerStudy::new(GuettlerConfig {
+            duration_s: 0.08,
+            ..datum(FrictionKind::ThermalEnhanced)
+        })
+        .unwrap();
         let cells = GuettlerStudy::grid(&linspace(1.0, 3.0, 3), &linspace(0.5, 1.5, 2));
         let seq: Vec<GuettlerOutcome> = cells.iter().map(|c| s.run_cell(c)).collect();
         let mut par = vec![None; cells.len()];
@@ -292,7 +339,10 @@ mod tests {
         let mut c = datum(FrictionKind::Curve);
         c.instrument.torsion = true;
         c.instrument.sample_rate_hz = 96_000.0;
-        assert!(matches!(GuettlerStudy::new(c.clone()).unwrap_err(), SweepError::BadParameter(_)));
+        assert!(matches!(
+            GuettlerStudy::new(c.clone()).unwrap_err(),
+            SweepError::BadParameter(_)
+        ));
         c.instrument.sample_rate_hz = 192_000.0;
         assert!(GuettlerStudy::new(c).is_ok());
     }
@@ -301,7 +351,9 @@ mod tests {
     /// onset rises to F_0 with time constant t_f.
     #[test]
     fn gestures() {
-        let g = Gesture::ModifiedGuettler { final_speed_mps: 0.2 };
+        let g = Gesture::ModifiedGuettler {
+            final_speed_mps: 0.2,
+        };
         let (a, dt) = (2.0, 1e-6);
         assert!((g.bow_at(a, 1.0, dt).speed_mps / dt - a).abs() < 1e-4);
         assert!((g.bow_at(a, 1.0, 10.0).speed_mps - 0.2).abs() < 1e-12);

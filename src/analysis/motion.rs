@@ -60,7 +60,12 @@ pub enum MotionClass {
 
 impl MotionClass {
     /// Every class, in CSV order.
-    pub const ALL: [Self; 4] = [Self::Helmholtz, Self::MultipleSlip, Self::Raucous, Self::Decaying];
+    pub const ALL: [Self; 4] = [
+        Self::Helmholtz,
+        Self::MultipleSlip,
+        Self::Raucous,
+        Self::Decaying,
+    ];
 
     /// The CSV name: `helmholtz`, `multiple-slip`, `raucous` or `decaying`.
     pub fn name(self) -> &'static str {
@@ -87,7 +92,9 @@ impl std::fmt::Display for MotionClass {
 /// Slip onsets from the simulation's stick state (§6.1): the indices `i` where `stuck`
 /// goes from true (at `i − 1`) to false (at `i`).
 pub fn slip_onsets_from_stuck(stuck: &[bool]) -> Vec<usize> {
-    (1..stuck.len()).filter(|&i| stuck[i - 1] && !stuck[i]).collect()
+    (1..stuck.len())
+        .filter(|&i| stuck[i - 1] && !stuck[i])
+        .collect()
 }
 
 /// Slip onsets from the stick state, counting only slips that reverse the string: a
@@ -112,7 +119,13 @@ impl SlipDetector {
     /// Feed sample `idx`: the stick state, the bow-point string velocity and the bow speed
     /// (m/s). Returns the onset index of a slip episode when it is confirmed here.
     #[inline]
-    pub fn push(&mut self, idx: usize, stuck: bool, velocity_mps: f64, bow_speed_mps: f64) -> Option<usize> {
+    pub fn push(
+        &mut self,
+        idx: usize,
+        stuck: bool,
+        velocity_mps: f64,
+        bow_speed_mps: f64,
+    ) -> Option<usize> {
         let mut confirmed = None;
         if stuck {
             self.pending = None;
@@ -120,7 +133,11 @@ impl SlipDetector {
             if self.was_stuck {
                 self.pending = Some(idx);
             }
-            let reversed = if bow_speed_mps >= 0.0 { velocity_mps < 0.0 } else { velocity_mps > 0.0 };
+            let reversed = if bow_speed_mps >= 0.0 {
+                velocity_mps < 0.0
+            } else {
+                velocity_mps > 0.0
+            };
             if reversed {
                 confirmed = self.pending.take();
             }
@@ -131,9 +148,15 @@ impl SlipDetector {
 }
 
 /// Offline form of [`SlipDetector`] over whole records.
-pub fn reversing_slip_onsets(stuck: &[bool], velocity_mps: &[f64], bow_speed_mps: &[f64]) -> Vec<usize> {
+pub fn reversing_slip_onsets(
+    stuck: &[bool],
+    velocity_mps: &[f64],
+    bow_speed_mps: &[f64],
+) -> Vec<usize> {
     let mut d = SlipDetector::new();
-    (0..stuck.len()).filter_map(|i| d.push(i, stuck[i], velocity_mps[i], bow_speed_mps[i])).collect()
+    (0..stuck.len())
+        .filter_map(|i| d.push(i, stuck[i], velocity_mps[i], bow_speed_mps[i]))
+        .collect()
 }
 
 /// The Helmholtz bridge-force jump J = 2 Z_0 v_b/β, N (§6.1; T-SIM-1: 1.095 N for D3 at
@@ -157,22 +180,34 @@ pub enum DropThreshold {
 /// the fall starts (the local maximum before it); one fall gives one onset.
 ///
 /// - `period_samples`: nominal period T_1 in samples.
-pub fn slip_onsets_from_bridge_force(force_n: &[f64], period_samples: f64, threshold: DropThreshold) -> Vec<usize> {
+pub fn slip_onsets_from_bridge_force(
+    force_n: &[f64],
+    period_samples: f64,
+    threshold: DropThreshold,
+) -> Vec<usize> {
     let w = ((BRIDGE_DROP_WINDOW_PERIODS * period_samples).round() as usize).max(1);
     let p = (period_samples.round() as usize).max(1);
     let mut onsets = Vec::new();
     let mut armed = true;
     let mut i = w;
     while i < force_n.len() {
-        let (peak_idx, peak) = force_n[i - w..i]
-            .iter()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |b, (j, &v)| if v > b.1 { (j, v) } else { b });
+        let (peak_idx, peak) =
+            force_n[i - w..i]
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (j, &v)| if v > b.1 { (j, v) } else { b },
+                );
         let thr = match threshold {
             DropThreshold::Absolute(t) => t,
             DropThreshold::PeakToPeak(frac) => {
                 let seg = &force_n[i.saturating_sub(p)..i];
-                let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+                let (lo, hi) = seg
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                        (a.min(v), b.max(v))
+                    });
                 frac * (hi - lo)
             }
         };
@@ -201,8 +236,17 @@ pub fn slip_onsets_from_bridge_force(force_n: &[f64], period_samples: f64, thres
 /// - Raucous: a gap or interval longer than [`PROLONGED_PERIOD_FACTOR`] T_1, or a pattern
 ///   that does not repeat every T_1.
 /// - Multiple slip: otherwise (shorter intervals, repeating every T_1).
-pub fn classify_window(onsets: &[usize], start: usize, end: usize, period_samples: f64) -> MotionClass {
-    let inside: Vec<f64> = onsets.iter().filter(|&&t| t >= start && t < end).map(|&t| t as f64).collect();
+pub fn classify_window(
+    onsets: &[usize],
+    start: usize,
+    end: usize,
+    period_samples: f64,
+) -> MotionClass {
+    let inside: Vec<f64> = onsets
+        .iter()
+        .filter(|&&t| t >= start && t < end)
+        .map(|&t| t as f64)
+        .collect();
     let t1 = period_samples;
     if inside.len() < MIN_ONSETS {
         return MotionClass::Decaying;
@@ -236,7 +280,11 @@ pub fn classify_window(onsets: &[usize], start: usize, end: usize, period_sample
             return MotionClass::Raucous;
         }
     }
-    if checked == 0 { MotionClass::Raucous } else { MotionClass::MultipleSlip }
+    if checked == 0 {
+        MotionClass::Raucous
+    } else {
+        MotionClass::MultipleSlip
+    }
 }
 
 /// Guettler transient length (§6.2): the smallest onset index k* from which every interval
@@ -278,7 +326,13 @@ pub struct HelmholtzRun {
 impl HelmholtzRun {
     /// A tracker for nominal period `period_samples`.
     pub fn new(period_samples: f64) -> Self {
-        Self { period_samples, first_onset: None, last_onset: None, run_start: 0, run_intervals: 0 }
+        Self {
+            period_samples,
+            first_onset: None,
+            last_onset: None,
+            run_start: 0,
+            run_intervals: 0,
+        }
     }
 
     /// Record an onset at sample `t` (increasing); returns the number of consecutive
@@ -310,14 +364,16 @@ impl HelmholtzRun {
 
     /// Where the current Helmholtz run starts, and the transient length to it in periods.
     pub fn transient_periods(&self) -> Option<f64> {
-        self.first_onset.map(|f| (self.run_start - f) as f64 / self.period_samples)
+        self.first_onset
+            .map(|f| (self.run_start - f) as f64 / self.period_samples)
     }
 }
 
 /// Mean onset interval over `onsets`, samples (the measured period), or `None` with fewer
 /// than two onsets.
 pub fn mean_period_samples(onsets: &[usize]) -> Option<f64> {
-    (onsets.len() >= 2).then(|| (onsets[onsets.len() - 1] - onsets[0]) as f64 / (onsets.len() - 1) as f64)
+    (onsets.len() >= 2)
+        .then(|| (onsets[onsets.len() - 1] - onsets[0]) as f64 / (onsets.len() - 1) as f64)
 }
 
 /// Pitch deviation of the measured period from f_0 in cents, 1200 log₂(f_meas/f_0) (§6.6).
@@ -391,7 +447,9 @@ mod tests {
     /// Ideal Helmholtz bow-point velocity: v_b for (1−β)T, −v_b(1−β)/β for βT; stuck
     /// while it equals v_b.
     fn helmholtz_stuck(n: usize, beta: f64, period: f64) -> Vec<bool> {
-        (0..n).map(|i| (i as f64 / period).fract() < 1.0 - beta).collect()
+        (0..n)
+            .map(|i| (i as f64 / period).fract() < 1.0 - beta)
+            .collect()
     }
 
     /// Double slip: two slips of βT per period, T/2 apart.
@@ -410,7 +468,9 @@ mod tests {
         /// A forward micro-slip (the string never moves against the bow) is not an episode.
         #[test]
         fn micro_slips_ignored() {
-            let stuck = [false, true, true, false, false, true, true, false, false, false, true];
+            let stuck = [
+                false, true, true, false, false, true, true, false, false, false, true,
+            ];
             let v = [0.0, 0.1, 0.1, 0.12, 0.11, 0.1, 0.1, 0.05, -0.5, -0.6, 0.1];
             let vb = [0.1; 11];
             assert_eq!(reversing_slip_onsets(&stuck, &v, &vb), vec![7]);
@@ -428,14 +488,24 @@ mod tests {
         fn bridge_force_sawtooth() {
             let j = helmholtz_jump_n(0.55, 0.1, 0.1);
             let p = period();
-            let f: Vec<f64> = (0..(20.0 * p) as usize).map(|i| j * ((i as f64 / p).fract() - 0.5)).collect();
-            let on = slip_onsets_from_bridge_force(&f, p, DropThreshold::Absolute(BRIDGE_DROP_FRACTION * j));
+            let f: Vec<f64> = (0..(20.0 * p) as usize)
+                .map(|i| j * ((i as f64 / p).fract() - 0.5))
+                .collect();
+            let on = slip_onsets_from_bridge_force(
+                &f,
+                p,
+                DropThreshold::Absolute(BRIDGE_DROP_FRACTION * j),
+            );
             assert_eq!(on.len(), 19, "{on:?}");
             for (k, &t) in on.iter().enumerate() {
                 let expect = (k + 1) as f64 * p;
                 assert!((t as f64 - expect).abs() <= 1.5, "{t} vs {expect}");
             }
-            let on2 = slip_onsets_from_bridge_force(&f, p, DropThreshold::PeakToPeak(BRIDGE_DROP_FRACTION));
+            let on2 = slip_onsets_from_bridge_force(
+                &f,
+                p,
+                DropThreshold::PeakToPeak(BRIDGE_DROP_FRACTION),
+            );
             assert_eq!(on, on2);
             assert_eq!(classify_window(&on, 0, f.len(), p), MotionClass::Helmholtz);
         }
@@ -449,7 +519,11 @@ mod tests {
             let f: Vec<f64> = (0..(10.0 * p) as usize)
                 .map(|i| {
                     let ph = (i as f64 / p).fract();
-                    let saw = if ph < 0.98 { ph / 0.98 } else { (1.0 - ph) / 0.02 };
+                    let saw = if ph < 0.98 {
+                        ph / 0.98
+                    } else {
+                        (1.0 - ph) / 0.02
+                    };
                     j * (saw - 0.5) + 0.05 * (2.0 * PI * 10.0 * ph).cos()
                 })
                 .collect();
@@ -467,10 +541,19 @@ mod tests {
             let stuck = helmholtz_stuck((30.0 * p) as usize, 0.1, p);
             let on = slip_onsets_from_stuck(&stuck);
             assert_eq!(on.len(), 30);
-            assert_eq!(classify_window(&on, 0, stuck.len(), p), MotionClass::Helmholtz);
+            assert_eq!(
+                classify_window(&on, 0, stuck.len(), p),
+                MotionClass::Helmholtz
+            );
             // 3 % flat is still Helmholtz (±5 %); 6 % flat is not.
-            assert_eq!(classify_window(&on, 0, stuck.len(), p * 1.03), MotionClass::Helmholtz);
-            assert_ne!(classify_window(&on, 0, stuck.len(), p * 1.06), MotionClass::Helmholtz);
+            assert_eq!(
+                classify_window(&on, 0, stuck.len(), p * 1.03),
+                MotionClass::Helmholtz
+            );
+            assert_ne!(
+                classify_window(&on, 0, stuck.len(), p * 1.06),
+                MotionClass::Helmholtz
+            );
             let c = pitch_deviation_cents(&on, FS, F0).unwrap();
             assert!(c.abs() < 0.5, "{c} cents");
         }
@@ -481,7 +564,10 @@ mod tests {
             let stuck = double_slip_stuck((20.0 * p) as usize, 0.08, p);
             let on = slip_onsets_from_stuck(&stuck);
             assert_eq!(on.len(), 40);
-            assert_eq!(classify_window(&on, 0, stuck.len(), p), MotionClass::MultipleSlip);
+            assert_eq!(
+                classify_window(&on, 0, stuck.len(), p),
+                MotionClass::MultipleSlip
+            );
         }
 
         /// Aperiodic slips (intervals drawn from 0.3–0.9 T by an LCG) are raucous.
@@ -492,7 +578,9 @@ mod tests {
             let mut t = 0.0;
             let mut on = Vec::new();
             while t < 20.0 * p {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
                 t += (0.3 + 0.6 * u) * p;
                 on.push(t as usize);
@@ -506,7 +594,10 @@ mod tests {
         fn prolonged() {
             let p = period();
             let on: Vec<usize> = (0..15).map(|k| (k as f64 * 1.3 * p) as usize).collect();
-            assert_eq!(classify_window(&on, 0, (19.5 * p) as usize, p), MotionClass::Raucous);
+            assert_eq!(
+                classify_window(&on, 0, (19.5 * p) as usize, p),
+                MotionClass::Raucous
+            );
         }
 
         /// Decaying: Helmholtz that stops after 5 periods (the string sticks, then no more
@@ -525,7 +616,9 @@ mod tests {
             assert_eq!(classify_window(&[], 0, n, p), MotionClass::Decaying);
             // A decaying sinusoid of 0.5 % of J/√3 RMS is decayed by the force criterion.
             let j = 1.0;
-            let f: Vec<f64> = (0..n).map(|i| 0.005 * j * (2.0 * PI * i as f64 / p).sin()).collect();
+            let f: Vec<f64> = (0..n)
+                .map(|i| 0.005 * j * (2.0 * PI * i as f64 / p).sin())
+                .collect();
             assert!(is_force_decayed(&f, j));
             let g: Vec<f64> = f.iter().map(|x| x * 10.0).collect();
             assert!(!is_force_decayed(&g, j));
@@ -592,7 +685,11 @@ mod tests {
             let f: Vec<f64> = (0..n).map(|i| (i as f64 / p).fract() - 0.5).collect();
             let s = sawtoothness(&f, FS, F0).unwrap();
             assert!((s - 1.0).abs() < 1e-3, "{s}");
-            let g: Vec<f64> = f.iter().enumerate().map(|(i, x)| x - 0.1 * (2.0 * PI * i as f64 / p).sin()).collect();
+            let g: Vec<f64> = f
+                .iter()
+                .enumerate()
+                .map(|(i, x)| x - 0.1 * (2.0 * PI * i as f64 / p).sin())
+                .collect();
             let s2 = sawtoothness(&g, FS, F0).unwrap();
             // The sawtooth is −(1/π) Σ sin(nωt)/n, so |F̂_1| = 1/π + 0.1 and
             // S = 1 + 0.1π = 1.314.

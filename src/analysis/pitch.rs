@@ -16,7 +16,11 @@ pub fn dtft(x: &[f64], sample_rate_hz: f64, freq_hz: f64, hann: bool) -> Complex
     let mut acc = Complex::new(0.0, 0.0);
     let mut wsum = 0.0;
     for (i, &v) in x.iter().enumerate() {
-        let w = if hann { 0.5 - 0.5 * (2.0 * PI * (i as f64 + 0.5) / n as f64).cos() } else { 1.0 };
+        let w = if hann {
+            0.5 - 0.5 * (2.0 * PI * (i as f64 + 0.5) / n as f64).cos()
+        } else {
+            1.0
+        };
         acc += phasor * (v * w);
         wsum += w;
         phasor *= step;
@@ -98,9 +102,13 @@ pub fn decay_q(x: &[f64], sample_rate_hz: f64, freq_hz: f64, window_s: f64) -> O
         return None;
     }
     let n = pts.len() as f64;
-    let (st, sy) = pts.iter().fold((0.0, 0.0), |(a, b), &(t, y)| (a + t, b + y));
+    let (st, sy) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(t, y)| (a + t, b + y));
     let (mt, my) = (st / n, sy / n);
-    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), &(t, y)| (a + (t - mt) * (y - my), b + (t - mt).powi(2)));
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), &(t, y)| {
+        (a + (t - mt) * (y - my), b + (t - mt).powi(2))
+    });
     let sigma = -sxy / sxx;
     (sigma > 0.0).then(|| 2.0 * PI * freq_hz / (2.0 * sigma))
 }
@@ -121,7 +129,8 @@ mod tests {
         let x: Vec<f64> = (0..(2.0 * fs) as usize)
             .map(|i| {
                 let t = i as f64 / fs;
-                (-sigma * t).exp() * (2.0 * PI * f * t + 0.3).sin() + 0.2 * (2.0 * PI * 2.0 * f * t).sin()
+                (-sigma * t).exp() * (2.0 * PI * f * t + 0.3).sin()
+                    + 0.2 * (2.0 * PI * 2.0 * f * t).sin()
             })
             .collect();
         let est = peak_frequency(&x, fs, 120.0, 180.0);
@@ -135,7 +144,9 @@ mod tests {
         let fs = 96_000.0;
         let f0 = 150.0;
         let j = 1.3;
-        let x: Vec<f64> = (0..48_000).map(|i| j * ((i as f64 * f0 / fs) % 1.0 - 0.5)).collect();
+        let x: Vec<f64> = (0..48_000)
+            .map(|i| j * ((i as f64 * f0 / fs) % 1.0 - 0.5))
+            .collect();
         for n in 1..4 {
             let a = harmonic_amplitude(&x, fs, n as f64 * f0);
             assert!((a - j / (PI * n as f64)).abs() < 2e-3, "{n}: {a}");

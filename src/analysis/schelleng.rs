@@ -14,8 +14,8 @@
 //!    the sawtoothness of the bridge force there (§6.5).
 
 use super::motion::{
-    MotionClass, classify_window, helmholtz_jump_n, is_force_decayed, mean_period_samples, sawtoothness,
-    reversing_slip_onsets,
+    MotionClass, classify_window, helmholtz_jump_n, is_force_decayed, mean_period_samples,
+    reversing_slip_onsets, sawtoothness,
 };
 use super::pitch::cents;
 use super::sweep::{StudyInstrument, SweepError, set_note};
@@ -88,7 +88,10 @@ impl SchellengStudy {
     /// - Allocates: the instrument.
     pub fn new(config: SchellengConfig) -> Result<Self, SweepError> {
         if !(config.bow_speed_mps > 0.0 && config.bow_speed_mps.is_finite()) {
-            return Err(SweepError::BadParameter(format!("bow speed {} m/s: need > 0", config.bow_speed_mps)));
+            return Err(SweepError::BadParameter(format!(
+                "bow speed {} m/s: need > 0",
+                config.bow_speed_mps
+            )));
         }
         if config.analyse_periods < super::motion::ANALYSIS_PERIODS {
             return Err(SweepError::BadParameter(format!(
@@ -112,7 +115,11 @@ impl SchellengStudy {
         for &f0_hz in notes_hz {
             for &beta in betas {
                 for &force_n in forces {
-                    cells.push(SchellengCell { f0_hz, beta, force_n });
+                    cells.push(SchellengCell {
+                        f0_hz,
+                        beta,
+                        force_n,
+                    });
                 }
             }
         }
@@ -128,11 +135,14 @@ impl SchellengStudy {
                 if f0 < self.config.instrument.string.open_freq_hz * 0.9999 {
                     return Err(SweepError::BadParameter(format!(
                         "note {f0} Hz is below the open {} string ({} Hz)",
-                        self.config.instrument.string.name, self.config.instrument.string.open_freq_hz
+                        self.config.instrument.string.name,
+                        self.config.instrument.string.open_freq_hz
                     )));
                 }
                 if !(b > 0.0 && b < 0.5) {
-                    return Err(SweepError::BadParameter(format!("beta {b}: need 0 < beta < 0.5")));
+                    return Err(SweepError::BadParameter(format!(
+                        "beta {b}: need 0 < beta < 0.5"
+                    )));
                 }
                 set_note(&mut inst, f0, b)?;
             }
@@ -143,7 +153,11 @@ impl SchellengStudy {
     /// Run one cell. Deterministic: depends on the configuration and `cell` only.
     pub fn run_cell(&self, cell: &SchellengCell) -> SchellengOutcome {
         let mut inst = self.prototype.clone();
-        let decayed = SchellengOutcome { class: MotionClass::Decaying, sawtoothness: None, pitch_cents: None };
+        let decayed = SchellengOutcome {
+            class: MotionClass::Decaying,
+            sawtoothness: None,
+            pitch_cents: None,
+        };
         if set_note(&mut inst, cell.f0_hz, cell.beta).is_err() {
             return decayed;
         }
@@ -154,7 +168,10 @@ impl SchellengStudy {
         let beta = inst.strings()[0].beta();
         let force = cell.force_n.max(0.0);
         let mut bows = [BowState::default(); MAX_STRINGS];
-        bows[0] = BowState { speed_mps: vb, force_n: force };
+        bows[0] = BowState {
+            speed_mps: vb,
+            force_n: force,
+        };
         let mut contacts = [ContactSolution::default(); MAX_STRINGS];
         let prime = (c.prime_periods as f64 * p).round() as usize;
         let run = ((c.discard_periods + c.analyse_periods) as f64 * p).round() as usize;
@@ -176,7 +193,11 @@ impl SchellengStudy {
             stuck.push(contacts[0].stuck);
             velocity.push(vb + contacts[0].dv_mps);
             if (i + 1) % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
-                return SchellengOutcome { class: MotionClass::Raucous, sawtoothness: None, pitch_cents: None };
+                return SchellengOutcome {
+                    class: MotionClass::Raucous,
+                    sawtoothness: None,
+                    pitch_cents: None,
+                };
             }
         }
         let onsets = reversing_slip_onsets(&stuck, &velocity, &vec![vb; run]);
@@ -196,7 +217,11 @@ impl SchellengStudy {
             (MotionClass::Helmholtz, Some(m)) => fs / m,
             _ => cell.f0_hz,
         };
-        SchellengOutcome { class, sawtoothness: sawtoothness(&force_br, fs, f_saw), pitch_cents }
+        SchellengOutcome {
+            class,
+            sawtoothness: sawtoothness(&force_br, fs, f_saw),
+            pitch_cents,
+        }
     }
 
     /// The Δμ the overlays use (§7.4): the friction curve's Δμ at the Helmholtz slip speed
@@ -207,7 +232,10 @@ impl SchellengStudy {
             FrictionKind::Curve => self.config.instrument.friction.curve,
             _ => FrictionCurve::FC_H,
         };
-        DeltaMu::Curve { curve, slip: SlipSpeed::Relative }
+        DeltaMu::Curve {
+            curve,
+            slip: SlipSpeed::Relative,
+        }
     }
 
     /// The analytic limits at note `f0_hz` and position `beta` (§7): Eq. 4 (F_max), Eq. 5
@@ -223,7 +251,11 @@ impl SchellengStudy {
         };
         let modes = &c.instrument.body_modes;
         let p = solver.point(&bowing, f0_hz, |f| admittance(modes, f));
-        Limits { max_force_eq4_n: p.max_force_n, min_force_eq5_n: p.min_force_eq5_n, min_force_eq11_n: p.min_force_eq11_n }
+        Limits {
+            max_force_eq4_n: p.max_force_n,
+            min_force_eq5_n: p.min_force_eq5_n,
+            min_force_eq11_n: p.min_force_eq11_n,
+        }
     }
 }
 
@@ -270,7 +302,11 @@ mod tests {
     #[test]
     fn rigid_bridge_helmholtz_is_a_sawtooth() {
         let s = SchellengStudy::new(config("rigid")).unwrap();
-        let o = s.run_cell(&SchellengCell { f0_hz: 162.35, beta: 0.1, force_n: 1.0 });
+        let o = s.run_cell(&SchellengCell {
+            f0_hz: 162.35,
+            beta: 0.1,
+            force_n: 1.0,
+        });
         assert_eq!(o.class, MotionClass::Helmholtz, "{o:?}");
         let saw = o.sawtoothness.unwrap();
         assert!((saw - 1.0).abs() < 0.03, "{saw}");
@@ -281,7 +317,11 @@ mod tests {
     #[test]
     fn deterministic_and_checked() {
         let s = SchellengStudy::new(config("wolf")).unwrap();
-        let c = SchellengCell { f0_hz: 178.07, beta: 0.08, force_n: 2.0 };
+        let c = SchellengCell {
+            f0_hz: 178.07,
+            beta: 0.08,
+            force_n: 2.0,
+        };
         assert_eq!(s.run_cell(&c), s.run_cell(&c));
         assert!(s.check(&[60.0], &[0.1]).is_err());
         assert!(s.check(&[170.0], &[0.6]).is_err());

@@ -24,7 +24,6 @@ pub const TORSION_SAMPLE_RATE_HZ: f64 = 192_000.0;
 /// Errors of a study setup.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepError {
-
     /// A range or shard string is malformed; the message says why.
     BadSpec(String),
     /// A parameter is out of range; the message names it.
@@ -46,7 +45,9 @@ pub fn linspace(from: f64, to: f64, count: usize) -> Vec<f64> {
     match count {
         0 => Vec::new(),
         1 => vec![from],
-        _ => (0..count).map(|i| from + (to - from) * i as f64 / (count - 1) as f64).collect(),
+        _ => (0..count)
+            .map(|i| from + (to - from) * i as f64 / (count - 1) as f64)
+            .collect(),
     }
 }
 
@@ -70,18 +71,29 @@ pub struct RangeSpec {
 impl RangeSpec {
     /// Parse `from:to:count`, or a single value `x` (= `x:x:1`).
     pub fn parse(s: &str) -> Result<Self, SweepError> {
-        let bad = |why: &str| SweepError::BadSpec(format!("range `{s}`: {why} (expected FROM:TO:COUNT, e.g. 0.1:3.0:50)"));
+        let bad = |why: &str| {
+            SweepError::BadSpec(format!(
+                "range `{s}`: {why} (expected FROM:TO:COUNT, e.g. 0.1:3.0:50)"
+            ))
+        };
         let parts: Vec<&str> = s.split(':').collect();
         let num = |p: &str| p.trim().parse::<f64>().ok().filter(|x| x.is_finite());
         match parts.as_slice() {
             [x] => {
                 let v = num(x).ok_or_else(|| bad("not a number"))?;
-                Ok(Self { from: v, to: v, count: 1 })
+                Ok(Self {
+                    from: v,
+                    to: v,
+                    count: 1,
+                })
             }
             [a, b, n] => {
                 let from = num(a).ok_or_else(|| bad("FROM is not a number"))?;
                 let to = num(b).ok_or_else(|| bad("TO is not a number"))?;
-                let count = n.trim().parse::<usize>().map_err(|_| bad("COUNT is not a whole number"))?;
+                let count = n
+                    .trim()
+                    .parse::<usize>()
+                    .map_err(|_| bad("COUNT is not a whole number"))?;
                 if count == 0 {
                     return Err(bad("COUNT must be at least 1"));
                 }
@@ -101,7 +113,9 @@ impl RangeSpec {
         if self.from > 0.0 && self.to > 0.0 {
             Ok(logspace(self.from, self.to, self.count))
         } else {
-            Err(SweepError::BadSpec(format!("log range {self}: FROM and TO must be > 0")))
+            Err(SweepError::BadSpec(format!(
+                "log range {self}: FROM and TO must be > 0"
+            )))
         }
     }
 }
@@ -115,18 +129,40 @@ impl std::fmt::Display for RangeSpec {
 /// Played notes `START:STEP:COUNT`, STEP in Hz or in cents with a `c` suffix (the [S1]
 /// Fig. 7 protocol is `162.35:20c:24`, §6.4).
 pub fn parse_notes(s: &str) -> Result<Vec<f64>, SweepError> {
-    let bad = |why: &str| SweepError::BadSpec(format!("notes `{s}`: {why} (expected START_HZ:STEP:COUNT, STEP in Hz or e.g. 20c for cents)"));
+    let bad = |why: &str| {
+        SweepError::BadSpec(format!(
+            "notes `{s}`: {why} (expected START_HZ:STEP:COUNT, STEP in Hz or e.g. 20c for cents)"
+        ))
+    };
     let parts: Vec<&str> = s.split(':').map(str::trim).collect();
     let [a, step, n] = parts.as_slice() else {
         return Err(bad("wrong number of fields"));
     };
-    let start: f64 = a.parse().ok().filter(|x: &f64| x.is_finite() && *x > 0.0).ok_or_else(|| bad("START must be a frequency > 0"))?;
-    let count: usize = n.parse().ok().filter(|&c| c >= 1).ok_or_else(|| bad("COUNT must be a whole number ≥ 1"))?;
+    let start: f64 = a
+        .parse()
+        .ok()
+        .filter(|x: &f64| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| bad("START must be a frequency > 0"))?;
+    let count: usize = n
+        .parse()
+        .ok()
+        .filter(|&c| c >= 1)
+        .ok_or_else(|| bad("COUNT must be a whole number ≥ 1"))?;
     if let Some(c) = step.strip_suffix('c') {
-        let cents: f64 = c.parse().ok().filter(|x: &f64| x.is_finite()).ok_or_else(|| bad("bad cents step"))?;
-        Ok((0..count).map(|j| start * 2f64.powf(cents * j as f64 / 1200.0)).collect())
+        let cents: f64 = c
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite())
+            .ok_or_else(|| bad("bad cents step"))?;
+        Ok((0..count)
+            .map(|j| start * 2f64.powf(cents * j as f64 / 1200.0))
+            .collect())
     } else {
-        let hz: f64 = step.parse().ok().filter(|x: &f64| x.is_finite()).ok_or_else(|| bad("bad Hz step"))?;
+        let hz: f64 = step
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite())
+            .ok_or_else(|| bad("bad Hz step"))?;
         Ok((0..count).map(|j| start + hz * j as f64).collect())
     }
 }
@@ -146,10 +182,20 @@ impl Shard {
 
     /// Parse `K/N` with 0 ≤ K < N.
     pub fn parse(s: &str) -> Result<Self, SweepError> {
-        let bad = |why: &str| SweepError::BadSpec(format!("shard `{s}`: {why} (expected K/N with 0 <= K < N, e.g. 0/4)"));
+        let bad = |why: &str| {
+            SweepError::BadSpec(format!(
+                "shard `{s}`: {why} (expected K/N with 0 <= K < N, e.g. 0/4)"
+            ))
+        };
         let (k, n) = s.split_once('/').ok_or_else(|| bad("missing `/`"))?;
-        let index: usize = k.trim().parse().map_err(|_| bad("K is not a whole number"))?;
-        let count: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
+        let index: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| bad("K is not a whole number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("N is not a whole number"))?;
         if count == 0 || index >= count {
             return Err(bad("need 0 <= K < N"));
         }
@@ -201,10 +247,15 @@ impl StudyInstrument {
             )));
         }
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz >= 8_000.0) {
-            return Err(SweepError::BadParameter(format!("sample rate {} Hz: need ≥ 8000 Hz", self.sample_rate_hz)));
+            return Err(SweepError::BadParameter(format!(
+                "sample rate {} Hz: need ≥ 8000 Hz",
+                self.sample_rate_hz
+            )));
         }
         if !(beta > 0.0 && beta < 0.5) {
-            return Err(SweepError::BadParameter(format!("beta {beta}: need 0 < beta < 0.5")));
+            return Err(SweepError::BadParameter(format!(
+                "beta {beta}: need 0 < beta < 0.5"
+            )));
         }
         if !(pitch_hz.is_finite() && pitch_hz >= self.string.open_freq_hz * 0.9999) {
             return Err(SweepError::BadParameter(format!(
@@ -218,7 +269,13 @@ impl StudyInstrument {
             torsion: self.torsion,
             ..WaveguideOptions::default()
         };
-        let mut inst = Instrument::new(&[self.string], &self.body_modes, self.sample_rate_hz, options, &self.friction);
+        let mut inst = Instrument::new(
+            &[self.string],
+            &self.body_modes,
+            self.sample_rate_hz,
+            options,
+            &self.friction,
+        );
         set_note(&mut inst, pitch_hz, beta)?;
         Ok(inst)
     }
@@ -242,7 +299,12 @@ pub fn set_note(inst: &mut Instrument, pitch_hz: f64, beta: f64) -> Result<(), S
 /// Compute `compute(cell)` for every cell on `threads` rayon threads (0 = rayon's default),
 /// calling `done(cell_idx, result)` on the calling thread as each finishes (in completion
 /// order). Returns when every cell is done.
-pub fn run_cells<C, R, F, D>(cells: &[C], threads: usize, compute: F, mut done: D) -> Result<(), SweepError>
+pub fn run_cells<C, R, F, D>(
+    cells: &[C],
+    threads: usize,
+    compute: F,
+    mut done: D,
+) -> Result<(), SweepError>
 where
     C: Sync,
     R: Send,
@@ -258,10 +320,13 @@ where
         let compute = &compute;
         scope.spawn(move || {
             pool.install(|| {
-                cells.par_iter().enumerate().for_each_with(tx, |tx, (idx, cell)| {
-                    // A closed receiver only means the caller stopped listening.
-                    let _ = tx.send((idx, compute(cell)));
-                });
+                cells
+                    .par_iter()
+                    .enumerate()
+                    .for_each_with(tx, |tx, (idx, cell)| {
+                        // A closed receiver only means the caller stopped listening.
+                        let _ = tx.send((idx, compute(cell)));
+                    });
             });
         });
         for (idx, result) in rx {
@@ -313,7 +378,9 @@ mod tests {
         // The shards partition the cells.
         let n = 4;
         for i in 0..50 {
-            let owners = (0..n).filter(|&k| Shard { index: k, count: n }.contains(i)).count();
+            let owners = (0..n)
+                .filter(|&k| Shard { index: k, count: n }.contains(i))
+                .count();
             assert_eq!(owners, 1);
         }
     }
@@ -322,10 +389,15 @@ mod tests {
     fn runner_visits_every_cell_once() {
         let cells: Vec<u64> = (0..100).collect();
         let mut seen = vec![0u32; 100];
-        run_cells(&cells, 2, |&c| c * c, |i, r| {
-            assert_eq!(r, (i as u64) * (i as u64));
-            seen[i] += 1;
-        })
+        run_cells(
+            &cells,
+            2,
+            |&c| c * c,
+            |i, r| {
+                assert_eq!(r, (i as u64) * (i as u64));
+                seen[i] += 1;
+            },
+        )
         .unwrap();
         assert!(seen.iter().all(|&n| n == 1));
     }

@@ -102,7 +102,11 @@ impl FrictionCurve {
     #[inline]
     pub fn mu_dmu(&self, u: f64) -> (f64, f64) {
         match *self {
-            Self::Power { scale, offset_mps, exponent } => {
+            Self::Power {
+                scale,
+                offset_mps,
+                exponent,
+            } => {
                 let x = u + offset_mps;
                 let mu = scale * x.powf(-exponent);
                 (mu, -exponent * mu / x)

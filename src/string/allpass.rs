@@ -88,7 +88,9 @@ impl Allpass1 {
 /// critical path. Exact arithmetic is unchanged; rounding differs in the last bits.
 #[inline]
 pub fn tick_cascade(sections: &mut [Allpass1], x: f64) -> f64 {
-    let Some(first) = sections.first() else { return x };
+    let Some(first) = sections.first() else {
+        return x;
+    };
     let (a, c) = (first.a, first.c);
     debug_assert!(sections.iter().all(|s| s.a == a));
     let (a2, ac) = (a * a, a * c);
@@ -170,7 +172,11 @@ mod tests {
             let mut a: Vec<Allpass1> = vec![Allpass1::new(-0.6); n];
             let mut b = a.clone();
             for i in 0..2000 {
-                let x = if i < 50 { ((i * 7919) % 13) as f64 - 6.0 } else { 0.0 };
+                let x = if i < 50 {
+                    ((i * 7919) % 13) as f64 - 6.0
+                } else {
+                    0.0
+                };
                 let mut ya = x;
                 for sec in &mut a {
                     ya = sec.tick(ya);

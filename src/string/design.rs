@@ -89,7 +89,9 @@ impl Shelf {
         let (p, q) = (self.pole, self.zero);
         // |1 − x e^{−iw}|² = (1 − x)² + 4 x sin²(w/2), free of cancellation near w = 0.
         ((1.0 - p).ln() - (1.0 - q).ln())
-            + 0.5 * (((1.0 - q).powi(2) + 4.0 * q * s2).ln() - ((1.0 - p).powi(2) + 4.0 * p * s2).ln())
+            + 0.5
+                * (((1.0 - q).powi(2) + 4.0 * q * s2).ln()
+                    - ((1.0 - p).powi(2) + 4.0 * p * s2).ln())
     }
 
     /// ∂ ln|H| / ∂q.
@@ -132,7 +134,12 @@ pub struct BridgeLoss {
 
 impl BridgeLoss {
     /// No loss.
-    pub const NONE: Self = Self { shelf: Shelf { pole: 0.0, zero: 0.0 } };
+    pub const NONE: Self = Self {
+        shelf: Shelf {
+            pole: 0.0,
+            zero: 0.0,
+        },
+    };
 
     /// Match ln|H_b| to β × the Valette round-trip loss at [`BRIDGE_LOSS_MATCH_HZ`]
     /// (bisection on the zero; monotone). Cheap enough to follow β at run time.
@@ -155,7 +162,12 @@ impl BridgeLoss {
                 hi = mid;
             }
         }
-        Self { shelf: Shelf { pole, zero: 0.5 * (lo + hi) } }
+        Self {
+            shelf: Shelf {
+                pole,
+                zero: 0.5 * (lo + hi),
+            },
+        }
     }
 
     /// ln|H_b(e^{iw})|.
@@ -192,7 +204,11 @@ pub struct TorsionLoss {
 
 impl TorsionLoss {
     /// No loss (G = 1, p = 0).
-    pub const NONE: Self = Self { gain: 1.0, pole: 0.0, w_ref: 0.1 };
+    pub const NONE: Self = Self {
+        gain: 1.0,
+        pole: 0.0,
+        w_ref: 0.1,
+    };
 
     /// Design the loss of a round trip of `round_trip_samples` (τ f_s) for quality factor
     /// `q` (> 0), with the low-pass's low-frequency delay p/(1 − p) at most
@@ -204,7 +220,10 @@ impl TorsionLoss {
         let w_a = (2.0 * PI / tau).min(0.2 * PI);
         let w_b = (2.0 * w_a).min(0.8 * PI);
         if lossless || !(q > 0.0 && q.is_finite()) {
-            return Self { w_ref: w_a, ..Self::NONE };
+            return Self {
+                w_ref: w_a,
+                ..Self::NONE
+            };
         }
         let target = |w: f64| -w * tau / (2.0 * q);
         let want = target(w_a) - target(w_b);
@@ -225,8 +244,14 @@ impl TorsionLoss {
             }
             0.5 * (lo + hi)
         };
-        let gain = (target(w_a) - Self::lowpass_log_mag(pole, w_a)).min(0.0).exp();
-        Self { gain, pole, w_ref: w_a }
+        let gain = (target(w_a) - Self::lowpass_log_mag(pole, w_a))
+            .min(0.0)
+            .exp();
+        Self {
+            gain,
+            pole,
+            w_ref: w_a,
+        }
     }
 
     /// ln|(1 − p)/(1 − p e^{−iw})|.
@@ -307,7 +332,11 @@ pub fn partial_q(spec: &LoopSpec, n: usize) -> f64 {
     let omega = partial_omega(spec, n);
     let p = spec.params;
     let ei = p.bending_stiffness_nm2;
-    let k = if spec.stiffness { p.wavenumber(omega, ei) } else { omega / p.wave_speed_mps() };
+    let k = if spec.stiffness {
+        p.wavenumber(omega, ei)
+    } else {
+        omega / p.wave_speed_mps()
+    };
     p.valette_q_at(omega, k, ei, spec.finger_stopped)
 }
 
@@ -316,7 +345,11 @@ pub fn partial_q(spec: &LoopSpec, n: usize) -> f64 {
 pub fn valette_loop_log_mag(spec: &LoopSpec, omega: f64) -> f64 {
     let p = spec.params;
     let ei = p.bending_stiffness_nm2;
-    let k = if spec.stiffness { p.wavenumber(omega, ei) } else { omega / p.wave_speed_mps() };
+    let k = if spec.stiffness {
+        p.wavenumber(omega, ei)
+    } else {
+        omega / p.wave_speed_mps()
+    };
     -spec.length_m * k / p.valette_q_at(omega, k, ei, spec.finger_stopped)
 }
 
@@ -332,7 +365,12 @@ fn num_fit_harmonics(spec: &LoopSpec) -> usize {
 }
 
 /// Design the loss filter (see the module doc).
-fn design_loss(spec: &LoopSpec, w: &[f64], target: &[f64], wt: &[f64]) -> (f64, [Shelf; NUM_SHELVES]) {
+fn design_loss(
+    spec: &LoopSpec,
+    w: &[f64],
+    target: &[f64],
+    wt: &[f64],
+) -> (f64, [Shelf; NUM_SHELVES]) {
     let n = w.len();
     // Corner frequencies log-spaced from w_1/2 to near Nyquist (the guard points reach it).
     let (lo, hi) = (0.5 * w[0], 2.5);
@@ -356,7 +394,10 @@ fn design_loss(spec: &LoopSpec, w: &[f64], target: &[f64], wt: &[f64]) -> (f64, 
         for k in 0..NUM_SHELVES {
             let p = poles[k];
             let u = theta[k + 1].clamp(-0.95, (p + 0.999) / (1.0 - p));
-            sh[k] = Shelf { pole: p, zero: p - u * (1.0 - p) };
+            sh[k] = Shelf {
+                pole: p,
+                zero: p - u * (1.0 - p),
+            };
         }
         (-theta[0].exp(), sh)
     };
@@ -397,7 +438,9 @@ fn design_loss(spec: &LoopSpec, w: &[f64], target: &[f64], wt: &[f64]) -> (f64, 
             for d in 0..P {
                 a[(d, d)] = a[(d, d)] * (1.0 + lambda) + 1e-15;
             }
-            let Some(step) = a.lu().solve(&jtr) else { break };
+            let Some(step) = a.lu().solve(&jtr) else {
+                break;
+            };
             let trial = theta - step;
             let c_new = cost(&trial);
             if c_new < c {
@@ -435,7 +478,14 @@ const PASSIVITY_GRID: usize = 2048;
 /// Cents error of partial `i` for dispersion (M, a): given the required phase delays
 /// `need[i]` of (dispersion + pure delay) and the loop targets `total[i]`, with the pure
 /// delay (returned) chosen to balance the errors.
-fn dispersion_errors(m: usize, a: f64, w: &[f64], need: &[f64], total: &[f64], out: &mut [f64]) -> f64 {
+fn dispersion_errors(
+    m: usize,
+    a: f64,
+    w: &[f64],
+    need: &[f64],
+    total: &[f64],
+    out: &mut [f64],
+) -> f64 {
     let tau = |x: f64| m as f64 * allpass::phase_delay(a, x);
     // Relative residuals, then the pure delay (offset) that balances the largest errors
     // (minimax): a phase-delay error δ moves partial n by −δ/D_n, i.e. 1200/ln 2 · δ/D_n
@@ -467,7 +517,11 @@ fn dispersion_errors(m: usize, a: f64, w: &[f64], need: &[f64], total: &[f64], o
         v
     };
     let mut best = (r1, g(r1));
-    for o in [0.5 * (m + mx), (c * r1 + m) / (c + 1.0), (c * r1 + mx) / (c + 1.0)] {
+    for o in [
+        0.5 * (m + mx),
+        (c * r1 + m) / (c + 1.0),
+        (c * r1 + mx) / (c + 1.0),
+    ] {
         let v = g(o);
         if v < best.1 {
             best = (o, v);
@@ -508,7 +562,13 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
         target[i] -= bridge_loss.log_mag(w[i]);
     }
     let (gain, shelves) = if spec.lossless {
-        (1.0, [Shelf { pole: 0.0, zero: 0.0 }; NUM_SHELVES])
+        (
+            1.0,
+            [Shelf {
+                pole: 0.0,
+                zero: 0.0,
+            }; NUM_SHELVES],
+        )
     } else {
         // Harmonics (n ≤ 10 weighted 1, the 5 % target; then 0.15), then guard points from
         // above the last fitted harmonic to near Nyquist, where the Valette loss (its
@@ -585,7 +645,11 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
             let scale = if sign_best > 0.0 { 0.9 } else { 1.0 };
             let lo_m = mag(g_best - 1) * scale;
             let hi_m = mag((g_best + 1).min(GRID)) * scale;
-            let (mut lo, mut hi) = if sign_best < 0.0 { (-hi_m, -lo_m) } else { (lo_m, hi_m) };
+            let (mut lo, mut hi) = if sign_best < 0.0 {
+                (-hi_m, -lo_m)
+            } else {
+                (lo_m, hi_m)
+            };
             lo = lo.max(-0.985);
             hi = hi.min(0.9);
             let gr = 0.618_033_988_749_895;
@@ -612,8 +676,14 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
     design.max_partial_error_cents = best.0;
     design.num_dispersion = best.1;
     design.dispersion_coefficient = best.2;
-    design.pure_delay_samples =
-        dispersion_errors(best.1, best.2, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
+    design.pure_delay_samples = dispersion_errors(
+        best.1,
+        best.2,
+        &w[..nd],
+        &need[..nd],
+        &total[..nd],
+        &mut err[..nd],
+    );
     design.filter_delay_fundamental =
         design.loss_phase_delay(w[0]) + design.dispersion_phase_delay(w[0]);
     let _ = design.filter_delay_fundamental; // NOTE: the bridge filter's delay is counted in set_beta
@@ -696,7 +766,10 @@ mod tests {
                 }
                 let want = -w * tau / 60.0;
                 let got = d.log_mag(w);
-                assert!((got / want - 1.0).abs() < 0.07, "tau {tau} w {w}: {got} vs {want}");
+                assert!(
+                    (got / want - 1.0).abs() < 0.07,
+                    "tau {tau} w {w}: {got} vs {want}"
+                );
             }
             for i in 0..100 {
                 assert!(d.log_mag(i as f64 * PI / 100.0) <= 1e-15);
@@ -707,13 +780,19 @@ mod tests {
 
     #[test]
     fn shelf_formulas_match_response() {
-        let s = Shelf { pole: 0.99, zero: 0.95 };
+        let s = Shelf {
+            pole: 0.99,
+            zero: 0.95,
+        };
         for &w in &[0.001, 0.05, 0.7, 3.0] {
             let h = s.response(w);
             assert!((h.norm().ln() - s.log_mag(w)).abs() < 1e-10);
             assert!((-h.arg() / w - s.phase_delay(w)).abs() < 1e-8);
             let dq = 1e-7;
-            let s2 = Shelf { pole: 0.99, zero: 0.95 + dq };
+            let s2 = Shelf {
+                pole: 0.99,
+                zero: 0.95 + dq,
+            };
             let fd = (s2.log_mag(w) - s.log_mag(w)) / dq;
             assert!((fd - s.dlog_mag_dq(w)).abs() < 1e-4 * (1.0 + fd.abs()));
         }

@@ -28,7 +28,9 @@
 
 use super::allpass::{self, Allpass1};
 use super::delay_line::DelayLine;
-use super::design::{self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES, TorsionLoss};
+use super::design::{
+    self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES, TorsionLoss,
+};
 use super::presets::StringParams;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
 
@@ -48,7 +50,12 @@ pub struct WaveguideOptions {
 
 impl Default for WaveguideOptions {
     fn default() -> Self {
-        Self { stiffness: true, finger_stopped: false, lossless: false, torsion: false }
+        Self {
+            stiffness: true,
+            finger_stopped: false,
+            lossless: false,
+            torsion: false,
+        }
     }
 }
 
@@ -105,7 +112,8 @@ impl TorsionLine {
         let d = (round_trip - self.loss.phase_delay(self.loss.w_ref)).max(1.5);
         let int = ((d - 0.5).floor().max(1.0)) as usize;
         self.idx = (int - 1).min(self.line.max_delay());
-        self.frac.set_coefficient(allpass::thiran_coefficient(d - int as f64));
+        self.frac
+            .set_coefficient(allpass::thiran_coefficient(d - int as f64));
     }
 
     /// The wave arriving back at the bow this sample: H_R(−read) (§5.3 step 3).
@@ -262,7 +270,9 @@ impl Waveguide {
         });
         // Torsional lines: allocated only when torsion is on (round trip 2L/c_R at most).
         let torsion_max = if options.torsion {
-            (2.0 * params.open_length_m() / params.torsion_speed_mps() * sample_rate_hz).ceil() as usize + 4
+            (2.0 * params.open_length_m() / params.torsion_speed_mps() * sample_rate_hz).ceil()
+                as usize
+                + 4
         } else {
             0
         };
@@ -273,7 +283,11 @@ impl Waveguide {
             options,
             sample_rate_hz,
             z0: params.z0_ns_m(),
-            y_bow: if options.torsion { y_transverse + y_torsion } else { y_transverse },
+            y_bow: if options.torsion {
+                y_transverse + y_torsion
+            } else {
+                y_transverse
+            },
             y_transverse,
             y_torsion,
             torsion_bridge: TorsionLine::new(torsion_max / 2 + 2),
@@ -347,7 +361,11 @@ impl Waveguide {
     /// design (about a millisecond for a stiff string).
     pub fn set_pitch(&mut self, pitch_hz: f64) {
         let open = self.params.open_freq_hz;
-        let pitch = if pitch_hz.is_finite() { pitch_hz.max(open) } else { open };
+        let pitch = if pitch_hz.is_finite() {
+            pitch_hz.max(open)
+        } else {
+            open
+        };
         if pitch == self.pitch_hz {
             return;
         }
@@ -429,23 +447,25 @@ impl Waveguide {
     /// [`Self::refresh_design`]. Integer-delay changes are not cross-faded yet.
     // TODO: cross-fade when an integer delay changes (β automation, issue 7).
     pub fn set_beta(&mut self, beta: f64) {
-        let beta = if beta.is_finite() { beta.clamp(self.min_beta(), 0.499) } else { 0.1 };
+        let beta = if beta.is_finite() {
+            beta.clamp(self.min_beta(), 0.499)
+        } else {
+            0.1
+        };
         if beta == self.beta {
             return;
         }
         self.beta = beta;
         // The bridge side's share of the loss follows β (cheap).
-        self.bridge_loss = BridgeLoss::design(
-            &LoopSpec {
-                params: &self.params,
-                length_m: self.length_m,
-                sample_rate_hz: self.sample_rate_hz,
-                stiffness: self.options.stiffness,
-                finger_stopped: self.design_stopped,
-                lossless: self.options.lossless,
-                beta,
-            },
-        );
+        self.bridge_loss = BridgeLoss::design(&LoopSpec {
+            params: &self.params,
+            length_m: self.length_m,
+            sample_rate_hz: self.sample_rate_hz,
+            stiffness: self.options.stiffness,
+            finger_stopped: self.design_stopped,
+            lossless: self.options.lossless,
+            beta,
+        });
         let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
         // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran ∈ [0.5, 1.5).
         let rb = 2.0 * beta * self.length_m * samples_per_m;
@@ -455,7 +475,8 @@ impl Waveguide {
         self.d_b1_idx = d_b1 - 1;
         self.d_b2_idx = k as usize;
         let frac_b = d_b2 - k;
-        self.bridge_frac.set_coefficient(allpass::thiran_coefficient(frac_b));
+        self.bridge_frac
+            .set_coefficient(allpass::thiran_coefficient(frac_b));
         // Finger loop: with the bridge side, the pure delay the design asks for.
         let w1 = self.design.w1;
         let bridge_pd = d_b1 as f64
@@ -474,13 +495,15 @@ impl Waveguide {
             frac = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
         }
         self.d_f_idx = (int - 1).min(self.finger.max_delay());
-        self.finger_frac.set_coefficient(allpass::thiran_coefficient(frac));
+        self.finger_frac
+            .set_coefficient(allpass::thiran_coefficient(frac));
         if self.options.torsion {
             // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
             let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
             let (q, lossless) = (self.params.torsion_q, self.options.lossless);
             self.torsion_bridge.set_round_trip(beta * trip, q, lossless);
-            self.torsion_finger.set_round_trip((1.0 - beta) * trip, q, lossless);
+            self.torsion_finger
+                .set_round_trip((1.0 - beta) * trip, q, lossless);
         }
     }
 
@@ -493,11 +516,19 @@ impl Waveguide {
     /// One sample at the bow, given this sample's reflected wave from the bridge
     /// `reflected`, the bow speed v_b and the bow force F_b (§5.3 steps 1–7).
     #[inline]
-    pub fn tick(&mut self, reflected: f64, bow_speed_mps: f64, bow_force_n: f64) -> ContactSolution {
+    pub fn tick(
+        &mut self,
+        reflected: f64,
+        bow_speed_mps: f64,
+        bow_force_n: f64,
+    ) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
         if self.options.torsion {
             // §3.1: v_h = a_T,b + a_T,f + a_R,b + a_R,f.
-            let (r_b, r_f) = (self.torsion_bridge.incoming(), self.torsion_finger.incoming());
+            let (r_b, r_f) = (
+                self.torsion_bridge.incoming(),
+                self.torsion_finger.incoming(),
+            );
             let dvh = a_b + a_f + r_b + r_f - bow_speed_mps;
             let sol = self.friction.step(dvh, bow_force_n, self.y_bow);
             self.outgoing_torsion(r_b, r_f, sol.force_n);
@@ -514,17 +545,33 @@ impl Waveguide {
     /// One sample with the bow-point velocity prescribed instead of solved (priming from
     /// Helmholtz motion, §5.5): f = (v − v_h)/Y_bow.
     #[inline]
-    pub fn tick_prescribed(&mut self, reflected: f64, bow_speed_mps: f64, velocity_mps: f64) -> ContactSolution {
+    pub fn tick_prescribed(
+        &mut self,
+        reflected: f64,
+        bow_speed_mps: f64,
+        velocity_mps: f64,
+    ) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
         let (r_b, r_f) = if self.options.torsion {
-            (self.torsion_bridge.incoming(), self.torsion_finger.incoming())
+            (
+                self.torsion_bridge.incoming(),
+                self.torsion_finger.incoming(),
+            )
         } else {
             (0.0, 0.0)
         };
-        let v_h = if self.options.torsion { a_b + a_f + r_b + r_f } else { a_b + a_f };
+        let v_h = if self.options.torsion {
+            a_b + a_f + r_b + r_f
+        } else {
+            a_b + a_f
+        };
         let f = (velocity_mps - v_h) / self.y_bow;
         let dv = velocity_mps - bow_speed_mps;
-        let sol = ContactSolution { force_n: f, dv_mps: dv, stuck: dv.abs() < 1e-12 };
+        let sol = ContactSolution {
+            force_n: f,
+            dv_mps: dv,
+            stuck: dv.abs() < 1e-12,
+        };
         self.friction.prescribe(&sol);
         if self.options.torsion {
             self.outgoing_torsion(r_b, r_f, f);
@@ -581,21 +628,31 @@ impl Waveguide {
         // Bridge → bow (right-going on [0, βL]): reaches the bow after its remaining delay
         // plus the Thiran section and the bridge shelf.
         let w1 = self.design.w1;
-        let tau_b = allpass::phase_delay(self.bridge_frac.coefficient(), w1) + self.bridge_loss.phase_delay(w1);
+        let tau_b = allpass::phase_delay(self.bridge_frac.coefficient(), w1)
+            + self.bridge_loss.phase_delay(w1);
         for i in 0..self.d_b2_idx {
             let x = (xb - ((self.d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
             self.from_bridge.set(i, v_plus(x));
         }
         // Finger loop (out along v⁺, back along v⁻, stored before the −1 reflection).
-        let tau_f = allpass::phase_delay(self.finger_frac.coefficient(), w1) + self.design.filter_delay_fundamental;
+        let tau_f = allpass::phase_delay(self.finger_frac.coefficient(), w1)
+            + self.design.filter_delay_fundamental;
         let leg = l - xb;
         for m in 0..=self.d_f_idx {
             let remaining = ((self.d_f_idx - m + 1) as f64 + tau_f) * dx;
             let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
-            let stored = if s < leg { v_plus(xb + s) } else { -v_minus(2.0 * l - xb - s) };
+            let stored = if s < leg {
+                v_plus(xb + s)
+            } else {
+                -v_minus(2.0 * l - xb - s)
+            };
             self.finger.set(m, stored);
         }
-        self.last = ContactSolution { force_n: 0.0, dv_mps: 0.0, stuck: true };
+        self.last = ContactSolution {
+            force_n: 0.0,
+            dv_mps: 0.0,
+            stuck: true,
+        };
         self.friction.prescribe(&self.last);
         self.last_bow_speed_mps = bow_speed_mps;
     }
@@ -660,7 +717,10 @@ impl Waveguide {
             + self.finger.sum_squares(self.d_f_idx + 1)
             + self.bridge_frac.energy()
             + self.finger_frac.energy();
-        e += self.dispersion[..self.num_dispersion].iter().map(|a| a.energy()).sum::<f64>();
+        e += self.dispersion[..self.num_dispersion]
+            .iter()
+            .map(|a| a.energy())
+            .sum::<f64>();
         let mut energy = self.z0 * e / self.sample_rate_hz;
         if self.options.torsion {
             let er = self.torsion_bridge.sum_squares() + self.torsion_finger.sum_squares();
@@ -701,8 +761,8 @@ impl Waveguide {
         }
         ok &= self.torsion_bridge.flush_denormals_and_check();
         ok &= self.torsion_finger.flush_denormals_and_check();
-        ok && self.bridge_frac.is_finite() && self.finger_frac.is_finite()
+        ok && self.bridge_frac.is_finite()
+            && self.finger_frac.is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())
     }
-
 }

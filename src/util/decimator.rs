@@ -62,7 +62,11 @@ impl Decimator {
             let mut h: Vec<f64> = (0..n)
                 .map(|i| {
                     let t = i as f64 - mid;
-                    let sinc = if t == 0.0 { wc / PI } else { (wc * t).sin() / (PI * t) };
+                    let sinc = if t == 0.0 {
+                        wc / PI
+                    } else {
+                        (wc * t).sin() / (PI * t)
+                    };
                     let r = t / mid;
                     sinc * bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / bessel_i0(beta)
                 })
@@ -72,7 +76,13 @@ impl Decimator {
             h
         };
         let len = taps.len();
-        Self { factor, taps, buf: vec![0.0; 2 * len], pos: 0, phase: 0 }
+        Self {
+            factor,
+            taps,
+            buf: vec![0.0; 2 * len],
+            pos: 0,
+            phase: 0,
+        }
     }
 
     /// The decimation factor.
@@ -148,7 +158,10 @@ mod tests {
             for f in [0.6, 0.8, 0.97, 1.3] {
                 if f < factor as f64 / 2.0 {
                     let g = gain_at(factor, f);
-                    assert!(20.0 * g.log10() < -STOPBAND_DB + 3.0, "factor {factor} f {f}: {g}");
+                    assert!(
+                        20.0 * g.log10() < -STOPBAND_DB + 3.0,
+                        "factor {factor} f {f}: {g}"
+                    );
                 }
             }
         }

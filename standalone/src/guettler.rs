@@ -3,12 +3,14 @@
 //! shardable (see [`crate::sweep_io`]).
 
 use crate::sweep_io::{
-    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage, usage_bail,
+    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage,
+    usage_bail,
 };
 use anyhow::Result;
 use clap::Args;
 use rosin::analysis::guettler::{
-    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig, GuettlerOutcome, GuettlerStudy,
+    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig,
+    GuettlerOutcome, GuettlerStudy,
 };
 use rosin::analysis::sweep::{RangeSpec, run_cells};
 use std::path::PathBuf;
@@ -70,9 +72,15 @@ impl GuettlerArgs {
     fn gesture(&self) -> Result<Gesture> {
         Ok(match self.gesture.to_ascii_lowercase().as_str() {
             "guettler" => Gesture::Guettler,
-            "modified" => Gesture::ModifiedGuettler { final_speed_mps: self.final_speed_mps },
-            "force-onset" => Gesture::ForceOnset { rise_time_s: self.rise_time_s },
-            other => usage_bail!("--gesture `{other}`: unknown; valid: guettler, modified, force-onset"),
+            "modified" => Gesture::ModifiedGuettler {
+                final_speed_mps: self.final_speed_mps,
+            },
+            "force-onset" => Gesture::ForceOnset {
+                rise_time_s: self.rise_time_s,
+            },
+            other => {
+                usage_bail!("--gesture `{other}`: unknown; valid: guettler, modified, force-onset")
+            }
         })
     }
 
@@ -83,9 +91,18 @@ impl GuettlerArgs {
         let xs = RangeSpec::parse(&self.accel).map_err(usage)?;
         let fs = RangeSpec::parse(&self.force).map_err(usage)?;
         let (xs, fs) = (xs.linear(), fs.linear());
-        require(xs.iter().all(|&x| x > 0.0 && x.is_finite()), "--accel: values must be > 0")?;
-        require(fs.iter().all(|&f| f >= 0.0 && f.is_finite()), "--force: values must be >= 0")?;
-        require(self.duration > 0.0 && self.duration <= 10.0, "--duration: must be in (0, 10] s")?;
+        require(
+            xs.iter().all(|&x| x > 0.0 && x.is_finite()),
+            "--accel: values must be > 0",
+        )?;
+        require(
+            fs.iter().all(|&f| f >= 0.0 && f.is_finite()),
+            "--force: values must be >= 0",
+        )?;
+        require(
+            self.duration > 0.0 && self.duration <= 10.0,
+            "--duration: must be in (0, 10] s",
+        )?;
         let pitch_hz = self.pitch_hz.unwrap_or(instrument.string.open_freq_hz);
         let config = GuettlerConfig {
             instrument,
@@ -107,8 +124,12 @@ impl GuettlerArgs {
             ("gesture".to_owned(), self.gesture.to_ascii_lowercase()),
         ]);
         match gesture {
-            Gesture::ModifiedGuettler { .. } => params.push(("final-speed-mps".into(), key_value(self.final_speed_mps))),
-            Gesture::ForceOnset { .. } => params.push(("rise-time-s".into(), key_value(self.rise_time_s))),
+            Gesture::ModifiedGuettler { .. } => {
+                params.push(("final-speed-mps".into(), key_value(self.final_speed_mps)))
+            }
+            Gesture::ForceOnset { .. } => {
+                params.push(("rise-time-s".into(), key_value(self.rise_time_s)))
+            }
             Gesture::Guettler => {}
         }
         params.push(("settle-periods".into(), self.settle_periods.to_string()));
@@ -130,7 +151,10 @@ pub fn cell_key(c: &GuettlerCell) -> String {
 
 /// One CSV row.
 pub fn row(c: &GuettlerCell, o: &GuettlerOutcome) -> String {
-    let t = o.transient_periods.map(|t| format!("{t:.3}")).unwrap_or_default();
+    let t = o
+        .transient_periods
+        .map(|t| format!("{t:.3}"))
+        .unwrap_or_default();
     format!("{},{},{t}", cell_key(c), o.class.name())
 }
 
@@ -139,10 +163,18 @@ pub fn run(args: &GuettlerArgs) -> Result<()> {
     let prepared = args.prepare()?;
     let shard = shard(&args.run)?;
     if let Some(other) = &args.compare {
-        require(other.exists(), format!("--compare `{}`: no such file", other.display()))?;
+        require(
+            other.exists(),
+            format!("--compare `{}`: no such file", other.display()),
+        )?;
     }
     let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
-    println!("{} cells of {} in `{}`", rows.len(), prepared.cells.len(), args.run.csv.display());
+    println!(
+        "{} cells of {} in `{}`",
+        rows.len(),
+        prepared.cells.len(),
+        args.run.csv.display()
+    );
     if let Some(png) = &args.run.png {
         let this = crate::sweep_plot::GuettlerMap::from_csv(&args.run.csv)?;
         let other = match &args.compare {
@@ -166,17 +198,26 @@ pub fn compute(
     let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
     spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
     let mut writer = StudyWriter::open(csv, &spec)?;
-    let todo: Vec<GuettlerCell> = mine.iter().map(|&i| p.cells[i]).filter(|c| !writer.has(&cell_key(c))).collect();
+    let todo: Vec<GuettlerCell> = mine
+        .iter()
+        .map(|&i| p.cells[i])
+        .filter(|c| !writer.has(&cell_key(c)))
+        .collect();
     let bar = progress(todo.len(), "guettler");
     let mut err = None;
-    run_cells(&todo, threads, |c| p.study.run_cell(c), |i, o| {
-        if err.is_none() {
-            if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
-                err = Some(e);
+    run_cells(
+        &todo,
+        threads,
+        |c| p.study.run_cell(c),
+        |i, o| {
+            if err.is_none() {
+                if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
+                    err = Some(e);
+                }
             }
-        }
-        bar.inc(1);
-    })
+            bar.inc(1);
+        },
+    )
     .map_err(usage)?;
     bar.finish_and_clear();
     if let Some(e) = err {
@@ -197,7 +238,17 @@ mod tests {
     }
 
     fn args(extra: &[&str], csv: &std::path::Path) -> GuettlerArgs {
-        let mut argv = vec!["rosin", "--friction", "friction-curve", "--accel", "0.5:3:4", "--force", "0.3:2.5:3", "--duration", "0.06"];
+        let mut argv = vec![
+            "rosin",
+            "--friction",
+            "friction-curve",
+            "--accel",
+            "0.5:3:4",
+            "--force",
+            "0.3:2.5:3",
+            "--duration",
+            "0.06",
+        ];
         argv.extend_from_slice(extra);
         let csv = format!("--csv={}", csv.display());
         argv.push(&csv);
@@ -225,12 +276,23 @@ mod tests {
         let shards: Vec<PathBuf> = (0..3)
             .map(|k| {
                 let s = tmp(&format!("s{k}.csv"));
-                compute(&p, rosin::analysis::sweep::Shard { index: k, count: 3 }, 1, &s).unwrap();
+                compute(
+                    &p,
+                    rosin::analysis::sweep::Shard { index: k, count: 3 },
+                    1,
+                    &s,
+                )
+                .unwrap();
                 s
             })
             .collect();
         let merged = tmp("merged.csv");
-        crate::merge::run(&crate::merge::MergeArgs { shards, csv: merged.clone(), png: None }).unwrap();
+        crate::merge::run(&crate::merge::MergeArgs {
+            shards,
+            csv: merged.clone(),
+            png: None,
+        })
+        .unwrap();
         assert_eq!(std::fs::read(&merged).unwrap(), reference);
         // Truncate in the middle of a row, resume.
         let cut = tmp("cut.csv");
@@ -241,7 +303,10 @@ mod tests {
         // Other parameters on an existing file: a usage error, file untouched.
         let b = args(&["--beta", "0.1"], &full).prepare().unwrap();
         let err = compute(&b, rosin::analysis::sweep::Shard::ALL, 1, &full).unwrap_err();
-        assert!(err.downcast_ref::<crate::sweep_io::UsageError>().is_some(), "{err}");
+        assert!(
+            err.downcast_ref::<crate::sweep_io::UsageError>().is_some(),
+            "{err}"
+        );
         assert_eq!(std::fs::read(&full).unwrap(), reference);
     }
 
@@ -249,9 +314,17 @@ mod tests {
     #[test]
     fn bad_arguments() {
         let csv = tmp("bad.csv");
-        for extra in [&["--torsion", "--rate", "96000"][..], &["--beta", "0.7"], &["--gesture", "wiggle"], &["--contact-law", "glue"]] {
+        for extra in [
+            &["--torsion", "--rate", "96000"][..],
+            &["--beta", "0.7"],
+            &["--gesture", "wiggle"],
+            &["--contact-law", "glue"],
+        ] {
             let err = args(extra, &csv).prepare().err().expect("must fail");
-            assert!(err.downcast_ref::<crate::sweep_io::UsageError>().is_some(), "{extra:?}: {err}");
+            assert!(
+                err.downcast_ref::<crate::sweep_io::UsageError>().is_some(),
+                "{extra:?}: {err}"
+            );
         }
         assert!(args(&["--torsion"], &csv).prepare().is_ok());
     }

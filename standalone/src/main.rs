@@ -10,10 +10,10 @@
 mod admittance;
 mod bodyfile;
 mod figures;
-mod input;
-mod minforce;
 mod guettler;
+mod input;
 mod merge;
+mod minforce;
 mod output;
 mod plot;
 mod qfactors;

@@ -2,7 +2,9 @@
 //! study (same parameter line) into the full result in the study's cell order, so the
 //! merged file equals an unsharded run byte for byte.
 
-use crate::sweep_io::{StudySpec, params_to_args, parse_params_line, read_csv, usage_bail, write_rows};
+use crate::sweep_io::{
+    StudySpec, params_to_args, parse_params_line, read_csv, usage_bail, write_rows,
+};
 use anyhow::{Context, Result};
 use clap::{Args, Parser};
 use std::collections::HashMap;
@@ -47,7 +49,8 @@ fn rebuild(params_line: &str) -> Result<Study> {
     };
     let mut argv = params_to_args(&kind, &pairs, flags);
     argv.push("--csv=unused.csv".to_owned());
-    let parsed = Reparse::try_parse_from(&argv).with_context(|| format!("cannot re-read the parameter line `{params_line}`"))?;
+    let parsed = Reparse::try_parse_from(&argv)
+        .with_context(|| format!("cannot re-read the parameter line `{params_line}`"))?;
     Ok(match parsed {
         Reparse::Guettler(a) => Study::Guettler(a.prepare()?),
         Reparse::Schelleng(a) => Study::Schelleng(a.prepare()?),
@@ -64,7 +67,11 @@ pub fn run(args: &MergeArgs) -> Result<()> {
             None => first = Some((params, header)),
             Some((p, h)) => {
                 if *p != params || *h != header {
-                    usage_bail!("`{}` is from another study than `{}` (parameter lines differ)", path.display(), args.shards[0].display());
+                    usage_bail!(
+                        "`{}` is from another study than `{}` (parameter lines differ)",
+                        path.display(),
+                        args.shards[0].display()
+                    );
                 }
             }
         }
@@ -90,10 +97,23 @@ pub fn run(args: &MergeArgs) -> Result<()> {
             by_key.insert(k, r);
         }
     }
-    let missing = spec.keys.iter().filter(|k| !by_key.contains_key(*k)).count();
+    let missing = spec
+        .keys
+        .iter()
+        .filter(|k| !by_key.contains_key(*k))
+        .count();
     write_rows(&args.csv, spec, &by_key)?;
-    println!("{} of {} cells in `{}`{}", spec.keys.len() - missing, spec.keys.len(), args.csv.display(),
-        if missing > 0 { format!(" ({missing} missing: run the remaining shards)") } else { String::new() });
+    println!(
+        "{} of {} cells in `{}`{}",
+        spec.keys.len() - missing,
+        spec.keys.len(),
+        args.csv.display(),
+        if missing > 0 {
+            format!(" ({missing} missing: run the remaining shards)")
+        } else {
+            String::new()
+        }
+    );
     if let Some(png) = &args.png {
         match &study {
             Study::Guettler(_) => {
@@ -101,7 +121,11 @@ pub fn run(args: &MergeArgs) -> Result<()> {
                 crate::sweep_plot::draw_guettler(png, &map, None)?;
             }
             Study::Schelleng(p) => {
-                let ordered: Vec<String> = spec.keys.iter().filter_map(|k| by_key.get(k).cloned()).collect();
+                let ordered: Vec<String> = spec
+                    .keys
+                    .iter()
+                    .filter_map(|k| by_key.get(k).cloned())
+                    .collect();
                 crate::sweep_plot::draw_schelleng(png, &p.study, &ordered)?;
             }
         }

@@ -3,12 +3,14 @@
 //! a list of played notes, to CSV and PNG with the Eq. 4, 5 and 11 lines; parallel,
 //! resumable and shardable (see [`crate::sweep_io`]).
 
-use crate::sweep_io::{InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage};
+use crate::sweep_io::{
+    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage,
+};
 use anyhow::Result;
 use clap::Args;
 use rosin::analysis::schelleng::{
-    DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
-    SchellengConfig, SchellengOutcome, SchellengStudy,
+    DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS,
+    SchellengCell, SchellengConfig, SchellengOutcome, SchellengStudy,
 };
 use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes, run_cells};
 
@@ -56,14 +58,23 @@ impl SchellengArgs {
     /// Check everything and build the study (no simulation yet).
     pub fn prepare(&self) -> Result<Prepared> {
         let instrument = self.instrument.instrument()?;
-        let betas = RangeSpec::parse(&self.beta).map_err(usage)?.log().map_err(usage)?;
-        let forces = RangeSpec::parse(&self.force).map_err(usage)?.log().map_err(usage)?;
+        let betas = RangeSpec::parse(&self.beta)
+            .map_err(usage)?
+            .log()
+            .map_err(usage)?;
+        let forces = RangeSpec::parse(&self.force)
+            .map_err(usage)?
+            .log()
+            .map_err(usage)?;
         let open = instrument.string.open_freq_hz;
         let notes = match &self.notes {
             Some(n) => parse_notes(n).map_err(usage)?,
             None => vec![open],
         };
-        require(self.bow_speed > 0.0 && self.bow_speed.is_finite(), "--bow-speed: must be > 0")?;
+        require(
+            self.bow_speed > 0.0 && self.bow_speed.is_finite(),
+            "--bow-speed: must be > 0",
+        )?;
         let config = SchellengConfig {
             instrument,
             bow_speed_mps: self.bow_speed,
@@ -79,10 +90,19 @@ impl SchellengArgs {
             ("bow-speed".to_owned(), key_value(self.bow_speed)),
             ("beta".to_owned(), self.beta.clone()),
             ("force".to_owned(), self.force.clone()),
-            ("notes".to_owned(), self.notes.clone().unwrap_or_else(|| format!("{open}:0:1"))),
+            (
+                "notes".to_owned(),
+                self.notes.clone().unwrap_or_else(|| format!("{open}:0:1")),
+            ),
             ("prime-periods".to_owned(), self.prime_periods.to_string()),
-            ("discard-periods".to_owned(), self.discard_periods.to_string()),
-            ("analyse-periods".to_owned(), self.analyse_periods.to_string()),
+            (
+                "discard-periods".to_owned(),
+                self.discard_periods.to_string(),
+            ),
+            (
+                "analyse-periods".to_owned(),
+                self.analyse_periods.to_string(),
+            ),
         ]);
         let spec = StudySpec {
             kind: "schelleng",
@@ -97,12 +117,20 @@ impl SchellengArgs {
 
 /// The key columns of a cell.
 pub fn cell_key(c: &SchellengCell) -> String {
-    format!("{},{},{}", key_value(c.f0_hz), key_value(c.beta), key_value(c.force_n))
+    format!(
+        "{},{},{}",
+        key_value(c.f0_hz),
+        key_value(c.beta),
+        key_value(c.force_n)
+    )
 }
 
 /// One CSV row.
 pub fn row(c: &SchellengCell, o: &SchellengOutcome) -> String {
-    let s = o.sawtoothness.map(|s| format!("{s:.4}")).unwrap_or_default();
+    let s = o
+        .sawtoothness
+        .map(|s| format!("{s:.4}"))
+        .unwrap_or_default();
     format!("{},{},{s}", cell_key(c), o.class.name())
 }
 
@@ -111,7 +139,12 @@ pub fn run(args: &SchellengArgs) -> Result<()> {
     let prepared = args.prepare()?;
     let shard = shard(&args.run)?;
     let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
-    println!("{} cells of {} in `{}`", rows.len(), prepared.cells.len(), args.run.csv.display());
+    println!(
+        "{} cells of {} in `{}`",
+        rows.len(),
+        prepared.cells.len(),
+        args.run.csv.display()
+    );
     if let Some(png) = &args.run.png {
         crate::sweep_plot::draw_schelleng(png, &prepared.study, &rows)?;
         println!("plot in `{}`", png.display());
@@ -120,22 +153,36 @@ pub fn run(args: &SchellengArgs) -> Result<()> {
 }
 
 /// Compute the shard's missing cells into `csv` (resuming it) and return its rows.
-pub fn compute(p: &Prepared, shard: Shard, threads: usize, csv: &std::path::Path) -> Result<Vec<String>> {
+pub fn compute(
+    p: &Prepared,
+    shard: Shard,
+    threads: usize,
+    csv: &std::path::Path,
+) -> Result<Vec<String>> {
     let mut spec = p.spec.clone();
     let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
     spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
     let mut writer = StudyWriter::open(csv, &spec)?;
-    let todo: Vec<SchellengCell> = mine.iter().map(|&i| p.cells[i]).filter(|c| !writer.has(&cell_key(c))).collect();
+    let todo: Vec<SchellengCell> = mine
+        .iter()
+        .map(|&i| p.cells[i])
+        .filter(|c| !writer.has(&cell_key(c)))
+        .collect();
     let bar = progress(todo.len(), "schelleng");
     let mut err = None;
-    run_cells(&todo, threads, |c| p.study.run_cell(c), |i, o| {
-        if err.is_none() {
-            if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
-                err = Some(e);
+    run_cells(
+        &todo,
+        threads,
+        |c| p.study.run_cell(c),
+        |i, o| {
+            if err.is_none() {
+                if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
+                    err = Some(e);
+                }
             }
-        }
-        bar.inc(1);
-    })
+            bar.inc(1);
+        },
+    )
     .map_err(usage)?;
     bar.finish_and_clear();
     if let Some(e) = err {

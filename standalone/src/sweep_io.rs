@@ -111,22 +111,48 @@ impl InstrumentArgs {
     /// The study instrument, or a usage error naming the bad option.
     pub fn instrument(&self) -> Result<StudyInstrument> {
         let Some(set) = string_set(&self.strings) else {
-            usage_bail!("--strings `{}`: unknown; valid: {}", self.strings, names(STRING_SETS.iter().map(|s| s.name)));
+            usage_bail!(
+                "--strings `{}`: unknown; valid: {}",
+                self.strings,
+                names(STRING_SETS.iter().map(|s| s.name))
+            );
         };
         let Some((_, string)) = set.find(&self.string) else {
-            usage_bail!("--string `{}`: not in the {} set; valid: {}", self.string, set.name, names(set.strings.iter().map(|s| s.name)));
+            usage_bail!(
+                "--string `{}`: not in the {} set; valid: {}",
+                self.string,
+                set.name,
+                names(set.strings.iter().map(|s| s.name))
+            );
         };
         let Some(body) = body_preset(&self.body) else {
-            usage_bail!("--body `{}`: unknown; valid: {}", self.body, names(BODY_PRESETS.iter().map(|b| b.name)));
+            usage_bail!(
+                "--body `{}`: unknown; valid: {}",
+                self.body,
+                names(BODY_PRESETS.iter().map(|b| b.name))
+            );
         };
-        let Some(&(_, kind)) = FRICTION_NAMES.iter().find(|(n, _)| n.eq_ignore_ascii_case(&self.friction)) else {
-            usage_bail!("--friction `{}`: unknown; valid: {}", self.friction, names(FRICTION_NAMES.iter().map(|f| f.0)));
+        let Some(&(_, kind)) = FRICTION_NAMES
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(&self.friction))
+        else {
+            usage_bail!(
+                "--friction `{}`: unknown; valid: {}",
+                self.friction,
+                names(FRICTION_NAMES.iter().map(|f| f.0))
+            );
         };
         let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
-            usage_bail!("--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg", self.friction_curve);
+            usage_bail!(
+                "--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg",
+                self.friction_curve
+            );
         };
         let Some(law) = ContactLaw::by_name(&self.contact_law) else {
-            usage_bail!("--contact-law `{}`: unknown; valid: coulomb, hertz", self.contact_law);
+            usage_bail!(
+                "--contact-law `{}`: unknown; valid: coulomb, hertz",
+                self.contact_law
+            );
         };
         for (name, v) in [
             ("--contact-area-scale", self.contact_area_scale),
@@ -149,7 +175,9 @@ impl InstrumentArgs {
             usage_bail!("--rate {rate}: must be at least 8000 Hz");
         }
         if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
-            usage_bail!("--rate {rate}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)");
+            usage_bail!(
+                "--rate {rate}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)"
+            );
         }
         Ok(StudyInstrument {
             string: *string,
@@ -178,14 +206,32 @@ impl InstrumentArgs {
             ("string".into(), self.string.to_ascii_uppercase()),
             ("body".into(), self.body.to_ascii_lowercase()),
             ("friction".into(), self.friction.to_ascii_lowercase()),
-            ("friction-curve".into(), self.friction_curve.to_ascii_lowercase()),
+            (
+                "friction-curve".into(),
+                self.friction_curve.to_ascii_lowercase(),
+            ),
             ("contact-law".into(), self.contact_law.to_ascii_lowercase()),
-            ("contact-area-scale".into(), self.contact_area_scale.to_string()),
+            (
+                "contact-area-scale".into(),
+                self.contact_area_scale.to_string(),
+            ),
             ("aspect-ratio".into(), self.aspect_ratio.to_string()),
-            ("rosin-thickness-m".into(), self.rosin_thickness_m.to_string()),
+            (
+                "rosin-thickness-m".into(),
+                self.rosin_thickness_m.to_string(),
+            ),
             ("finger-stopped".into(), self.finger_stopped.to_string()),
             ("stiffness".into(), self.stiffness.to_string()),
-            ("rate".into(), self.rate.unwrap_or(if self.torsion { rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ } else { DEFAULT_SAMPLE_RATE_HZ }).to_string()),
+            (
+                "rate".into(),
+                self.rate
+                    .unwrap_or(if self.torsion {
+                        rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ
+                    } else {
+                        DEFAULT_SAMPLE_RATE_HZ
+                    })
+                    .to_string(),
+            ),
         ];
         if self.torsion {
             p.push(("torsion".into(), "true".into()));
@@ -233,14 +279,19 @@ pub struct StudySpec {
 impl StudySpec {
     /// The parameter line (without newline).
     pub fn params_line(&self) -> String {
-        let body: Vec<String> = self.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let body: Vec<String> = self
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
         format!("# rosin {} {}", self.kind, body.join(" "))
     }
 
     /// The key of a row (its leading columns), or `None` for a short row.
     pub fn row_key(&self, row: &str) -> Option<String> {
         let fields: Vec<&str> = row.split(',').collect();
-        (fields.len() == self.header.split(',').count()).then(|| fields[..self.key_columns].join(","))
+        (fields.len() == self.header.split(',').count())
+            .then(|| fields[..self.key_columns].join(","))
     }
 }
 
@@ -249,7 +300,9 @@ pub fn parse_params_line(line: &str) -> Option<(String, Vec<(String, String)>)> 
     let rest = line.strip_prefix("# rosin ")?;
     let mut words = rest.split_whitespace();
     let kind = words.next()?.to_owned();
-    let pairs = words.map(|w| w.split_once('=').map(|(k, v)| (k.to_owned(), v.to_owned()))).collect::<Option<Vec<_>>>()?;
+    let pairs = words
+        .map(|w| w.split_once('=').map(|(k, v)| (k.to_owned(), v.to_owned())))
+        .collect::<Option<Vec<_>>>()?;
     Some((kind, pairs))
 }
 
@@ -272,7 +325,8 @@ pub fn params_to_args(kind: &str, pairs: &[(String, String)], flags: &[&str]) ->
 /// Read a study CSV: (parameter line, header, complete rows). A last line without a newline
 /// (an interrupted write) is dropped.
 pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read `{}`", path.display()))?;
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => "",
@@ -280,7 +334,14 @@ pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
     let mut lines = complete.lines();
     let params = lines.next().unwrap_or_default().to_owned();
     let header = lines.next().unwrap_or_default().to_owned();
-    Ok((params, header, lines.filter(|l| !l.trim().is_empty()).map(str::to_owned).collect()))
+    Ok((
+        params,
+        header,
+        lines
+            .filter(|l| !l.trim().is_empty())
+            .map(str::to_owned)
+            .collect(),
+    ))
 }
 
 /// Rows of a study being written: the file, and every row so far by key.
@@ -314,8 +375,15 @@ impl StudyWriter {
         }
         // Rewrite what is kept (this drops a truncated row), then append from there.
         write_rows(path, spec, &rows)?;
-        let file = OpenOptions::new().append(true).open(path).with_context(|| format!("cannot append to `{}`", path.display()))?;
-        Ok(Self { path: path.to_path_buf(), file, rows })
+        let file = OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot append to `{}`", path.display()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            rows,
+        })
     }
 
     /// True when the cell with `key` is already written.
@@ -325,7 +393,9 @@ impl StudyWriter {
 
     /// Append one row (flushed to the OS at once).
     pub fn push(&mut self, key: String, row: String) -> Result<()> {
-        self.file.write_all(format!("{row}\n").as_bytes()).with_context(|| format!("cannot write `{}`", self.path.display()))?;
+        self.file
+            .write_all(format!("{row}\n").as_bytes())
+            .with_context(|| format!("cannot write `{}`", self.path.display()))?;
         self.file.flush()?;
         self.rows.insert(key, row);
         Ok(())
@@ -336,7 +406,11 @@ impl StudyWriter {
     pub fn finish(self, spec: &StudySpec) -> Result<Vec<String>> {
         drop(self.file);
         write_rows(&self.path, spec, &self.rows)?;
-        Ok(spec.keys.iter().filter_map(|k| self.rows.get(k).cloned()).collect())
+        Ok(spec
+            .keys
+            .iter()
+            .filter_map(|k| self.rows.get(k).cloned())
+            .collect())
     }
 }
 
@@ -365,8 +439,10 @@ pub fn shard(args: &RunArgs) -> Result<rosin::analysis::sweep::Shard> {
 pub fn progress(total: usize, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
-        ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} cells, eta {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} cells, eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(what.to_owned());
     bar
@@ -379,5 +455,9 @@ pub fn key_value(x: f64) -> String {
 
 /// Error unless `cond`, as a usage error.
 pub fn require(cond: bool, msg: impl Into<String>) -> Result<()> {
-    if cond { Ok(()) } else { bail!(UsageError(msg.into())) }
+    if cond {
+        Ok(())
+    } else {
+        bail!(UsageError(msg.into()))
+    }
 }

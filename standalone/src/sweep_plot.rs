@@ -28,7 +28,11 @@ fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The embedded font is a valid TrueType file; a failure would only lose the text.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
     });
 }
 
@@ -46,12 +50,20 @@ pub fn viridis(t: f64) -> RGBColor {
         (170, 220, 50),
         (253, 231, 37),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (V.len() - 1) as f64;
     let i = (x.floor() as usize).min(V.len() - 2);
     let f = x - i as f64;
     let lerp = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f).round() as u8;
-    RGBColor(lerp(V[i].0, V[i + 1].0), lerp(V[i].1, V[i + 1].1), lerp(V[i].2, V[i + 1].2))
+    RGBColor(
+        lerp(V[i].0, V[i + 1].0),
+        lerp(V[i].1, V[i + 1].1),
+        lerp(V[i].2, V[i + 1].2),
+    )
 }
 
 /// A Guettler CSV read back for plotting.
@@ -69,24 +81,54 @@ impl GuettlerMap {
     /// Read a `rosin guettler` CSV.
     pub fn from_csv(path: &Path) -> Result<Self> {
         let (params, header, rows) = read_csv(path)?;
-        let (kind, pairs) = parse_params_line(&params).ok_or_else(|| anyhow!("`{}` is not a rosin study CSV", path.display()))?;
+        let (kind, pairs) = parse_params_line(&params)
+            .ok_or_else(|| anyhow!("`{}` is not a rosin study CSV", path.display()))?;
         if kind != "guettler" {
-            return Err(anyhow!("`{}` is a {kind} study, not a Guettler diagram", path.display()));
+            return Err(anyhow!(
+                "`{}` is a {kind} study, not a Guettler diagram",
+                path.display()
+            ));
         }
-        let get = |k: &str| pairs.iter().find(|(a, _)| a == k).map(|(_, v)| v.as_str()).unwrap_or("?");
-        let title = format!("{}, β = {}, {} {}", get("friction"), get("beta"), get("string"), get("body"));
-        let x_label = if header.starts_with("bow_speed_mps") { "bow speed (m/s)" } else { "bow acceleration (m/s²)" };
+        let get = |k: &str| {
+            pairs
+                .iter()
+                .find(|(a, _)| a == k)
+                .map(|(_, v)| v.as_str())
+                .unwrap_or("?")
+        };
+        let title = format!(
+            "{}, β = {}, {} {}",
+            get("friction"),
+            get("beta"),
+            get("string"),
+            get("body")
+        );
+        let x_label = if header.starts_with("bow_speed_mps") {
+            "bow speed (m/s)"
+        } else {
+            "bow acceleration (m/s²)"
+        };
         let mut cells = Vec::new();
         for r in rows {
             let f: Vec<&str> = r.split(',').collect();
             if f.len() != 4 {
                 continue;
             }
-            let (Ok(x), Ok(y)) = (f[0].parse::<f64>(), f[1].parse::<f64>()) else { continue };
-            let t = if f[2] == MotionClass::Helmholtz.name() { f[3].parse::<f64>().ok() } else { None };
+            let (Ok(x), Ok(y)) = (f[0].parse::<f64>(), f[1].parse::<f64>()) else {
+                continue;
+            };
+            let t = if f[2] == MotionClass::Helmholtz.name() {
+                f[3].parse::<f64>().ok()
+            } else {
+                None
+            };
             cells.push((x, y, t));
         }
-        Ok(Self { title, x_label: x_label.to_owned(), cells })
+        Ok(Self {
+            title,
+            x_label: x_label.to_owned(),
+            cells,
+        })
     }
 }
 
@@ -95,7 +137,11 @@ fn axis(values: impl Iterator<Item = f64>) -> (Vec<f64>, f64) {
     let mut v: Vec<f64> = values.collect();
     v.sort_by(f64::total_cmp);
     v.dedup();
-    let half = if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 / 2.0 } else { 0.05 };
+    let half = if v.len() > 1 {
+        (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 / 2.0
+    } else {
+        0.05
+    };
     (v, half)
 }
 
@@ -123,7 +169,10 @@ pub fn draw_guettler(png: &Path, left: &GuettlerMap, right: Option<&GuettlerMap>
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(55)
-            .build_cartesian_2d((xs[0] - hx)..(xs[xs.len() - 1] + hx), (fs[0] - hf)..(fs[fs.len() - 1] + hf))
+            .build_cartesian_2d(
+                (xs[0] - hx)..(xs[xs.len() - 1] + hx),
+                (fs[0] - hf)..(fs[fs.len() - 1] + hf),
+            )
             .map_err(plot_err)?;
         chart
             .configure_mesh()
@@ -164,10 +213,14 @@ pub fn draw_guettler(png: &Path, left: &GuettlerMap, right: Option<&GuettlerMap>
     cb.draw_series((0..n).map(|i| {
         let lo = TRANSIENT_CAP_PERIODS * i as f64 / n as f64;
         let hi = TRANSIENT_CAP_PERIODS * (i + 1) as f64 / n as f64;
-        Rectangle::new([(0.0, lo), (1.0, hi)], viridis((i as f64 + 0.5) / n as f64).filled())
+        Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            viridis((i as f64 + 0.5) / n as f64).filled(),
+        )
     }))
     .map_err(plot_err)?;
-    root.present().with_context(|| format!("cannot write `{}`", png.display()))?;
+    root.present()
+        .with_context(|| format!("cannot write `{}`", png.display()))?;
     Ok(())
 }
 
@@ -225,13 +278,19 @@ pub fn draw_schelleng(png: &Path, study: &SchellengStudy, rows: &[String]) -> Re
     .map_err(plot_err)?;
     let (grid, bar) = body.split_horizontally(w - 100);
     let areas = grid.split_evenly((nrows, cols));
-    let (bmin, bmax) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.beta), b.max(p.beta)));
-    let (fmin, fmax) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.force_n), b.max(p.force_n)));
+    let (bmin, bmax) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.beta), b.max(p.beta))
+    });
+    let (fmin, fmax) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.force_n), b.max(p.force_n))
+    });
     let (bmin, bmax, fmin, fmax) = (bmin / 1.1, bmax * 1.1, fmin / 1.3, fmax * 1.3);
     let modes = &study.config().instrument.body_modes;
     let mut solver = MinForceSolver::default();
     for (area, &f0) in areas.iter().zip(&notes) {
-        let nearest = modes.iter().min_by(|a, b| (a.freq_hz - f0).abs().total_cmp(&(b.freq_hz - f0).abs()));
+        let nearest = modes
+            .iter()
+            .min_by(|a, b| (a.freq_hz - f0).abs().total_cmp(&(b.freq_hz - f0).abs()));
         let caption = match nearest {
             Some(m) => format!("{f0:.2} Hz ({:+.2} Hz)", f0 - m.freq_hz),
             None => format!("{f0:.2} Hz"),
@@ -255,14 +314,12 @@ pub fn draw_schelleng(png: &Path, study: &SchellengStudy, rows: &[String]) -> Re
             .draw()
             .map_err(plot_err)?;
         let betas = logspace(bmin, bmax, 60);
-        let limits: Vec<(f64, rosin::analysis::schelleng::Limits)> =
-            betas.iter().map(|&b| (b, study.limits(&mut solver, f0, b))).collect();
+        let limits: Vec<(f64, rosin::analysis::schelleng::Limits)> = betas
+            .iter()
+            .map(|&b| (b, study.limits(&mut solver, f0, b)))
+            .collect();
         let clip = |f: f64| f.clamp(fmin, fmax);
-        for (colour, pick) in [
-            (BLUE, 0usize),
-            (RED, 1),
-            (BLACK, 2),
-        ] {
+        for (colour, pick) in [(BLUE, 0usize), (RED, 1), (BLACK, 2)] {
             let line = limits.iter().map(|(b, l)| {
                 let v = match pick {
                     0 => l.max_force_eq4_n,
@@ -271,20 +328,28 @@ pub fn draw_schelleng(png: &Path, study: &SchellengStudy, rows: &[String]) -> Re
                 };
                 (*b, clip(v))
             });
-            chart.draw_series(LineSeries::new(line, colour.stroke_width(2))).map_err(plot_err)?;
+            chart
+                .draw_series(LineSeries::new(line, colour.stroke_width(2)))
+                .map_err(plot_err)?;
         }
         let mine: Vec<&Point> = points.iter().filter(|p| p.f0_hz == f0).collect();
         chart
-            .draw_series(mine.iter().filter(|p| p.class != MotionClass::Helmholtz).map(|p| {
-                Circle::new((p.beta, p.force_n), 2, RGBColor(170, 170, 170).filled())
-            }))
+            .draw_series(
+                mine.iter()
+                    .filter(|p| p.class != MotionClass::Helmholtz)
+                    .map(|p| Circle::new((p.beta, p.force_n), 2, RGBColor(170, 170, 170).filled())),
+            )
             .map_err(plot_err)?;
         chart
-            .draw_series(mine.iter().filter(|p| p.class == MotionClass::Helmholtz).map(|p| {
-                let (lo, hi) = SAWTOOTHNESS_RANGE;
-                let t = p.sawtoothness.map(|s| (s - lo) / (hi - lo)).unwrap_or(0.5);
-                Circle::new((p.beta, p.force_n), 4, viridis(t).filled())
-            }))
+            .draw_series(
+                mine.iter()
+                    .filter(|p| p.class == MotionClass::Helmholtz)
+                    .map(|p| {
+                        let (lo, hi) = SAWTOOTHNESS_RANGE;
+                        let t = p.sawtoothness.map(|s| (s - lo) / (hi - lo)).unwrap_or(0.5);
+                        Circle::new((p.beta, p.force_n), 4, viridis(t).filled())
+                    }),
+            )
             .map_err(plot_err)?;
     }
     let (lo, hi) = SAWTOOTHNESS_RANGE;
@@ -296,15 +361,24 @@ pub fn draw_schelleng(png: &Path, study: &SchellengStudy, rows: &[String]) -> Re
         .caption("sawtooth.", (FONT, 13))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(plot_err)?;
-    cb.configure_mesh().disable_mesh().disable_x_axis().label_style((FONT, 12)).draw().map_err(plot_err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style((FONT, 12))
+        .draw()
+        .map_err(plot_err)?;
     let n = 100;
     cb.draw_series((0..n).map(|i| {
         let a = lo + (hi - lo) * i as f64 / n as f64;
         let b = lo + (hi - lo) * (i + 1) as f64 / n as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], viridis((i as f64 + 0.5) / n as f64).filled())
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            viridis((i as f64 + 0.5) / n as f64).filled(),
+        )
     }))
     .map_err(plot_err)?;
-    root.present().with_context(|| format!("cannot write `{}`", png.display()))?;
+    root.present()
+        .with_context(|| format!("cannot write `{}`", png.display()))?;
     Ok(())
 }
 

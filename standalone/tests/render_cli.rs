@@ -83,7 +83,10 @@ fn check_csv(path: &Path, rate: f64, len: usize) {
         assert!((t - i as f64 / rate).abs() < 1e-8, "row {i}: {row}");
         assert!(matches!(cells[4], "0" | "1"), "row {i}: {row}");
         for c in [1, 2, 3, 5] {
-            assert!(cells[c].parse::<f64>().unwrap().is_finite(), "row {i}: {row}");
+            assert!(
+                cells[c].parse::<f64>().unwrap().is_finite(),
+                "row {i}: {row}"
+            );
         }
     }
 }

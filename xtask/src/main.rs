@@ -148,8 +148,16 @@ fn demo() -> Result<()> {
 /// figures) with the release standalone.
 fn figures() -> Result<()> {
     let _root = enter_workspace_root()?;
-    run(Command::new(env!("CARGO"))
-        .args(["run", "-p", STANDALONE_PACKAGE, "--release", "--", "figures", "--out", "examples/figures"]))?;
+    run(Command::new(env!("CARGO")).args([
+        "run",
+        "-p",
+        STANDALONE_PACKAGE,
+        "--release",
+        "--",
+        "figures",
+        "--out",
+        "examples/figures",
+    ]))?;
     println!("figures: wrote examples/figures/");
     Ok(())
 }
