@@ -3,8 +3,7 @@
 //! shardable (see [`crate::sweep_io`]).
 
 use crate::sweep_io::{
-    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage,
-    usage_bail,
+    InstrumentArgs, RunArgs, StudySpec, key_value, require, shard, usage, usage_bail,
 };
 use anyhow::Result;
 use clap::Args;
@@ -12,7 +11,7 @@ use rosin::analysis::guettler::{
     DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig,
     GuettlerOutcome, GuettlerStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, run_cells};
+use rosin::analysis::sweep::RangeSpec;
 use std::path::PathBuf;
 
 /// Arguments of `rosin guettler`.
@@ -194,36 +193,17 @@ pub fn compute(
     threads: usize,
     csv: &std::path::Path,
 ) -> Result<Vec<String>> {
-    let mut spec = p.spec.clone();
-    let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
-    spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
-    let mut writer = StudyWriter::open(csv, &spec)?;
-    let todo: Vec<GuettlerCell> = mine
-        .iter()
-        .map(|&i| p.cells[i])
-        .filter(|c| !writer.has(&cell_key(c)))
-        .collect();
-    let bar = progress(todo.len(), "guettler");
-    let mut err = None;
-    run_cells(
-        &todo,
+    crate::sweep_io::compute_shard(
+        &p.spec,
+        &p.cells,
+        shard,
         threads,
+        csv,
+        "guettler",
         |c| p.study.run_cell(c),
-        |i, o| {
-            if err.is_none() {
-                if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
-                    err = Some(e);
-                }
-            }
-            bar.inc(1);
-        },
+        cell_key,
+        row,
     )
-    .map_err(usage)?;
-    bar.finish_and_clear();
-    if let Some(e) = err {
-        return Err(e);
-    }
-    writer.finish(&spec)
 }
 
 #[cfg(test)]

@@ -3,16 +3,14 @@
 //! a list of played notes, to CSV and PNG with the Eq. 4, 5 and 11 lines; parallel,
 //! resumable and shardable (see [`crate::sweep_io`]).
 
-use crate::sweep_io::{
-    InstrumentArgs, RunArgs, StudySpec, StudyWriter, key_value, progress, require, shard, usage,
-};
+use crate::sweep_io::{InstrumentArgs, RunArgs, StudySpec, key_value, require, shard, usage};
 use anyhow::Result;
 use clap::Args;
 use rosin::analysis::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS,
     SchellengCell, SchellengConfig, SchellengOutcome, SchellengStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes, run_cells};
+use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes};
 
 /// Arguments of `rosin schelleng`.
 #[derive(Debug, Clone, Args)]
@@ -159,34 +157,15 @@ pub fn compute(
     threads: usize,
     csv: &std::path::Path,
 ) -> Result<Vec<String>> {
-    let mut spec = p.spec.clone();
-    let mine: Vec<usize> = (0..p.cells.len()).filter(|&i| shard.contains(i)).collect();
-    spec.keys = mine.iter().map(|&i| p.spec.keys[i].clone()).collect();
-    let mut writer = StudyWriter::open(csv, &spec)?;
-    let todo: Vec<SchellengCell> = mine
-        .iter()
-        .map(|&i| p.cells[i])
-        .filter(|c| !writer.has(&cell_key(c)))
-        .collect();
-    let bar = progress(todo.len(), "schelleng");
-    let mut err = None;
-    run_cells(
-        &todo,
+    crate::sweep_io::compute_shard(
+        &p.spec,
+        &p.cells,
+        shard,
         threads,
+        csv,
+        "schelleng",
         |c| p.study.run_cell(c),
-        |i, o| {
-            if err.is_none() {
-                if let Err(e) = writer.push(cell_key(&todo[i]), row(&todo[i], &o)) {
-                    err = Some(e);
-                }
-            }
-            bar.inc(1);
-        },
+        cell_key,
+        row,
     )
-    .map_err(usage)?;
-    bar.finish_and_clear();
-    if let Some(e) = err {
-        return Err(e);
-    }
-    writer.finish(&spec)
 }

@@ -461,3 +461,51 @@ pub fn require(cond: bool, msg: impl Into<String>) -> Result<()> {
         bail!(UsageError(msg.into()))
     }
 }
+
+/// Compute the cells of `shard` that `csv` does not have yet (resuming it), writing each row
+/// as it finishes, and return the finished file's rows in the fixed cell order: the one
+/// loop behind `rosin guettler` and `rosin schelleng`. `keys` are the cells' CSV keys, in
+/// `spec.keys` order.
+#[allow(clippy::too_many_arguments)]
+pub fn compute_shard<C: Sync, O: Send>(
+    spec: &StudySpec,
+    cells: &[C],
+    shard: rosin::analysis::sweep::Shard,
+    threads: usize,
+    csv: &Path,
+    label: &str,
+    run: impl Fn(&C) -> O + Sync,
+    key: impl Fn(&C) -> String,
+    row: impl Fn(&C, &O) -> String,
+) -> Result<Vec<String>> {
+    let mut spec_mine = spec.clone();
+    let mine: Vec<usize> = (0..cells.len()).filter(|&i| shard.contains(i)).collect();
+    spec_mine.keys = mine.iter().map(|&i| spec.keys[i].clone()).collect();
+    let mut writer = StudyWriter::open(csv, &spec_mine)?;
+    let todo: Vec<&C> = mine
+        .iter()
+        .map(|&i| &cells[i])
+        .filter(|c| !writer.has(&key(c)))
+        .collect();
+    let bar = progress(todo.len(), label);
+    let mut err = None;
+    rosin::analysis::sweep::run_cells(
+        &todo,
+        threads,
+        |c| run(c),
+        |i, o| {
+            if err.is_none() {
+                if let Err(e) = writer.push(key(todo[i]), row(todo[i], &o)) {
+                    err = Some(e);
+                }
+            }
+            bar.inc(1);
+        },
+    )
+    .map_err(usage)?;
+    bar.finish_and_clear();
+    if let Some(e) = err {
+        return Err(e);
+    }
+    writer.finish(&spec_mine)
+}
