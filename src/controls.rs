@@ -15,6 +15,9 @@ pub struct StringControls {
     pub bow_speed_mps: f64,
     /// Bow position β = x_b/L, 0 < β < 1/2.
     pub beta: f64,
+    /// Extra damping of the string's vibration (a finger or hand resting on it), as a decay
+    /// rate of the wave amplitude, 1/s (0 = none).
+    pub damping_per_s: f64,
 }
 
 impl Default for StringControls {
@@ -24,6 +27,7 @@ impl Default for StringControls {
             bow_force_n: 0.0,
             bow_speed_mps: 0.0,
             beta: 0.1,
+            damping_per_s: 0.0,
         }
     }
 }
@@ -33,4 +37,15 @@ impl Default for StringControls {
 pub struct BowControls {
     /// Per-string controls, indexed like the instrument's string set (lowest first).
     pub strings: [StringControls; MAX_STRINGS],
+}
+
+/// A pluck (pizzicato) of one string: a short force pulse at a point of the string.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pluck {
+    /// Plucking point as a fraction of the sounding length, 0 < β_p < 1/2.
+    pub position_beta: f64,
+    /// Total impulse of the pulse, N·s.
+    pub impulse_ns: f64,
+    /// Duration of the pulse, s (shorter is brighter; a finger is a few ms).
+    pub duration_s: f64,
 }

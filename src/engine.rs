@@ -11,7 +11,7 @@
 
 use crate::body::Mode;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionKind};
-use crate::controls::{BowControls, MAX_STRINGS, StringControls};
+use crate::controls::{BowControls, MAX_STRINGS, Pluck, StringControls};
 use crate::instrument::{BowState, Instrument};
 use crate::string::waveguide::WaveguideOptions;
 use crate::string::{StringSet, string_set};
@@ -234,7 +234,29 @@ impl Engine {
     /// Render `out.len()` mono samples (bridge force × [`OUTPUT_GAIN_PER_N`]), with the
     /// controls ramped from the previous block's targets to `controls`. Never allocates.
     pub fn process(&mut self, controls: &BowControls, out: &mut [f32]) {
-        self.process_inner(controls, out, None);
+        self.process_inner(
+            controls,
+            out.len(),
+            |j, f| out[j] = f as f32 * OUTPUT_GAIN_PER_N,
+            None,
+        );
+    }
+
+    /// As [`Self::process`], but writes the anti-aliased bridge force itself, N (the input
+    /// of the output stage, §2.5). Never allocates.
+    pub fn process_force(&mut self, controls: &BowControls, force_n: &mut [f64]) {
+        self.process_inner(controls, force_n.len(), |j, f| force_n[j] = f, None);
+    }
+
+    /// As [`Self::process_force`], also filling `probes` (same length as `force_n`).
+    pub fn process_force_with_probes(
+        &mut self,
+        controls: &BowControls,
+        force_n: &mut [f64],
+        probes: &mut [Probe],
+    ) {
+        debug_assert_eq!(force_n.len(), probes.len());
+        self.process_inner(controls, force_n.len(), |j, f| force_n[j] = f, Some(probes));
     }
 
     /// As [`Self::process`], also filling `probes` (same length as `out`).
@@ -245,7 +267,12 @@ impl Engine {
         probes: &mut [Probe],
     ) {
         debug_assert_eq!(out.len(), probes.len());
-        self.process_inner(controls, out, Some(probes));
+        self.process_inner(
+            controls,
+            out.len(),
+            |j, f| out[j] = f as f32 * OUTPUT_GAIN_PER_N,
+            Some(probes),
+        );
     }
 
     fn begin_block(&mut self, controls: &BowControls) {
@@ -297,20 +324,24 @@ impl Engine {
         self.started = true;
     }
 
+    /// One block of `len` output samples; `write(j, f)` receives the bridge force of output
+    /// sample `j`, N (all zeros after a non-finite reset).
     fn process_inner(
         &mut self,
         controls: &BowControls,
-        out: &mut [f32],
+        len: usize,
+        mut write: impl FnMut(usize, f64),
         mut probes: Option<&mut [Probe]>,
     ) {
         self.begin_block(controls);
         let n_strings = self.instrument.num_strings();
-        let total = (out.len() * self.factor).max(1) as f64;
+        let total = (len * self.factor).max(1) as f64;
         let a = self.smoothing_coeff;
         let mut bows = [BowState::default(); MAX_STRINGS];
         let mut contacts = [ContactSolution::default(); MAX_STRINGS];
         let mut k = 0usize;
-        for (j, o) in out.iter_mut().enumerate() {
+        let mut finite = true;
+        for j in 0..len {
             let mut y = 0.0;
             for _ in 0..self.factor {
                 k += 1;
@@ -339,7 +370,8 @@ impl Engine {
                 let beta = self.smoothed[i].beta;
                 self.instrument.strings_mut()[i].set_beta(beta);
             }
-            *o = (y as f32) * OUTPUT_GAIN_PER_N;
+            finite &= y.is_finite();
+            write(j, y);
             for s in &mut self.since_redesign[..n_strings] {
                 *s += 1;
             }
@@ -355,11 +387,28 @@ impl Engine {
                 };
             }
         }
-        if !self.instrument.housekeeping() || out.iter().any(|x| !x.is_finite()) {
+        if !self.instrument.housekeeping() || !finite {
             self.instrument.reset();
             self.decimator.reset();
-            out.fill(0.0);
+            for j in 0..len {
+                write(j, 0.0);
+            }
+            if let Some(p) = probes {
+                p.fill(Probe::default());
+            }
             self.reset_events += 1;
+        }
+    }
+
+    /// Pluck string `string` (pizzicato, [`Pluck`]) at the start of the next block.
+    ///
+    /// [ENG] For now the pulse is delivered as one impulse at the bow point; the pulse
+    /// shape and plucking point of [`Pluck`] are the performer's contract.
+    pub fn pluck(&mut self, string: usize, pluck: Pluck) {
+        if let Some(w) = self.instrument.strings_mut().get_mut(string)
+            && pluck.impulse_ns.is_finite()
+        {
+            w.strike(pluck.impulse_ns);
         }
     }
 
