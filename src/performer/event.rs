@@ -29,6 +29,9 @@ pub enum Event {
         velocity: f64,
         /// Host note id, if any.
         note_id: Option<i32>,
+        /// Play it on this string (index into the string set, lowest first) instead of the
+        /// performer's choice: a score's `string = "D"`; `None` from MIDI.
+        string: Option<u8>,
     },
     /// A key released.
     NoteOff {
