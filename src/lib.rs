@@ -20,6 +20,7 @@ pub mod instrument;
 pub mod output;
 pub mod performer;
 pub mod playability;
+pub mod player;
 pub mod render;
 pub mod score;
 pub mod string;

@@ -1,5 +1,681 @@
-//! The performer: notes and expression to bowing (DESIGN.md "MIDI and expression").
+//! The performer: notes and expression to bowing (DESIGN.md "MIDI and expression";
+//! PHYSICS.md §5.3 "changing the note", §5.5 gestures, §7.5 attacks).
+//!
+//! [`Performer::handle`] takes [`Event`]s; [`Performer::controls_at`] gives the
+//! [`BowControls`] targets at a time (the [`crate::player::Player`] asks once per sub-block
+//! of at most 32 samples, at its last sample, and the engine ramps to them), and
+//! [`Performer::take_plucks`] the pizzicato plucks due. Real-time safe: fixed-size arrays,
+//! no allocation. Every default is listed in `docs/performer.md`.
 
 pub mod event;
+pub mod mapping;
+pub mod voice;
 
 pub use event::{Event, TimedEvent};
+
+use crate::controls::{BowControls, MAX_STRINGS, Pluck};
+use crate::string::StringSet;
+use mapping::{
+    breath_speed_factor, cc1_force_factor, guettler_acceleration_mps2, key_freq_hz, pizz_pluck,
+    pressure_force_factor, string_force_scale, timbre_beta, velocity_force_factor,
+    velocity_speed_factor,
+};
+use voice::{Finger, HeldKey, NoteExpression, Stroke, Voice};
+
+/// Keyswitch key selecting bowed (arco) notes: C1.
+pub const KEYSWITCH_ARCO: u8 = 24;
+/// Keyswitch key selecting plucked (pizzicato) notes: C#1.
+pub const KEYSWITCH_PIZZ: u8 = 25;
+/// Controller selecting the articulation: value ≥ 64 pizzicato, < 64 arco.
+pub const CC_PIZZ: u8 = 20;
+/// MIDI channels.
+const NUM_CHANNELS: usize = 16;
+/// A note counts as at or above a string's open pitch within this many cents (rounding of
+/// scores written in Hz).
+const OPEN_TOLERANCE_CENTS: f64 = 1.0;
+
+/// Host/live parameters, set once per block (targets; smoothed inside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveControls {
+    /// Base bow force, N, for the reference (D3) string at key velocity 0.5; velocity,
+    /// CC1 and pressure scale it, and each string scales it by its impedance
+    /// ([`mapping::string_force_scale`]).
+    pub bow_force_n: f64,
+    /// Base bow speed, m/s, at key velocity 0.5; CC2/CC11 scale it.
+    pub bow_speed_mps: f64,
+    /// Base bow position β; CC74 / timbre move it around this.
+    pub beta: f64,
+    /// Unbowed strings ring (true) or are damped (false).
+    pub sympathetic: bool,
+    /// 0..=1: how fast a released stopped note is damped by the finger
+    /// (× [`PerformerConfig::max_finger_damping_per_s`]).
+    pub finger_damping: f64,
+    /// Output gain, dB (applied by the player after the output stage).
+    pub gain_db: f64,
+}
+
+impl Default for LiveControls {
+    fn default() -> Self {
+        Self {
+            bow_force_n: 0.8,
+            bow_speed_mps: 0.1,
+            beta: 0.1,
+            sympathetic: true,
+            finger_damping: 0.3,
+            gain_db: 0.0,
+        }
+    }
+}
+
+/// How channels map to notes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChannelMode {
+    /// Every channel is an ordinary MIDI channel: its controllers apply to its own notes.
+    #[default]
+    Omni,
+    /// MIDI channels 1–4 (0–3) force the string (channel 1 = the lowest string); other
+    /// channels choose as [`ChannelMode::Omni`].
+    StringPerChannel,
+    /// MPE lower zone: channel 1 (0) is the master, channels 2–16 members, one note each;
+    /// member pitch bend uses [`PerformerConfig::mpe_bend_range_semitones`], master pitch
+    /// bend [`PerformerConfig::bend_range_semitones`] for every note; CC1/CC2/CC11 come
+    /// from the master channel, pressure and CC74 from the note's member channel.
+    Mpe,
+}
+
+/// MIDI and expression mapping choices (fixed at prepare time; every default documented in
+/// `docs/performer.md`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerformerConfig {
+    /// Channel handling.
+    pub channel_mode: ChannelMode,
+    /// Notes starting within this time of a held note on the chosen string are a chord
+    /// (double stop: another string); later ones are legato (finger moves), s.
+    pub chord_window_s: f64,
+    /// Finger glide of a legato note, s.
+    pub legato_glide_s: f64,
+    /// Pitch-bend range of an ordinary (or MPE master) channel, semitones.
+    pub bend_range_semitones: f64,
+    /// Pitch-bend range of an MPE member channel, semitones.
+    pub mpe_bend_range_semitones: f64,
+    /// Highest note a lower string takes over when the natural string is busy, semitones
+    /// above its open pitch.
+    pub max_reach_semitones: f64,
+    /// Bow force onset of a stroke (placing the bow), s.
+    pub force_onset_s: f64,
+    /// Bow lift at note off (force ramps to zero), s.
+    pub lift_s: f64,
+    /// Smoothing time constant of the live controls and of every expression controller, s.
+    pub smoothing_s: f64,
+    /// Attack acceleration limits, m/s² (applied to [`mapping::guettler_acceleration_mps2`]).
+    pub accel_range_mps2: (f64, f64),
+    /// Static and dynamic friction coefficients used for the attack (§7.5; FC-H's).
+    pub mu_s: f64,
+    /// See [`Self::mu_s`].
+    pub mu_d: f64,
+    /// Playable β range CC74 / timbre may move β in.
+    pub beta_range: (f64, f64),
+    /// Largest bow force the performer asks for, N.
+    pub max_force_n: f64,
+    /// Finger damping at [`LiveControls::finger_damping`] = 1, 1/s.
+    pub max_finger_damping_per_s: f64,
+    /// Damping of strings not sounding a note with sympathetic strings off, 1/s.
+    pub sympathetic_off_damping_per_s: f64,
+}
+
+impl Default for PerformerConfig {
+    fn default() -> Self {
+        Self {
+            channel_mode: ChannelMode::Omni,
+            chord_window_s: 0.03,
+            legato_glide_s: 0.004,
+            bend_range_semitones: 2.0,
+            mpe_bend_range_semitones: 48.0,
+            max_reach_semitones: 24.0,
+            force_onset_s: 0.005,
+            lift_s: 0.03,
+            smoothing_s: 0.02,
+            accel_range_mps2: (0.5, 10.0),
+            mu_s: 0.8,
+            mu_d: 0.4,
+            beta_range: (0.02, 0.3),
+            max_force_n: 6.0,
+            max_finger_damping_per_s: 100.0,
+            sympathetic_off_damping_per_s: 40.0,
+        }
+    }
+}
+
+/// Controller state of one MIDI channel (values 0..=1, bend −1..=1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ChannelState {
+    bend: f64,
+    pressure: f64,
+    /// CC1, 0.5 (factor 1) until one arrives.
+    cc1: f64,
+    /// CC2 or CC11, whichever came last; 1 until one arrives.
+    breath: f64,
+    /// CC74, 0.5 until one arrives.
+    cc74: f64,
+}
+
+impl Default for ChannelState {
+    fn default() -> Self {
+        Self {
+            bend: 0.0,
+            pressure: 0.0,
+            cc1: 0.5,
+            breath: 1.0,
+            cc74: 0.5,
+        }
+    }
+}
+
+/// Fixed data of one string.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct StringInfo {
+    open_hz: f64,
+    z0_ns_m: f64,
+    force_scale: f64,
+}
+
+/// Smoothed expression of one string.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Smoothed {
+    force_n: f64,
+    speed_mps: f64,
+    beta: f64,
+}
+
+/// The performer.
+#[derive(Debug, Clone)]
+pub struct Performer {
+    config: PerformerConfig,
+    num_strings: usize,
+    strings: [StringInfo; MAX_STRINGS],
+    voices: [Voice; MAX_STRINGS],
+    smoothed: [Smoothed; MAX_STRINGS],
+    channels: [ChannelState; NUM_CHANNELS],
+    live: LiveControls,
+    pizz: bool,
+    plucks: [Option<Pluck>; MAX_STRINGS],
+    sound_off: bool,
+    last_t_s: f64,
+}
+
+impl Performer {
+    /// A performer for `string_set` (at most [`MAX_STRINGS`] strings, lowest first).
+    pub fn new(config: &PerformerConfig, string_set: &StringSet) -> Self {
+        let num_strings = string_set.strings.len().min(MAX_STRINGS);
+        let mut strings = [StringInfo::default(); MAX_STRINGS];
+        for (s, p) in strings.iter_mut().zip(string_set.strings) {
+            *s = StringInfo {
+                open_hz: p.open_freq_hz,
+                z0_ns_m: p.z0_ns_m(),
+                force_scale: string_force_scale(p),
+            };
+        }
+        let mut p = Self {
+            config: *config,
+            num_strings,
+            strings,
+            voices: [Voice::default(); MAX_STRINGS],
+            smoothed: [Smoothed::default(); MAX_STRINGS],
+            channels: [ChannelState::default(); NUM_CHANNELS],
+            live: LiveControls::default(),
+            pizz: false,
+            plucks: [None; MAX_STRINGS],
+            sound_off: false,
+            last_t_s: 0.0,
+        };
+        p.reset();
+        p
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PerformerConfig {
+        &self.config
+    }
+
+    /// All notes off at once, controllers reset, articulation arco, clock at 0.
+    pub fn reset(&mut self) {
+        self.voices = [Voice::default(); MAX_STRINGS];
+        self.channels = [ChannelState::default(); NUM_CHANNELS];
+        self.pizz = false;
+        self.plucks = [None; MAX_STRINGS];
+        self.sound_off = false;
+        self.last_t_s = 0.0;
+        for i in 0..self.num_strings {
+            self.smoothed[i] = self.expression_target(i);
+        }
+    }
+
+    /// Set the live controls (targets; smoothed over [`PerformerConfig::smoothing_s`]).
+    pub fn set_live(&mut self, live: &LiveControls) {
+        self.live = *live;
+    }
+
+    /// The live controls last set.
+    pub fn live(&self) -> &LiveControls {
+        &self.live
+    }
+
+    /// Whether pizzicato is selected.
+    pub fn is_pizz(&self) -> bool {
+        self.pizz
+    }
+
+    /// The key string `string` sounds (its newest held key), if any.
+    pub fn string_key(&self, string: usize) -> Option<u8> {
+        self.voices.get(string)?.current().map(|h| h.key)
+    }
+
+    /// Direction of the current or last stroke on `string`: +1 down-bow, −1 up-bow.
+    pub fn bow_direction(&self, string: usize) -> f64 {
+        self.voices[string].direction
+    }
+
+    /// Whether the bow is on `string` (bowing or still lifting).
+    pub fn is_bowing(&self, string: usize) -> bool {
+        matches!(
+            self.voices[string].stroke,
+            Stroke::Bowing { .. } | Stroke::Lifting { .. }
+        )
+    }
+
+    /// The plucks due since the last call (one per string at most), taken.
+    pub fn take_plucks(&mut self) -> [Option<Pluck>; MAX_STRINGS] {
+        std::mem::replace(&mut self.plucks, [None; MAX_STRINGS])
+    }
+
+    /// True once after an "all sound off" (CC 120): the player silences the engine.
+    pub fn take_sound_off(&mut self) -> bool {
+        std::mem::replace(&mut self.sound_off, false)
+    }
+
+    /// Handle `event` at time `t_s` (s, non-decreasing across calls).
+    pub fn handle(&mut self, event: &Event, t_s: f64) {
+        match *event {
+            Event::NoteOn {
+                channel,
+                key,
+                velocity,
+                note_id,
+                string,
+            } => self.note_on(channel, key, velocity, note_id, string, t_s),
+            Event::NoteOff {
+                channel,
+                key,
+                note_id,
+            } => self.note_off(channel, key, note_id, t_s),
+            Event::PitchBend { channel, value } => {
+                self.channel_mut(channel).bend = finite_or(value, 0.0).clamp(-1.0, 1.0);
+            }
+            Event::NoteTuning {
+                channel,
+                key,
+                note_id,
+                semitones,
+            } => {
+                if let Some(v) = self.voice_of(channel, key, note_id) {
+                    v.expression.tuning_semitones = finite_or(semitones, 0.0).clamp(-96.0, 96.0);
+                }
+            }
+            Event::NotePressure {
+                channel,
+                key,
+                note_id,
+                value,
+            } => {
+                if let Some(v) = self.voice_of(channel, key, note_id) {
+                    v.expression.pressure = finite_or(value, 0.0).clamp(0.0, 1.0);
+                }
+            }
+            Event::NoteTimbre {
+                channel,
+                key,
+                note_id,
+                value,
+            } => {
+                if let Some(v) = self.voice_of(channel, key, note_id) {
+                    v.expression.timbre = Some(finite_or(value, 0.5).clamp(0.0, 1.0));
+                }
+            }
+            Event::ChannelPressure { channel, value } => {
+                self.channel_mut(channel).pressure = finite_or(value, 0.0).clamp(0.0, 1.0);
+            }
+            Event::ControlChange { channel, cc, value } => {
+                self.control_change(channel, cc, finite_or(value, 0.0).clamp(0.0, 1.0), t_s)
+            }
+        }
+    }
+
+    fn channel_mut(&mut self, channel: u8) -> &mut ChannelState {
+        &mut self.channels[usize::from(channel) % NUM_CHANNELS]
+    }
+
+    fn control_change(&mut self, channel: u8, cc: u8, value: f64, t_s: f64) {
+        match cc {
+            1 => self.channel_mut(channel).cc1 = value,
+            2 | 11 => self.channel_mut(channel).breath = value,
+            74 => self.channel_mut(channel).cc74 = value,
+            CC_PIZZ => self.pizz = value >= 64.0 / 127.0 - 1e-9,
+            // Reset all controllers.
+            121 => {
+                let c = self.channel_mut(channel);
+                *c = ChannelState::default();
+            }
+            // All sound off: silence now.
+            120 => {
+                self.voices = [Voice::default(); MAX_STRINGS];
+                self.plucks = [None; MAX_STRINGS];
+                self.sound_off = true;
+            }
+            // All notes off: every note released (bows lift, strings ring).
+            123 => {
+                for i in 0..self.num_strings {
+                    self.voices[i].num_held = 0;
+                    self.release(i, t_s);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The voice sounding the note addressed by id or (channel, key) as its newest key.
+    fn voice_of(&mut self, channel: u8, key: u8, note_id: Option<i32>) -> Option<&mut Voice> {
+        self.voices[..self.num_strings].iter_mut().find(|v| {
+            v.current()
+                .is_some_and(|h| h.matches(channel, key, note_id))
+        })
+    }
+
+    /// Whether `freq_hz` is at or above the open pitch of string `i`.
+    fn reaches(&self, i: usize, freq_hz: f64) -> bool {
+        freq_hz >= self.strings[i].open_hz * (-OPEN_TOLERANCE_CENTS / 1200.0).exp2()
+    }
+
+    /// Choose the string for a note: `(string, legato)`, or `None` (not playable).
+    ///
+    /// Forced (score string, or channel 1–4 in [`ChannelMode::StringPerChannel`]): that
+    /// string, legato if it holds a note. Otherwise the highest string whose open pitch is
+    /// at or below the note; if it holds a note that started less than the chord window
+    /// ago (a chord), the next lower free string that reaches the note; if it holds an
+    /// older note, legato on it (also the fallback when no lower string is free).
+    fn choose_string(
+        &self,
+        freq_hz: f64,
+        channel: u8,
+        forced: Option<u8>,
+        t_s: f64,
+    ) -> Option<(usize, bool)> {
+        let n = self.num_strings;
+        let forced = forced
+            .map(usize::from)
+            .or((self.config.channel_mode == ChannelMode::StringPerChannel
+                && usize::from(channel) < n)
+                .then_some(usize::from(channel)));
+        if let Some(i) = forced {
+            return (i < n && self.reaches(i, freq_hz)).then(|| (i, self.voices[i].is_held()));
+        }
+        let natural = (0..n).rev().find(|&i| self.reaches(i, freq_hz))?;
+        let v = &self.voices[natural];
+        let Some(held) = v.current() else {
+            return Some((natural, false));
+        };
+        if t_s - held.start_s >= self.config.chord_window_s {
+            return Some((natural, true));
+        }
+        let reach = self.config.max_reach_semitones / 12.0;
+        (0..natural)
+            .rev()
+            .find(|&i| {
+                !self.voices[i].is_held() && freq_hz <= self.strings[i].open_hz * reach.exp2()
+            })
+            .map(|i| (i, false))
+            .or(Some((natural, true)))
+    }
+
+    fn note_on(
+        &mut self,
+        channel: u8,
+        key: u8,
+        velocity: f64,
+        note_id: Option<i32>,
+        forced: Option<u8>,
+        t_s: f64,
+    ) {
+        match key {
+            KEYSWITCH_ARCO => return self.pizz = false,
+            KEYSWITCH_PIZZ => return self.pizz = true,
+            _ => {}
+        }
+        let velocity = finite_or(velocity, 0.5).clamp(0.0, 1.0);
+        let freq = key_freq_hz(f64::from(key));
+        let Some((i, legato)) = self.choose_string(freq, channel, forced, t_s) else {
+            return;
+        };
+        let open = self.strings[i].open_hz;
+        // The finger: on the open string (within a cent) it lifts.
+        let finger_hz = if freq <= open * (OPEN_TOLERANCE_CENTS / 1200.0).exp2() {
+            0.0
+        } else {
+            freq
+        };
+        let held = HeldKey {
+            channel,
+            key,
+            note_id,
+            start_s: t_s,
+        };
+        let glide = self.config.legato_glide_s;
+        let pizz = self.pizz;
+        let v = &mut self.voices[i];
+        v.expression = NoteExpression::default();
+        v.released_s = None;
+        if legato && !pizz && matches!(v.stroke, Stroke::Bowing { .. }) {
+            // Legato: move the finger, keep the stroke.
+            v.push_key(held);
+            v.finger.glide_to(finger_hz, t_s, glide, open);
+            return;
+        }
+        v.num_held = 0;
+        v.push_key(held);
+        v.finger.jump_to(finger_hz);
+        v.direction = -v.direction;
+        if pizz {
+            v.stroke = Stroke::Pizz;
+            self.plucks[i] = Some(pizz_pluck(velocity, self.strings[i].z0_ns_m));
+            return;
+        }
+        // A new stroke: the expression starts at its target (the bow is off, no click).
+        let target = self.expression_target(i);
+        self.smoothed[i] = target;
+        let force_factor = velocity_force_factor(velocity);
+        let accel = guettler_acceleration_mps2(
+            (target.force_n * force_factor).min(self.config.max_force_n),
+            if finger_hz > 0.0 { finger_hz } else { open },
+            self.strings[i].z0_ns_m,
+            target.beta,
+            self.config.mu_s,
+            self.config.mu_d,
+            self.config.accel_range_mps2,
+        );
+        self.voices[i].stroke = Stroke::Bowing {
+            start_s: t_s,
+            accel_mps2: accel,
+            force_factor,
+            speed_factor: velocity_speed_factor(velocity),
+        };
+    }
+
+    fn note_off(&mut self, channel: u8, key: u8, note_id: Option<i32>, t_s: f64) {
+        for i in 0..self.num_strings {
+            let (found, newest) = self.voices[i].remove_key(channel, key, note_id);
+            if !found {
+                continue;
+            }
+            if newest {
+                let open = self.strings[i].open_hz;
+                let glide = self.config.legato_glide_s;
+                let v = &mut self.voices[i];
+                if let Some(&back) = v.current() {
+                    // Legato back to the key still held (trill, mono legato).
+                    let f = key_freq_hz(f64::from(back.key));
+                    let to = if f <= open * (OPEN_TOLERANCE_CENTS / 1200.0).exp2() {
+                        0.0
+                    } else {
+                        f
+                    };
+                    v.finger.glide_to(to, t_s, glide, open);
+                } else {
+                    self.release(i, t_s);
+                }
+            }
+            return;
+        }
+    }
+
+    /// The string stops sounding its note: the bow lifts (the string rings).
+    fn release(&mut self, i: usize, t_s: f64) {
+        let (force, speed) = self.bow_now(i, t_s);
+        let v = &mut self.voices[i];
+        match v.stroke {
+            Stroke::Bowing { .. } => {
+                v.stroke = Stroke::Lifting {
+                    start_s: t_s,
+                    force_n: force,
+                    speed_mps: speed,
+                };
+                v.released_s = Some(t_s + self.config.lift_s);
+            }
+            Stroke::Pizz => {
+                v.stroke = Stroke::Idle;
+                v.released_s = Some(t_s);
+            }
+            Stroke::Lifting { .. } | Stroke::Idle => {}
+        }
+    }
+
+    /// Bow force and speed of string `i` at `t_s` with the current smoothed expression.
+    fn bow_now(&mut self, i: usize, t_s: f64) -> (f64, f64) {
+        let s = self.smoothed[i];
+        let (onset, lift) = (self.config.force_onset_s, self.config.lift_s);
+        let (f, v) = self.voices[i].bow_at(t_s, s.force_n, s.speed_mps, onset, lift);
+        (f.min(self.config.max_force_n), v)
+    }
+
+    /// The expression targets of string `i`: live base × string scale × controllers.
+    fn expression_target(&self, i: usize) -> Smoothed {
+        let v = &self.voices[i];
+        let ch = v
+            .current()
+            .map_or(0, |h| usize::from(h.channel) % NUM_CHANNELS);
+        let own = &self.channels[ch];
+        let zone = if self.config.channel_mode == ChannelMode::Mpe {
+            &self.channels[0]
+        } else {
+            own
+        };
+        let pressure = own.pressure.max(v.expression.pressure);
+        let timbre = v.expression.timbre.unwrap_or(own.cc74);
+        let live = &self.live;
+        let force = finite_or(live.bow_force_n, 0.0).max(0.0)
+            * self.strings[i].force_scale
+            * cc1_force_factor(zone.cc1)
+            * pressure_force_factor(pressure);
+        let speed = finite_or(live.bow_speed_mps, 0.0).abs() * breath_speed_factor(zone.breath);
+        let beta = timbre_beta(finite_or(live.beta, 0.1), timbre, self.config.beta_range);
+        Smoothed {
+            force_n: force,
+            speed_mps: speed,
+            beta,
+        }
+    }
+
+    /// Pitch bend and tuning of string `i`'s note, semitones.
+    fn bend_semitones(&self, i: usize) -> f64 {
+        let v = &self.voices[i];
+        let Some(h) = v.current() else {
+            return 0.0;
+        };
+        let ch = usize::from(h.channel) % NUM_CHANNELS;
+        let bend = match self.config.channel_mode {
+            ChannelMode::Mpe if ch != 0 => {
+                self.channels[ch].bend * self.config.mpe_bend_range_semitones
+                    + self.channels[0].bend * self.config.bend_range_semitones
+            }
+            _ => self.channels[ch].bend * self.config.bend_range_semitones,
+        };
+        bend + v.expression.tuning_semitones
+    }
+
+    /// The control targets at `t_s` (s, non-decreasing): the player calls this once per
+    /// sub-block, for the sub-block's last sample.
+    pub fn controls_at(&mut self, t_s: f64) -> BowControls {
+        let dt = (t_s - self.last_t_s).max(0.0);
+        self.last_t_s = self.last_t_s.max(t_s);
+        let tau = self.config.smoothing_s;
+        let alpha = if tau > 0.0 {
+            1.0 - (-dt / tau).exp()
+        } else {
+            1.0
+        };
+        let mut c = BowControls::default();
+        let live = self.live;
+        let finger_rate =
+            live.finger_damping.clamp(0.0, 1.0) * self.config.max_finger_damping_per_s;
+        for i in 0..self.num_strings {
+            let target = self.expression_target(i);
+            let s = &mut self.smoothed[i];
+            s.force_n += alpha * (target.force_n - s.force_n);
+            s.speed_mps += alpha * (target.speed_mps - s.speed_mps);
+            s.beta += alpha * (target.beta - s.beta);
+            let (force, speed) = self.bow_now(i, t_s);
+            let open = self.strings[i].open_hz;
+            let bend = self.bend_semitones(i);
+            let v = &mut self.voices[i];
+            // A released stopped note: the finger damps it, then lifts once it is 60 dB
+            // down (the string is open again and rings sympathetically).
+            let mut damping = 0.0;
+            if let Some(released) = v.released_s
+                && t_s >= released
+                && v.finger.to_hz > 0.0
+            {
+                if finger_rate > 0.0 && t_s - released > 1000f64.ln() / finger_rate {
+                    v.finger.jump_to(0.0);
+                    v.released_s = None;
+                } else {
+                    damping = finger_rate;
+                }
+            }
+            let sounding = v.is_held() || matches!(v.stroke, Stroke::Lifting { .. });
+            if !live.sympathetic && !sounding {
+                damping = damping.max(self.config.sympathetic_off_damping_per_s);
+            }
+            let finger = v.finger.pitch_at(t_s, open);
+            let pitch_hz = if finger > 0.0 || bend != 0.0 {
+                let base = if finger > 0.0 { finger } else { open };
+                base * (bend / 12.0).exp2()
+            } else {
+                0.0
+            };
+            c.strings[i] = crate::controls::StringControls {
+                pitch_hz,
+                bow_force_n: force,
+                bow_speed_mps: speed,
+                beta: self.smoothed[i].beta,
+                damping_per_s: damping,
+            };
+        }
+        c
+    }
+}
+
+/// `x` if finite, else `default`.
+fn finite_or(x: f64, default: f64) -> f64 {
+    if x.is_finite() { x } else { default }
+}
+
+#[cfg(test)]
+mod tests;

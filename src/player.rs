@@ -1,0 +1,219 @@
+//! The player: performer + engine + output stage behind one call per host block
+//! (DESIGN.md data flow: MIDI / expression → Performer → Controls → Instrument → Output).
+//!
+//! What the plugin, `rosin play` and a MIDI render call. A block is split into sub-blocks
+//! of at most [`SUB_BLOCK`] samples, and at every event time, so notes start on their
+//! sample; the performer's targets are evaluated at each sub-block's last sample and the
+//! engine ramps to them. `process` never allocates.
+
+use crate::controls::MAX_STRINGS;
+use crate::engine::{Engine, EngineConfig, Probe};
+use crate::output::{OutputConfig, OutputStage};
+use crate::performer::{Performer, PerformerConfig, TimedEvent};
+
+pub use crate::performer::LiveControls;
+
+/// Longest sub-block the player hands the engine, samples (control rate ≥ 1.4 kHz at
+/// 44.1 kHz).
+pub const SUB_BLOCK: usize = 32;
+
+/// Smoothing time constant of the live output gain, s.
+const GAIN_SMOOTHING_S: f64 = 0.02;
+
+/// Everything fixed at prepare time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlayerConfig {
+    /// The engine: strings, body, friction, torsion, rates.
+    pub engine: EngineConfig,
+    /// MIDI / expression mapping choices.
+    pub performer: PerformerConfig,
+    /// Output mode, gain, body radiation.
+    pub output: OutputConfig,
+}
+
+impl PlayerConfig {
+    /// Musician defaults at `output_rate_hz`: the cello strings on the generic cello body,
+    /// friction curve FC-H, stiffness on, finger-stopped damping on, default mappings and
+    /// output.
+    pub fn new(output_rate_hz: f64) -> Self {
+        Self {
+            engine: EngineConfig {
+                finger_stopped: true,
+                ..EngineConfig::new(output_rate_hz)
+            },
+            performer: PerformerConfig::default(),
+            output: OutputConfig::default(),
+        }
+    }
+}
+
+/// The player.
+#[derive(Debug)]
+pub struct Player {
+    performer: Performer,
+    engine: Engine,
+    output: OutputStage,
+    live: LiveControls,
+    /// Smoothed linear live gain and its per-sample coefficient.
+    gain: f64,
+    gain_coeff: f64,
+    /// Output samples played since `new` / `reset`.
+    clock: u64,
+    rate_hz: f64,
+}
+
+impl Player {
+    /// Prepare a player. Allocates everything `process` needs.
+    pub fn new(config: &PlayerConfig) -> Self {
+        let rate_hz = config.engine.output_rate_hz;
+        let engine = Engine::new(&config.engine);
+        let performer = Performer::new(&config.performer, config.engine.string_set);
+        let output = OutputStage::new(&config.output, rate_hz, SUB_BLOCK);
+        let live = LiveControls::default();
+        Self {
+            performer,
+            engine,
+            output,
+            live,
+            gain: db_to_gain(live.gain_db),
+            gain_coeff: (-1.0 / (GAIN_SMOOTHING_S * rate_hz)).exp(),
+            clock: 0,
+            rate_hz,
+        }
+    }
+
+    /// Set the live (host) controls; they are smoothed inside.
+    pub fn set_live(&mut self, live: &LiveControls) {
+        self.live = *live;
+        self.performer.set_live(live);
+    }
+
+    /// Render `left.len()` samples (left and right the same length) with `events` (sorted
+    /// by `sample`, each `< left.len()`; later ones are taken at the end of the block).
+    /// Never allocates.
+    pub fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]) {
+        self.process_inner(events, left, right, None);
+    }
+
+    /// As [`Self::process`], also filling `probes` (same length as `left`).
+    pub fn process_with_probes(
+        &mut self,
+        events: &[TimedEvent],
+        left: &mut [f32],
+        right: &mut [f32],
+        probes: &mut [Probe],
+    ) {
+        self.process_inner(events, left, right, Some(probes));
+    }
+
+    fn process_inner(
+        &mut self,
+        events: &[TimedEvent],
+        left: &mut [f32],
+        right: &mut [f32],
+        mut probes: Option<&mut [Probe]>,
+    ) {
+        let n = left.len().min(right.len());
+        if let Some(p) = probes.as_deref() {
+            debug_assert_eq!(p.len(), n);
+        }
+        let mut force = [0.0f64; SUB_BLOCK];
+        let mut pos = 0;
+        let mut ev = 0;
+        let target_gain = db_to_gain(self.live.gain_db);
+        while pos < n {
+            while ev < events.len() && events[ev].sample <= pos {
+                let t = self.time_s(pos);
+                self.performer.handle(&events[ev].event, t);
+                ev += 1;
+            }
+            if self.performer.take_sound_off() {
+                self.engine.reset();
+                self.output.reset();
+            }
+            for (i, pluck) in self
+                .performer
+                .take_plucks()
+                .iter()
+                .enumerate()
+                .take(MAX_STRINGS)
+            {
+                if let Some(pl) = pluck {
+                    self.engine.pluck(i, *pl);
+                }
+            }
+            let next = events.get(ev).map_or(n, |e| e.sample.min(n));
+            let end = (pos + SUB_BLOCK).min(next).min(n).max(pos + 1);
+            let len = end - pos;
+            // Targets at the sub-block's last sample; the engine ramps to them.
+            let controls = self.performer.controls_at(self.time_s(end - 1));
+            match probes.as_deref_mut() {
+                Some(p) => self.engine.process_force_with_probes(
+                    &controls,
+                    &mut force[..len],
+                    &mut p[pos..end],
+                ),
+                None => self.engine.process_force(&controls, &mut force[..len]),
+            }
+            self.output
+                .process(&force[..len], &mut left[pos..end], &mut right[pos..end]);
+            for (l, r) in left[pos..end].iter_mut().zip(&mut right[pos..end]) {
+                self.gain = target_gain + self.gain_coeff * (self.gain - target_gain);
+                *l = finite_f32(*l * self.gain as f32);
+                *r = finite_f32(*r * self.gain as f32);
+            }
+            pos = end;
+        }
+        // Events at or past the block's end (out of contract): taken now.
+        for e in &events[ev..] {
+            let t = self.time_s(n);
+            self.performer.handle(&e.event, t);
+        }
+        self.clock += n as u64;
+    }
+
+    /// Time of block sample `idx`, s.
+    fn time_s(&self, idx: usize) -> f64 {
+        (self.clock + idx as u64) as f64 / self.rate_hz
+    }
+
+    /// All notes off, silence, clock back to zero.
+    pub fn reset(&mut self) {
+        self.performer.reset();
+        self.performer.set_live(&self.live);
+        self.engine.reset();
+        self.output.reset();
+        self.gain = db_to_gain(self.live.gain_db);
+        self.clock = 0;
+    }
+
+    /// Output latency, samples (the engine's decimation filter; the output stage adds
+    /// none yet).
+    pub fn latency_samples(&self) -> usize {
+        self.engine.latency_samples()
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
+
+    /// The performer.
+    pub fn performer(&self) -> &Performer {
+        &self.performer
+    }
+}
+
+/// dB to a linear gain (non-finite → 1).
+fn db_to_gain(db: f64) -> f64 {
+    if db.is_finite() {
+        10f64.powf(db.clamp(-120.0, 40.0) / 20.0)
+    } else {
+        1.0
+    }
+}
+
+/// `x` if finite, else 0.
+fn finite_f32(x: f32) -> f32 {
+    if x.is_finite() { x } else { 0.0 }
+}
