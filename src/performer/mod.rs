@@ -20,7 +20,7 @@ use mapping::{
     pressure_force_factor, string_force_scale, timbre_beta, velocity_force_factor,
     velocity_speed_factor,
 };
-use voice::{Finger, HeldKey, NoteExpression, Stroke, Voice};
+use voice::{HeldKey, NoteExpression, Stroke, Voice};
 
 /// Keyswitch key selecting bowed (arco) notes: C1.
 pub const KEYSWITCH_ARCO: u8 = 24;
