@@ -1466,7 +1466,7 @@ beta = [
         #[test]
         fn unknown_presets() {
             let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nstrings = \"viola\"\n",
+                "duration_s = 1.0\n[instrument]\nstrings = \"banjo\"\n",
                 3,
                 "instrument.strings",
             );

@@ -131,6 +131,21 @@ mod string_choice {
         assert_eq!(string_of(&p, 50), None);
     }
 
+    /// The viola and violin sets choose by their own open strings.
+    #[test]
+    fn viola_and_violin() {
+        let mut p = Performer::new(&PerformerConfig::default(), string_set("viola").unwrap());
+        p.handle(&on(48, 0.5), 0.0); // C3: the viola's open C
+        p.handle(&on(64, 0.5), 0.0); // E4 on the D string
+        assert_eq!(string_of(&p, 48), Some(0));
+        assert_eq!(string_of(&p, 64), Some(2));
+        let mut p = Performer::new(&PerformerConfig::default(), string_set("violin").unwrap());
+        p.handle(&on(48, 0.5), 0.0); // below the violin's G3
+        p.handle(&on(76, 0.5), 0.0); // E5 open
+        assert_eq!(string_of(&p, 48), None);
+        assert_eq!(string_of(&p, 76), Some(3));
+    }
+
     /// In string-per-channel mode MIDI channels 1–4 force strings 0–3.
     #[test]
     fn channel_forces_string() {

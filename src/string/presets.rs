@@ -143,6 +143,9 @@ const ETA_B: f64 = 0.125;
 const CELLO_L: f64 = 0.690_595;
 /// Violin scale length [ENG], m.
 const VIOLIN_L: f64 = 0.328;
+/// Viola scale length [ENG], m: a 16-inch (40.6 cm body) viola's nut-to-bridge length,
+/// about 37 cm.
+const VIOLA_L: f64 = 0.37;
 
 /// Mass per length giving open pitch `f0` at tension `p` over length `l`: m = P/(2 L f_0)².
 const fn mass_for(p: f64, f0: f64, l: f64) -> f64 {
@@ -274,11 +277,76 @@ pub const VIOLIN_E5: StringParams = StringParams {
     torsion_q: 30.0,
 };
 
+/// Viola C3 [ENG]: wound string, P = 55 N (typical synthetic-core viola strings carry
+/// about 4.5–6.5 kgf each); EI, c_R/c, Z_R between the violin G and the cello strings.
+pub const VIOLA_C3: StringParams = StringParams {
+    name: "C",
+    open_freq_hz: 130.81,
+    tension_n: 55.0,
+    mass_per_length_kg_m: mass_for(55.0, 130.81, VIOLA_L),
+    bending_stiffness_nm2: 6.0e-5,
+    eta_f: ETA_F,
+    eta_a_per_s: ETA_A,
+    eta_b: ETA_B,
+    torsion_speed_ratio: 5.0,
+    torsion_impedance_ns_m: 1.0,
+    torsion_q: 30.0,
+};
+
+/// Viola G3 [ENG]: P = 50 N.
+pub const VIOLA_G3: StringParams = StringParams {
+    name: "G",
+    open_freq_hz: 196.0,
+    tension_n: 50.0,
+    mass_per_length_kg_m: mass_for(50.0, 196.0, VIOLA_L),
+    bending_stiffness_nm2: 4.0e-5,
+    eta_f: ETA_F,
+    eta_a_per_s: ETA_A,
+    eta_b: ETA_B,
+    torsion_speed_ratio: 5.0,
+    torsion_impedance_ns_m: 0.7,
+    torsion_q: 30.0,
+};
+
+/// Viola D4 [ENG]: P = 48 N.
+pub const VIOLA_D4: StringParams = StringParams {
+    name: "D",
+    open_freq_hz: 293.66,
+    tension_n: 48.0,
+    mass_per_length_kg_m: mass_for(48.0, 293.66, VIOLA_L),
+    bending_stiffness_nm2: 2.5e-5,
+    eta_f: ETA_F,
+    eta_a_per_s: ETA_A,
+    eta_b: ETA_B,
+    torsion_speed_ratio: 5.0,
+    torsion_impedance_ns_m: 0.5,
+    torsion_q: 30.0,
+};
+
+/// Viola A4 [ENG]: P = 60 N.
+pub const VIOLA_A4: StringParams = StringParams {
+    name: "A",
+    open_freq_hz: 440.0,
+    tension_n: 60.0,
+    mass_per_length_kg_m: mass_for(60.0, 440.0, VIOLA_L),
+    bending_stiffness_nm2: 1.5e-5,
+    eta_f: ETA_F,
+    eta_a_per_s: ETA_A,
+    eta_b: ETA_B,
+    torsion_speed_ratio: 5.0,
+    torsion_impedance_ns_m: 0.4,
+    torsion_q: 30.0,
+};
+
 /// The built-in string sets.
 pub const STRING_SETS: &[StringSet] = &[
     StringSet {
         name: "cello",
         strings: &[CELLO_C2, CELLO_G2, CELLO_D3, CELLO_A3],
+    },
+    StringSet {
+        name: "viola",
+        strings: &[VIOLA_C3, VIOLA_G3, VIOLA_D4, VIOLA_A4],
     },
     StringSet {
         name: "violin",
@@ -359,5 +427,8 @@ mod tests {
             }
         }
         assert!(string_set("Cello").unwrap().find("d").is_some());
+        let viola = string_set("viola").unwrap();
+        assert_eq!(viola.strings.len(), 4);
+        assert!((viola.strings[0].open_length_m() - VIOLA_L).abs() < 1e-9);
     }
 }

@@ -260,7 +260,7 @@ mod tests {
             assert_eq!(resolve_string(set, "G2", "--string").unwrap().name, "G");
             assert_eq!(resolve_string(set, "D3", "--string").unwrap().name, "D");
             assert!(resolve_string(set, "G3", "--string").is_err());
-            assert!(resolve_set("viola").is_err());
+            assert!(resolve_set("banjo").is_err());
         }
     }
 }

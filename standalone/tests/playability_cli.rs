@@ -504,7 +504,7 @@ mod bad_options {
         let c = path_str(&csv);
         let cases: [(&[&str], &str); 9] = [
             (&["minforce", "--body", "violin", "--csv", c], "--body"),
-            (&["minforce", "--strings", "viola", "--csv", c], "--strings"),
+            (&["minforce", "--strings", "banjo", "--csv", c], "--strings"),
             (&["minforce", "--string", "E", "--csv", c], "--string"),
             (&["minforce", "--beta", "0.5", "--csv", c], "--beta"),
             (
