@@ -1,9 +1,74 @@
 //! The output stage (PHYSICS.md §2.5): from the bridge force to the stereo audio signal.
 //!
 //! Runs at the output rate on the engine's anti-aliased bridge force, after the physics,
-//! so the output mode never changes what the string does.
+//! so the output mode never changes what the string does. Three modes ([`OutputMode`]):
+//! - `bridge-force` (research default): F_br × [`OUTPUT_GAIN_PER_N`], the same in both
+//!   channels — what [`crate::engine::Engine::process`] writes.
+//! - `body-velocity`: the bridge velocity v_br = Y(ω)·F_br of the body's modal admittance
+//!   (§2.1 Eq. 12, pre-warped bilinear modes of §2.3 at the output rate), × the reference
+//!   impedance [`BODY_VELOCITY_REF_KG_PER_S`] × [`OUTPUT_GAIN_PER_N`], both channels. A
+//!   rigid body (no modes) does not move; it falls back to the bridge-force signal.
+//! - `radiated` (musicians' default): the bridge force through the body radiation
+//!   response of [`radiation`] (modal, zero at DC, bridge hill, roll-off; two decorrelated
+//!   channels), or through a user impulse response ([`Convolver`], which then *replaces*
+//!   the built-in response), × [`OUTPUT_GAIN_PER_N`] × [`RADIATED_TRIM`].
+//!
+//! # Gain structure
+//! Every mode is referred to the bridge force: 1 N of sawtooth-like bridge force gives
+//! about [`OUTPUT_GAIN_PER_N`] = 0.25 full scale in each mode (full scale at 4 N). The
+//! radiation response and a user IR are normalised to the bridge force's loudness
+//! ([`radiation::sawtooth_loudness`]; [`ImpulseResponse::normalize_loudness`]); the body
+//! velocity through a fixed reference impedance; then the user gain
+//! ([`OutputStage::set_gain_db`], smoothed per sample over [`GAIN_SMOOTHING_MS`]).
+//! The levels measured with the real engine (cello C string, `tests/output.rs`) are in
+//! `docs/output.md`: a forte note (F_b = 2 N) peaks well below 0 dBFS in every mode and a
+//! piano one (0.2 N) is clearly audible.
+//!
+//! # Safety of the output
+//! The input force is clamped to ±[`MAX_FORCE_N`] (NaN → 0), states are flushed of
+//! denormals and checked per block (a non-finite state resets the stage), and each output
+//! sample is limited to ±[`MAX_OUTPUT`], so the output is finite for any input.
 
-use crate::engine::OUTPUT_GAIN_PER_N;
+pub mod biquad;
+pub mod convolver;
+pub mod impulse;
+pub mod radiation;
+pub mod resample;
+
+pub use convolver::Convolver;
+pub use impulse::{ImpulseResponse, IrError, IrErrorKind};
+pub use radiation::Radiation;
+
+use crate::body::Mode;
+use crate::body::mode_bank::ModeBank;
+pub use crate::engine::OUTPUT_GAIN_PER_N;
+
+/// Reference impedance of the body-velocity mode, kg/s: v_br × this is a force, so the
+/// mode is referred to the bridge force like the others. [ENG] 12 kg/s ≈ 1/√(loudness) of
+/// the generic cello's admittance (its sawtooth-weighted |Y| ≈ 0.08 s/kg), rounded.
+pub const BODY_VELOCITY_REF_KG_PER_S: f64 = 12.0;
+
+/// Extra gain of the radiated mode over the loudness-matched response [ENG]: resonant
+/// responses raise the crest factor, so the radiated mode keeps some headroom.
+pub const RADIATED_TRIM: f64 = 0.5;
+
+/// Time constant of the per-sample gain smoothing, ms.
+pub const GAIN_SMOOTHING_MS: f64 = 10.0;
+
+/// Largest bridge force the stage takes, N (a bowed string gives a few N; anything above
+/// is clamped so the filters stay finite).
+pub const MAX_FORCE_N: f64 = 1e4;
+
+/// Largest output sample magnitude (+24 dBFS, a last-resort guard never reached by sane
+/// levels).
+pub const MAX_OUTPUT: f32 = 16.0;
+
+/// Gain range accepted by [`OutputStage::set_gain_db`], dB; at or below the minimum the
+/// output is muted.
+pub const GAIN_RANGE_DB: (f64, f64) = (-120.0, 24.0);
+
+/// Largest chunk processed in one inner pass (stack scratch), samples.
+const CHUNK: usize = 64;
 
 /// What the audio output is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -11,6 +76,31 @@ pub enum OutputMode {
     /// The bridge force itself, × [`OUTPUT_GAIN_PER_N`] (research).
     #[default]
     BridgeForce,
+    /// The bridge velocity Y(ω)·F_br (§2.1 Eq. 12).
+    BodyVelocity,
+    /// The radiated sound: built-in radiation response or a user impulse response.
+    Radiated,
+}
+
+impl OutputMode {
+    /// Every mode, in UI order.
+    pub const ALL: [OutputMode; 3] = [Self::BridgeForce, Self::BodyVelocity, Self::Radiated];
+
+    /// Name for UIs and command lines: `bridge-force`, `body-velocity`, `radiated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::BridgeForce => "bridge-force",
+            Self::BodyVelocity => "body-velocity",
+            Self::Radiated => "radiated",
+        }
+    }
+
+    /// The mode called `name` (as [`Self::name`], case-insensitive).
+    pub fn by_name(name: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name().eq_ignore_ascii_case(name))
+    }
 }
 
 /// Everything the output stage needs at prepare time.
@@ -20,13 +110,29 @@ pub struct OutputConfig {
     pub mode: OutputMode,
     /// Output gain, dB.
     pub gain_db: f64,
+    /// The body modes the velocity and radiation responses are built from (the engine's
+    /// `body_modes`; empty = rigid).
+    pub body_modes: Vec<Mode>,
 }
 
 impl Default for OutputConfig {
+    /// Bridge force, 0 dB, no body modes (the research default: renders are unchanged).
     fn default() -> Self {
         Self {
             mode: OutputMode::default(),
             gain_db: 0.0,
+            body_modes: Vec::new(),
+        }
+    }
+}
+
+impl OutputConfig {
+    /// The musicians' default: the radiated sound of the body `body_modes`, 0 dB.
+    pub fn radiated(body_modes: &[Mode]) -> Self {
+        Self {
+            mode: OutputMode::Radiated,
+            gain_db: 0.0,
+            body_modes: body_modes.to_vec(),
         }
     }
 }
@@ -35,39 +141,200 @@ impl Default for OutputConfig {
 #[derive(Debug, Clone)]
 pub struct OutputStage {
     config: OutputConfig,
+    /// Current (smoothed) linear gain.
     gain: f64,
+    /// Target linear gain.
+    gain_target: f64,
+    /// One-pole smoothing coefficient per sample.
+    gain_coeff: f64,
+    /// Body velocity bank (the body's modes at the output rate).
+    velocity: ModeBank,
+    /// Built-in radiation response.
+    radiation: Radiation,
+    /// Optional user IR (radiated mode only).
+    convolver: Option<Convolver>,
+    /// DC-blocking high-pass before a user IR (§ docs: 20 Hz, Butterworth).
+    ir_highpass: biquad::Biquad,
+    rate_hz: f64,
 }
+
+/// Corner of the DC blocker in front of a user IR, Hz.
+pub const IR_HIGHPASS_HZ: f64 = 20.0;
 
 impl OutputStage {
     /// Prepare the output stage at `output_rate_hz` for blocks of at most `max_block`.
-    pub fn new(config: &OutputConfig, _output_rate_hz: f64, _max_block: usize) -> Self {
+    ///
+    /// - Allocates: the velocity and radiation banks.
+    pub fn new(config: &OutputConfig, output_rate_hz: f64, max_block: usize) -> Self {
+        let _ = max_block; // processing runs in fixed stack chunks; any block size works.
+        let gain = db_to_gain(config.gain_db);
         Self {
             config: config.clone(),
-            gain: 10f64.powf(config.gain_db / 20.0),
+            gain,
+            gain_target: gain,
+            gain_coeff: (-1.0 / (GAIN_SMOOTHING_MS * 1e-3 * output_rate_hz)).exp(),
+            velocity: ModeBank::new(&config.body_modes, output_rate_hz),
+            radiation: Radiation::new(&config.body_modes, output_rate_hz),
+            convolver: None,
+            ir_highpass: biquad::Biquad::new(biquad::BiquadCoefficients::highpass(
+                IR_HIGHPASS_HZ,
+                std::f64::consts::FRAC_1_SQRT_2,
+                output_rate_hz,
+            )),
+            rate_hz: output_rate_hz,
         }
     }
 
-    /// The configuration.
+    /// The configuration (with the latest gain target of [`Self::set_gain_db`]).
     pub fn config(&self) -> &OutputConfig {
         &self.config
     }
 
+    /// The output rate, Hz.
+    pub fn rate_hz(&self) -> f64 {
+        self.rate_hz
+    }
+
+    /// The built-in radiation response (for plots and tests).
+    pub fn radiation(&self) -> &Radiation {
+        &self.radiation
+    }
+
+    /// Set the output gain, dB; reached smoothly (one pole, [`GAIN_SMOOTHING_MS`]). NaN is
+    /// ignored; values are clamped to [`GAIN_RANGE_DB`], the minimum muting. Never
+    /// allocates.
+    pub fn set_gain_db(&mut self, db: f64) {
+        if db.is_nan() {
+            return;
+        }
+        let db = db.clamp(GAIN_RANGE_DB.0, GAIN_RANGE_DB.1);
+        self.config.gain_db = db;
+        self.gain_target = db_to_gain(db);
+    }
+
+    /// Hand in a prepared convolver (built off the audio thread with
+    /// [`Convolver::new`] at this stage's rate) or `None` for the built-in response;
+    /// returns the previous one, which the caller drops off the audio thread. The new one
+    /// starts from silence. Never allocates or frees.
+    pub fn set_impulse_response(&mut self, convolver: Option<Convolver>) -> Option<Convolver> {
+        debug_assert!(
+            convolver
+                .as_ref()
+                .is_none_or(|c| (c.sample_rate_hz() - self.rate_hz).abs() < 1e-6 * self.rate_hz),
+            "impulse response rate differs from the output rate"
+        );
+        let mut convolver = convolver;
+        if let Some(c) = convolver.as_mut() {
+            c.reset();
+        }
+        self.ir_highpass.reset();
+        std::mem::replace(&mut self.convolver, convolver)
+    }
+
+    /// True when a user impulse response is installed.
+    pub fn has_impulse_response(&self) -> bool {
+        self.convolver.is_some()
+    }
+
     /// Turn the bridge force `force_n` (N, one value per output sample) into `left` and
-    /// `right` (same length). Never allocates.
+    /// `right` (same length, any length). Never allocates.
     pub fn process(&mut self, force_n: &[f64], left: &mut [f32], right: &mut [f32]) {
-        debug_assert!(force_n.len() == left.len() && left.len() == right.len());
-        match self.config.mode {
-            OutputMode::BridgeForce => {
-                let g = self.gain * f64::from(OUTPUT_GAIN_PER_N);
-                for ((l, r), f) in left.iter_mut().zip(right.iter_mut()).zip(force_n) {
-                    let y = (f * g) as f32;
-                    *l = y;
-                    *r = y;
-                }
-            }
+        assert!(force_n.len() == left.len() && left.len() == right.len());
+        for ((f, l), r) in force_n
+            .chunks(CHUNK)
+            .zip(left.chunks_mut(CHUNK))
+            .zip(right.chunks_mut(CHUNK))
+        {
+            self.process_chunk(f, l, r);
+        }
+        let ok = self.velocity.is_finite() && self.radiation.flush() && self.ir_highpass.flush();
+        self.velocity.flush_denormals();
+        if !ok {
+            self.reset();
+            left.fill(0.0);
+            right.fill(0.0);
         }
     }
 
-    /// Clear the internal state (filters, convolution history).
-    pub fn reset(&mut self) {}
+    fn process_chunk(&mut self, force_n: &[f64], left: &mut [f32], right: &mut [f32]) {
+        let n = force_n.len();
+        let mut l = [0.0f64; CHUNK];
+        let mut r = [0.0f64; CHUNK];
+        let mut x = [0.0f64; CHUNK];
+        for (x, &f) in x.iter_mut().zip(force_n) {
+            *x = if f.is_nan() {
+                0.0
+            } else {
+                f.clamp(-MAX_FORCE_N, MAX_FORCE_N)
+            };
+        }
+        let x = &x[..n];
+        let g = f64::from(OUTPUT_GAIN_PER_N);
+        match self.config.mode {
+            OutputMode::BridgeForce => {
+                for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
+                    *l = x * g;
+                    *r = *l;
+                }
+            }
+            OutputMode::BodyVelocity if self.velocity.num_modes() > 0 => {
+                let gv = g * BODY_VELOCITY_REF_KG_PER_S;
+                for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
+                    let v = self.velocity.y0() * x + self.velocity.history_velocity();
+                    self.velocity.update(x);
+                    *l = v * gv;
+                    *r = *l;
+                }
+            }
+            // Rigid body: the bridge does not move; documented fallback to the force.
+            OutputMode::BodyVelocity => {
+                for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
+                    *l = x * g;
+                    *r = *l;
+                }
+            }
+            OutputMode::Radiated => {
+                let gr = g * RADIATED_TRIM;
+                if let Some(conv) = self.convolver.as_mut() {
+                    let mut y = [0.0f64; CHUNK];
+                    for (y, &x) in y.iter_mut().zip(x) {
+                        *y = self.ir_highpass.tick(x) * gr;
+                    }
+                    conv.process(&y[..n], &mut l[..n], &mut r[..n]);
+                } else {
+                    for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
+                        let (a, b) = self.radiation.tick(x);
+                        *l = a * gr;
+                        *r = b * gr;
+                    }
+                }
+            }
+        }
+        for j in 0..n {
+            self.gain = self.gain_target + self.gain_coeff * (self.gain - self.gain_target);
+            left[j] = ((l[j] * self.gain) as f32).clamp(-MAX_OUTPUT, MAX_OUTPUT);
+            right[j] = ((r[j] * self.gain) as f32).clamp(-MAX_OUTPUT, MAX_OUTPUT);
+        }
+    }
+
+    /// Clear the internal state (filters, convolution history); the gain jumps to its
+    /// target.
+    pub fn reset(&mut self) {
+        self.velocity.reset();
+        self.radiation.reset();
+        self.ir_highpass.reset();
+        if let Some(c) = self.convolver.as_mut() {
+            c.reset();
+        }
+        self.gain = self.gain_target;
+    }
+}
+
+/// dB → linear gain, with [`GAIN_RANGE_DB`]'s minimum (and below) muting.
+fn db_to_gain(db: f64) -> f64 {
+    if db.is_nan() || db <= GAIN_RANGE_DB.0 {
+        0.0
+    } else {
+        10f64.powf(db.min(GAIN_RANGE_DB.1) / 20.0)
+    }
 }
