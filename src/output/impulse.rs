@@ -27,7 +27,7 @@ pub enum IrErrorKind {
     Io(std::io::Error),
     /// The file is not a WAV file hound can read (the reason).
     NotWav(String),
-    /// The file holds no samples.
+    /// The file holds no samples (0 bytes, or a WAV with an empty data chunk).
     Empty,
     /// More than two channels.
     TooManyChannels(u16),
@@ -56,7 +56,7 @@ impl fmt::Display for IrError {
             IrErrorKind::NotWav(why) => {
                 write!(f, "impulse response {p}: not a readable WAV file: {why}")
             }
-            IrErrorKind::Empty => write!(f, "impulse response {p}: the WAV file has no samples"),
+            IrErrorKind::Empty => write!(f, "impulse response {p}: the file has no samples"),
             IrErrorKind::TooManyChannels(n) => write!(
                 f,
                 "impulse response {p}: {n} channels; only mono or stereo is supported"
@@ -113,14 +113,13 @@ impl ImpulseResponse {
             kind,
         };
         let file = std::fs::File::open(path).map_err(|e| err(IrErrorKind::Io(e)))?;
-        let mut reader = hound::WavReader::new(std::io::BufReader::new(file)).map_err(|e| {
-            err(match e {
-                hound::Error::IoError(e) if e.kind() != std::io::ErrorKind::UnexpectedEof => {
-                    IrErrorKind::Io(e)
-                }
-                other => IrErrorKind::NotWav(other.to_string()),
-            })
-        })?;
+        let bytes = file.metadata().map_err(|e| err(IrErrorKind::Io(e)))?.len();
+        if bytes == 0 {
+            return Err(err(IrErrorKind::Empty));
+        }
+        // The file is open and not empty: whatever stops hound now is the content.
+        let mut reader = hound::WavReader::new(std::io::BufReader::new(file))
+            .map_err(|e| err(IrErrorKind::NotWav(e.to_string())))?;
         let spec = reader.spec();
         let num_channels = spec.channels;
         if num_channels > 2 {

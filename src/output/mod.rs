@@ -5,9 +5,10 @@
 //! - `bridge-force` (research default): F_br × [`OUTPUT_GAIN_PER_N`], the same in both
 //!   channels — what [`crate::engine::Engine::process`] writes.
 //! - `body-velocity`: the bridge velocity v_br = Y(ω)·F_br of the body's modal admittance
-//!   (§2.1 Eq. 12, pre-warped bilinear modes of §2.3 at the output rate), × the reference
-//!   impedance [`BODY_VELOCITY_REF_KG_PER_S`] × [`OUTPUT_GAIN_PER_N`], both channels. A
-//!   rigid body (no modes) does not move; it falls back to the bridge-force signal.
+//!   (§2.1 Eq. 12, pre-warped bilinear modes of §2.3 at the output rate), ×
+//!   [`OutputStage::velocity_gain_per_mps`] (the body's loudness normalisation, below),
+//!   both channels. A rigid body (no modes) does not move; it falls back to the
+//!   bridge-force signal.
 //! - `radiated` (musicians' default): the bridge force through the body radiation
 //!   response of [`radiation`] (modal, zero at DC, bridge hill, roll-off; two decorrelated
 //!   channels), or through a user impulse response ([`Convolver`], which then *replaces*
@@ -17,8 +18,10 @@
 //! Every mode is referred to the bridge force: 1 N of sawtooth-like bridge force gives
 //! about [`OUTPUT_GAIN_PER_N`] = 0.25 full scale in each mode (full scale at 4 N). The
 //! radiation response and a user IR are normalised to the bridge force's loudness
-//! ([`radiation::sawtooth_loudness`]; [`ImpulseResponse::normalize_loudness`]); the body
-//! velocity through a fixed reference impedance; then the user gain
+//! ([`radiation::sawtooth_loudness`]; [`ImpulseResponse::normalize_loudness`]), and so is
+//! the body velocity: v_br × Z_ref with Z_ref = 1/√(loudness of Y), 56.7 kg/s for the
+//! generic cello. The radiated mode then has [`RADIATED_TRIM`] (−6 dB) of headroom for the
+//! higher crest factor of resonant responses and for double stops. Then the user gain
 //! ([`OutputStage::set_gain_db`], smoothed per sample over [`GAIN_SMOOTHING_MS`]).
 //! The levels measured with the real engine (cello C string, `tests/output.rs`) are in
 //! `docs/output.md`: a forte note (F_b = 2 N) peaks well below 0 dBFS in every mode and a
@@ -42,11 +45,6 @@ pub use radiation::Radiation;
 use crate::body::Mode;
 use crate::body::mode_bank::ModeBank;
 pub use crate::engine::OUTPUT_GAIN_PER_N;
-
-/// Reference impedance of the body-velocity mode, kg/s: v_br × this is a force, so the
-/// mode is referred to the bridge force like the others. [ENG] 12 kg/s ≈ 1/√(loudness) of
-/// the generic cello's admittance (its sawtooth-weighted |Y| ≈ 0.08 s/kg), rounded.
-pub const BODY_VELOCITY_REF_KG_PER_S: f64 = 12.0;
 
 /// Extra gain of the radiated mode over the loudness-matched response [ENG]: resonant
 /// responses raise the crest factor, so the radiated mode keeps some headroom.
@@ -149,6 +147,8 @@ pub struct OutputStage {
     gain_coeff: f64,
     /// Body velocity bank (the body's modes at the output rate).
     velocity: ModeBank,
+    /// Output per m/s of bridge velocity: [`OUTPUT_GAIN_PER_N`] × Z_ref.
+    velocity_gain: f64,
     /// Built-in radiation response.
     radiation: Radiation,
     /// Optional user IR (radiated mode only).
@@ -174,6 +174,7 @@ impl OutputStage {
             gain_target: gain,
             gain_coeff: (-1.0 / (GAIN_SMOOTHING_MS * 1e-3 * output_rate_hz)).exp(),
             velocity: ModeBank::new(&config.body_modes, output_rate_hz),
+            velocity_gain: velocity_gain_per_mps(&config.body_modes, output_rate_hz),
             radiation: Radiation::new(&config.body_modes, output_rate_hz),
             convolver: None,
             ir_highpass: biquad::Biquad::new(biquad::BiquadCoefficients::highpass(
@@ -193,6 +194,13 @@ impl OutputStage {
     /// The output rate, Hz.
     pub fn rate_hz(&self) -> f64 {
         self.rate_hz
+    }
+
+    /// Output sample value per m/s of bridge velocity in the body-velocity mode at 0 dB:
+    /// [`OUTPUT_GAIN_PER_N`] × Z_ref, Z_ref = 1/√(sawtooth loudness of Y), kg/s (0 for a
+    /// rigid body, which falls back to the bridge force).
+    pub fn velocity_gain_per_mps(&self) -> f64 {
+        self.velocity_gain
     }
 
     /// The built-in radiation response (for plots and tests).
@@ -278,7 +286,7 @@ impl OutputStage {
                 }
             }
             OutputMode::BodyVelocity if self.velocity.num_modes() > 0 => {
-                let gv = g * BODY_VELOCITY_REF_KG_PER_S;
+                let gv = self.velocity_gain;
                 for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
                     let v = self.velocity.y0() * x + self.velocity.history_velocity();
                     self.velocity.update(x);
@@ -328,6 +336,21 @@ impl OutputStage {
         }
         self.gain = self.gain_target;
     }
+}
+
+/// [`OUTPUT_GAIN_PER_N`] / √(sawtooth loudness of Y(ω), Eq. 12) of `modes`; 0 if rigid.
+fn velocity_gain_per_mps(modes: &[Mode], rate_hz: f64) -> f64 {
+    let modes: Vec<Mode> = modes
+        .iter()
+        .copied()
+        .filter(|m| m.freq_hz < 0.45 * rate_hz)
+        .collect();
+    if modes.is_empty() {
+        return 0.0;
+    }
+    let loudness =
+        radiation::sawtooth_loudness(|f| crate::body::admittance(&modes, f).norm_sqr(), rate_hz);
+    f64::from(OUTPUT_GAIN_PER_N) / loudness.sqrt()
 }
 
 /// dB → linear gain, with [`GAIN_RANGE_DB`]'s minimum (and below) muting.

@@ -14,11 +14,13 @@
 //!   high-frequency part: a peaking "bridge hill" at [`BRIDGE_HILL_HZ`]
 //!   (+[`BRIDGE_HILL_GAIN_DB`] dB, Q [`BRIDGE_HILL_Q`]) and a gentle second-order roll-off
 //!   at [`ROLLOFF_HZ`] (Q [`ROLLOFF_Q`]: −12 dB/octave well above it).
-//! - Stereo: modes below [`MONOPOLE_BELOW_HZ`] radiate as monopoles, in phase and with
-//!   equal weight in both channels; above, each mode gets a per-channel weight magnitude in
-//!   [0.5, 1] and sign from a fixed hash of (mode index, channel) — the lobes of a higher
-//!   plate mode reach two microphones with different strength and polarity. So the two
-//!   channels agree in the bass and decorrelate above a few hundred hertz.
+//! - Stereo: modes below [`MONOPOLE_BELOW_HZ`] (the air modes) radiate as monopoles, with
+//!   weight 1 in both channels. Above, each mode gets a per-channel weight magnitude in
+//!   [`WEIGHT_RANGE`] from a fixed hash of (mode index, channel), and above
+//!   [`SAME_SIGN_BELOW_HZ`] also a per-channel sign — the lobes of a higher plate mode
+//!   reach two microphones with different strength and polarity, while the strong low
+//!   wood modes never reach them in opposite phase (no mono cancellation). So the channels
+//!   agree in the bass and decorrelate in the mid and high range.
 //! - N_c normalises each channel to the same loudness as the bridge force itself (a
 //!   sawtooth-weighted average over the cello's range, [`sawtooth_loudness`]), so both
 //!   channels are equally loud and the radiated mode has the bridge-force mode's level.
@@ -41,7 +43,12 @@ pub const ROLLOFF_HZ: f64 = 6000.0;
 /// Quality of the roll-off low-pass [ENG: 0.6, no peak, gentle knee].
 pub const ROLLOFF_Q: f64 = 0.6;
 /// Modes below this radiate in phase to both channels (monopole region), Hz [ENG].
-pub const MONOPOLE_BELOW_HZ: f64 = 400.0;
+pub const MONOPOLE_BELOW_HZ: f64 = 150.0;
+/// Modes below this reach both channels with the same sign (but different magnitudes);
+/// above, the sign is per channel too, Hz [ENG].
+pub const SAME_SIGN_BELOW_HZ: f64 = 500.0;
+/// Range of the per-channel weight magnitudes [ENG].
+pub const WEIGHT_RANGE: (f64, f64) = (0.7, 1.0);
 /// High-pass corner of the rigid-body fallback, Hz [ENG].
 pub const RIGID_HIGHPASS_HZ: f64 = 80.0;
 /// Lowest and highest fundamental of the loudness average, Hz (C2 to F5).
@@ -76,17 +83,20 @@ pub fn sawtooth_loudness(power: impl Fn(f64) -> f64, rate_hz: f64) -> f64 {
 
 /// Radiation weight of mode `k` in channel `c` (0 left, 1 right) for a mode at `freq_hz`.
 fn weight(k: usize, c: usize, freq_hz: f64) -> f64 {
-    if freq_hz < MONOPOLE_BELOW_HZ {
-        return 1.0;
-    }
     // splitmix64 of (k, c): a fixed, platform-independent pseudo-random choice.
     let mut z = (k as u64) * 2 + c as u64 + 0x9E37_79B9_7F4A_7C15;
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^= z >> 31;
     let u = (z >> 11) as f64 / (1u64 << 53) as f64;
-    let sign = if z & 1 == 0 { 1.0 } else { -1.0 };
-    sign * (0.5 + 0.5 * u)
+    let magnitude = WEIGHT_RANGE.0 + (WEIGHT_RANGE.1 - WEIGHT_RANGE.0) * u;
+    if freq_hz < MONOPOLE_BELOW_HZ {
+        1.0
+    } else if freq_hz < SAME_SIGN_BELOW_HZ || z & 1 == 0 {
+        magnitude
+    } else {
+        -magnitude
+    }
 }
 
 /// The radiation filter of §2.5 [ENG] for one body, at one rate: a shared shaping chain

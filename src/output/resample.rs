@@ -71,7 +71,8 @@ pub fn resample(x: &[f64], from_hz: f64, to_hz: f64) -> Vec<f64> {
     let fc = 0.5 * ratio.min(1.0) * CUTOFF_FRACTION;
     let half_width = NUM_ZERO_CROSSINGS as f64 / (2.0 * fc);
     let steps = TABLE_STEPS_PER_ZERO_CROSSING as f64;
-    let len_out = (x.len() as f64 * ratio).ceil() as usize;
+    // The 1e-9 keeps an exact ratio (44.1 → 48 kHz of 44 100 samples) from rounding up.
+    let len_out = (x.len() as f64 * ratio - 1e-9).ceil() as usize;
     let last = x.len() as isize - 1;
     (0..len_out)
         .map(|n| {

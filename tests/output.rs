@@ -1,0 +1,524 @@
+//! The output stage (PHYSICS.md §2.5, issue 6 item 3): body velocity against Eq. 12, the
+//! radiated response's DC and stereo properties, partitioned convolution against direct
+//! convolution, the resampler's accuracy, WAV errors, and the levels of a forte and a piano
+//! note of the real engine in every mode.
+
+use rosin::body::{admittance, body_preset};
+use rosin::controls::BowControls;
+use rosin::engine::{Engine, EngineConfig};
+use rosin::output::resample::resample;
+use rosin::output::{
+    Convolver, ImpulseResponse, OUTPUT_GAIN_PER_N, OutputConfig, OutputMode, OutputStage,
+};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+const FS: f64 = 48_000.0;
+
+fn cello_modes() -> Vec<rosin::body::Mode> {
+    body_preset("cello").unwrap().modes.to_vec()
+}
+
+fn config(mode: OutputMode) -> OutputConfig {
+    OutputConfig {
+        mode,
+        ..OutputConfig::radiated(&cello_modes())
+    }
+}
+
+/// Run `stage` over `force` in blocks of `block`; returns (left, right) as f64.
+fn run(stage: &mut OutputStage, force: &[f64], block: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut l = vec![0.0f32; force.len()];
+    let mut r = vec![0.0f32; force.len()];
+    for ((f, l), r) in force
+        .chunks(block)
+        .zip(l.chunks_mut(block))
+        .zip(r.chunks_mut(block))
+    {
+        stage.process(f, l, r);
+    }
+    let to64 = |v: Vec<f32>| v.into_iter().map(f64::from).collect::<Vec<_>>();
+    (to64(l), to64(r))
+}
+
+/// Least-squares fit y ≈ A sin(ωn) + B cos(ωn) over `range`: the complex gain A + iB of a
+/// sine input sin(ωn) (e^{+iωt} convention).
+fn fit_sine(y: &[f64], w: f64, range: std::ops::Range<usize>) -> (f64, f64) {
+    let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for n in range {
+        let (s, c) = (w * n as f64).sin_cos();
+        ss += s * s;
+        sc += s * c;
+        cc += c * c;
+        ys += y[n] * s;
+        yc += y[n] * c;
+    }
+    let det = ss * cc - sc * sc;
+    ((ys * cc - yc * sc) / det, (yc * ss - ys * sc) / det)
+}
+
+/// BodyVelocity: a sine of force in gives v_br = Y(ω)·F (Eq. 12) × the documented gain, in
+/// amplitude and phase, within 2 % at 60 Hz, the 175 Hz mode peak, and 400, 1000, 3100 Hz.
+#[test]
+fn body_velocity_matches_modal_admittance() {
+    let modes = cello_modes();
+    let gain = OutputStage::new(&config(OutputMode::BodyVelocity), FS, 64).velocity_gain_per_mps();
+    // Z_ref = 1/√(loudness of Y) of the generic cello, 56.7 kg/s (docs/output.md).
+    assert!(
+        (gain / f64::from(OUTPUT_GAIN_PER_N) - 56.7).abs() < 0.1,
+        "{gain}"
+    );
+    for freq_hz in [60.0, 175.0, 400.0, 1000.0, 3100.0] {
+        let w = 2.0 * PI * freq_hz / FS;
+        let force: Vec<f64> = (0..72_000).map(|n| 0.5 * (w * n as f64).sin()).collect();
+        let mut stage = OutputStage::new(&config(OutputMode::BodyVelocity), FS, 64);
+        let (l, r) = run(&mut stage, &force, 64);
+        assert_eq!(l, r);
+        let (a, b) = fit_sine(&l, w, 48_000..72_000);
+        let measured = nalgebra::Complex::new(a, b) / (0.5 * gain);
+        let expected = admittance(&modes, freq_hz);
+        let err = (measured - expected).norm() / expected.norm();
+        println!("{freq_hz} Hz: measured {measured:.5}, Eq. 12 {expected:.5}, error {err:.2e}");
+        assert!(err < 0.02, "{freq_hz} Hz: {measured} vs {expected}");
+    }
+}
+
+/// Radiated: the designed response is zero at DC and tiny at 1 Hz; a force with a 1.5 N DC
+/// offset gives an output mean below 10⁻⁵ full scale (the bridge-force mode's mean is
+/// 0.375) once the onset transient has died away.
+#[test]
+fn radiated_has_no_dc() {
+    let stage = OutputStage::new(&config(OutputMode::Radiated), FS, 64);
+    for c in 0..2 {
+        assert!(stage.radiation().response(c, 0.0).norm() < 1e-12);
+        assert!(stage.radiation().response(c, 1.0).norm() < 1e-3);
+    }
+    let w = 2.0 * PI * 220.0 / FS;
+    let force: Vec<f64> = (0..144_000)
+        .map(|n| 1.5 + 0.5 * (w * n as f64).sin())
+        .collect();
+    for (mode, expected_mean) in [
+        (OutputMode::BridgeForce, 0.375),
+        (OutputMode::Radiated, 0.0),
+    ] {
+        let mut stage = OutputStage::new(&config(mode), FS, 64);
+        let (l, r) = run(&mut stage, &force, 64);
+        for y in [&l, &r] {
+            let tail = &y[48_000..];
+            let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+            let rms = (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt();
+            println!("{mode:?}: mean {mean:.3e}, rms {rms:.3e}");
+            assert!((mean - expected_mean).abs() < 1e-5, "{mode:?}: mean {mean}");
+            assert!(rms > 1e-3);
+        }
+    }
+}
+
+/// A band-limited sawtooth of amplitude `amp_n` at `f0_hz` (harmonic amplitudes 1/k).
+fn sawtooth(f0_hz: f64, amp_n: f64, len: usize) -> Vec<f64> {
+    let nh = (16_000.0 / f0_hz) as usize;
+    (0..len)
+        .map(|n| {
+            let t = n as f64 / FS;
+            amp_n
+                * (1..=nh)
+                    .map(|k| (2.0 * PI * k as f64 * f0_hz * t).sin() / k as f64)
+                    .sum::<f64>()
+        })
+        .collect()
+}
+
+/// Radiated stereo: for sawtooth forces on the open cello strings and A4, the channel
+/// correlation lies in (0.2, 0.97) on average and is below 1 for every note; the two
+/// channels are equally loud within 1.5 dB on average over the notes.
+#[test]
+fn radiated_stereo_is_decorrelated_and_balanced() {
+    let (mut sum_rho, mut sum_db) = (0.0, 0.0);
+    let notes = [65.41, 98.0, 146.83, 220.0, 440.0];
+    for f0 in notes {
+        let force = sawtooth(f0, 0.5, 24_000);
+        let mut stage = OutputStage::new(&config(OutputMode::Radiated), FS, 64);
+        let (l, r) = run(&mut stage, &force, 64);
+        let (l, r) = (&l[4_800..], &r[4_800..]);
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let rho = dot(l, r) / (dot(l, l) * dot(r, r)).sqrt();
+        let db = 10.0 * (dot(l, l) / dot(r, r)).log10();
+        println!("{f0} Hz: correlation {rho:.3}, L/R {db:+.2} dB");
+        assert!(rho < 0.995, "{f0} Hz: correlation {rho}");
+        sum_rho += rho;
+        sum_db += db;
+    }
+    let (rho, db) = (sum_rho / notes.len() as f64, sum_db / notes.len() as f64);
+    println!("mean correlation {rho:.3}, mean L/R {db:+.2} dB");
+    assert!(rho > 0.2 && rho < 0.97, "mean correlation {rho}");
+    assert!(db.abs() < 1.5, "mean L/R balance {db} dB");
+}
+
+/// A small deterministic generator (LCG → uniform in [−1, 1)).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+fn direct_convolution(x: &[f64], h: &[f64]) -> Vec<f64> {
+    (0..x.len())
+        .map(|n| {
+            (0..h.len().min(n + 1))
+                .map(|k| h[k] * x[n - k])
+                .sum::<f64>()
+        })
+        .collect()
+}
+
+/// The partitioned convolver equals direct convolution to 10⁻⁹ of the peak (f64), for a
+/// random stereo IR of 3001 samples and random input, at block sizes 1, 17, 64 and 512,
+/// with the default partition and with a small one (64: 47 partitions); a mono IR writes
+/// the same signal to both outputs. `reset` replays identically.
+#[test]
+fn convolution_equals_direct_convolution() {
+    let mut rng = Lcg(7);
+    let h: Vec<Vec<f64>> = (0..2)
+        .map(|_| (0..3001).map(|_| rng.next()).collect())
+        .collect();
+    let x: Vec<f64> = (0..7000).map(|_| rng.next()).collect();
+    let expected: Vec<Vec<f64>> = h.iter().map(|h| direct_convolution(&x, h)).collect();
+    let ir = ImpulseResponse::new(h.clone(), FS);
+    for block in [1usize, 17, 64, 512] {
+        for partition in [None, Some(64)] {
+            let mut conv = match partition {
+                None => Convolver::new(&ir, block),
+                Some(p) => Convolver::with_partition(&ir, p),
+            };
+            for pass in 0..2 {
+                let mut l = vec![0.0; x.len()];
+                let mut r = vec![0.0; x.len()];
+                for ((x, l), r) in x
+                    .chunks(block)
+                    .zip(l.chunks_mut(block))
+                    .zip(r.chunks_mut(block))
+                {
+                    conv.process(x, l, r);
+                }
+                for (y, e) in [(&l, &expected[0]), (&r, &expected[1])] {
+                    let peak = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    let err = y
+                        .iter()
+                        .zip(e)
+                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                    assert!(
+                        err < 1e-9 * peak,
+                        "block {block}, partition {partition:?}, pass {pass}: error {err:e} of {peak}"
+                    );
+                }
+                conv.reset();
+            }
+        }
+    }
+    let mono = ImpulseResponse::new(vec![h[0].clone()], FS);
+    let mut conv = Convolver::new(&mono, 64);
+    let mut l = vec![0.0; x.len()];
+    let mut r = vec![0.0; x.len()];
+    conv.process(&x, &mut l, &mut r);
+    assert_eq!(l, r);
+    let err = l
+        .iter()
+        .zip(&expected[0])
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(err < 1e-9 * 100.0, "mono: {err:e}");
+}
+
+/// Amplitude of a sine at `freq_hz` in `y` over `range` and the residual's RMS relative to
+/// it (images, aliases and interpolation error), in dB.
+fn sine_and_residual_db(
+    y: &[f64],
+    freq_hz: f64,
+    fs: f64,
+    range: std::ops::Range<usize>,
+) -> (f64, f64) {
+    let w = 2.0 * PI * freq_hz / fs;
+    let (a, b) = fit_sine(y, w, range.clone());
+    let amp = a.hypot(b);
+    let mut res = 0.0;
+    for n in range.clone() {
+        let (s, c) = (w * n as f64).sin_cos();
+        let e = y[n] - a * s - b * c;
+        res += e * e;
+    }
+    let res_rms = (res / range.len() as f64).sqrt();
+    (
+        20.0 * amp.log10(),
+        20.0 * (res_rms / (amp / 2f64.sqrt())).log10(),
+    )
+}
+
+/// Resampler: unit sines at 1 kHz and 15 kHz resampled 44.1 → 48 kHz keep their amplitude
+/// within 0.1 dB, and everything else (images, aliases, interpolation error) is below
+/// −80 dB; 96 → 48 kHz keeps a 1 kHz sine and removes a 30 kHz one (which would alias to
+/// 18 kHz) to below −80 dB.
+#[test]
+fn resampler_keeps_amplitude_and_rejects_images() {
+    for f in [1000.0, 15_000.0] {
+        let x: Vec<f64> = (0..44_100)
+            .map(|n| (2.0 * PI * f * n as f64 / 44_100.0).sin())
+            .collect();
+        let y = resample(&x, 44_100.0, 48_000.0);
+        assert_eq!(y.len(), 48_000);
+        let (amp_db, res_db) = sine_and_residual_db(&y, f, 48_000.0, 2_000..46_000);
+        println!("44.1 -> 48 kHz, {f} Hz: amplitude {amp_db:+.5} dB, residual {res_db:.1} dB");
+        assert!(amp_db.abs() < 0.1, "{f} Hz: {amp_db} dB");
+        assert!(res_db < -80.0, "{f} Hz: residual {res_db} dB");
+    }
+    let x: Vec<f64> = (0..96_000)
+        .map(|n| {
+            let t = n as f64 / 96_000.0;
+            (2.0 * PI * 1000.0 * t).sin() + (2.0 * PI * 30_000.0 * t).sin()
+        })
+        .collect();
+    let y = resample(&x, 96_000.0, 48_000.0);
+    assert_eq!(y.len(), 48_000);
+    let (amp_db, res_db) = sine_and_residual_db(&y, 1000.0, 48_000.0, 2_000..46_000);
+    println!(
+        "96 -> 48 kHz: 1 kHz amplitude {amp_db:+.5} dB, residual (30 kHz alias) {res_db:.1} dB"
+    );
+    assert!(amp_db.abs() < 0.1, "{amp_db} dB");
+    assert!(res_db < -80.0, "residual {res_db} dB");
+}
+
+/// A unique path in the temporary directory.
+fn temp_path(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("rosin-output-test-{}-{name}", std::process::id()))
+}
+
+/// WAV errors name the file and say what is wrong: missing, not a WAV, an empty (0-byte)
+/// file, a WAV without samples, more than two channels.
+#[test]
+fn wav_errors_name_the_file() {
+    let missing = temp_path("missing.wav");
+    let text = temp_path("text.wav");
+    std::fs::write(&text, "this is not a wave file, just text\n").unwrap();
+    let empty = temp_path("empty.wav");
+    std::fs::write(&empty, b"").unwrap();
+    let no_samples = temp_path("nosamples.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 44_100,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    hound::WavWriter::create(&no_samples, spec)
+        .unwrap()
+        .finalize()
+        .unwrap();
+    let quad = temp_path("quad.wav");
+    let mut w = hound::WavWriter::create(
+        &quad,
+        hound::WavSpec {
+            channels: 4,
+            ..spec
+        },
+    )
+    .unwrap();
+    for _ in 0..8 {
+        w.write_sample(100i16).unwrap();
+    }
+    w.finalize().unwrap();
+    for (path, what) in [
+        (&missing, "cannot read"),
+        (&text, "not a readable WAV"),
+        (&empty, "no samples"),
+        (&no_samples, "no samples"),
+        (&quad, "4 channels"),
+    ] {
+        let e = ImpulseResponse::from_wav(path, FS).unwrap_err();
+        let msg = e.to_string();
+        println!("{msg}");
+        assert!(msg.contains(&path.display().to_string()), "{msg}");
+        assert!(msg.contains(what), "{msg}");
+    }
+    for p in [text, empty, no_samples, quad] {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+/// A stereo 16-bit WAV at 44.1 kHz loads at 48 kHz: two channels, the resampled length,
+/// an impulse's area kept (the resampler has unit DC gain) and the channels kept apart.
+#[test]
+fn wav_loads_and_resamples() {
+    let path = temp_path("stereo.wav");
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate: 44_100,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(&path, spec).unwrap();
+    for n in 0..4410 {
+        let (l, r) = if n == 100 {
+            (16_384i16, 0i16)
+        } else if n == 200 {
+            (0, -8_192)
+        } else {
+            (0, 0)
+        };
+        w.write_sample(l).unwrap();
+        w.write_sample(r).unwrap();
+    }
+    w.finalize().unwrap();
+    let ir = ImpulseResponse::from_wav(&path, FS).unwrap();
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(ir.num_channels(), 2);
+    assert_eq!(ir.len(), 4800);
+    let ratio = FS / 44_100.0;
+    let area = |c: &[f64]| c.iter().sum::<f64>() / ratio;
+    assert!((area(&ir.channels()[0]) - 0.5).abs() < 1e-4);
+    assert!((area(&ir.channels()[1]) + 0.25).abs() < 1e-4);
+    let argmax = |c: &[f64]| {
+        (0..c.len())
+            .max_by(|&a, &b| c[a].abs().total_cmp(&c[b].abs()))
+            .unwrap()
+    };
+    assert_eq!(argmax(&ir.channels()[0]), (100.0 * ratio).round() as usize);
+    assert_eq!(argmax(&ir.channels()[1]), (200.0 * ratio).round() as usize);
+}
+
+/// Peak and RMS in dBFS of a stereo signal (the louder channel).
+fn levels_dbfs(l: &[f64], r: &[f64]) -> (f64, f64) {
+    let peak = l.iter().chain(r).fold(0.0f64, |m, v| m.max(v.abs()));
+    let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+    (20.0 * peak.log10(), 20.0 * rms(l).max(rms(r)).log10())
+}
+
+/// Gain structure with the real engine: the open cello C string bowed forte (F_b = 2 N,
+/// v_b = 0.3 m/s, β = 0.1) peaks below −1 dBFS and piano (0.2 N, 0.1 m/s) is above
+/// −40 dBFS RMS in every mode (the measured levels are in docs/output.md).
+#[test]
+fn forte_does_not_clip_and_piano_is_audible() {
+    for (name, force_n, speed_mps) in [("forte", 2.0, 0.3), ("piano", 0.2, 0.1)] {
+        let mut cfg = EngineConfig::new(FS);
+        cfg.max_block = 64;
+        let mut engine = Engine::new(&cfg);
+        let mut controls = BowControls::default();
+        controls.strings[0].bow_force_n = force_n;
+        controls.strings[0].bow_speed_mps = speed_mps;
+        controls.strings[0].beta = 0.1;
+        let mut force = vec![0.0; 72_000];
+        for block in force.chunks_mut(64) {
+            engine.process_force(&controls, block);
+        }
+        assert_eq!(engine.reset_events(), 0);
+        let mut levels = Vec::new();
+        for mode in OutputMode::ALL {
+            let mut stage = OutputStage::new(&config(mode), FS, 64);
+            let (l, r) = run(&mut stage, &force, 64);
+            let (peak, rms) = levels_dbfs(&l[24_000..], &r[24_000..]);
+            let (peak_all, _) = levels_dbfs(&l, &r);
+            println!(
+                "{name} {}: peak {peak_all:.1} dBFS (steady {peak:.1}), RMS {rms:.1} dBFS",
+                mode.name()
+            );
+            levels.push((mode, peak_all, rms));
+        }
+        for (mode, peak_all, rms) in levels {
+            if name == "forte" && mode != OutputMode::BridgeForce {
+                assert!(peak_all < -1.0, "{name} {mode:?}: peak {peak_all} dBFS");
+            }
+            if name == "piano" {
+                assert!(rms > -40.0, "{name} {mode:?}: RMS {rms} dBFS");
+            }
+        }
+    }
+}
+
+/// Any finite (and non-finite) input gives finite output; `reset` clears the state, so a
+/// replay after `reset` is identical and silence after `reset` is exact silence.
+#[test]
+fn finite_output_and_reset() {
+    let mut rng = Lcg(3);
+    let wild: Vec<f64> = (0..4096)
+        .map(|n| match n % 7 {
+            0 => 1e300,
+            1 => -1e300,
+            2 => f64::NAN,
+            3 => f64::INFINITY,
+            _ => rng.next() * 1e6,
+        })
+        .collect();
+    let noise: Vec<f64> = (0..4096).map(|_| rng.next()).collect();
+    let ir = ImpulseResponse::new(vec![(0..2000).map(|_| rng.next()).collect(); 2], FS);
+    for mode in OutputMode::ALL {
+        for with_ir in [false, true] {
+            let mut stage = OutputStage::new(&config(mode), FS, 64);
+            if with_ir {
+                assert!(
+                    stage
+                        .set_impulse_response(Some(Convolver::new(&ir, 64)))
+                        .is_none()
+                );
+            }
+            let (l, r) = run(&mut stage, &wild, 64);
+            assert!(l.iter().chain(&r).all(|v| v.is_finite()), "{mode:?}");
+            stage.reset();
+            let first = run(&mut stage, &noise, 37);
+            stage.reset();
+            let second = run(&mut stage, &noise, 37);
+            assert_eq!(first, second, "{mode:?} replay after reset");
+            stage.reset();
+            let (l, r) = run(&mut stage, &vec![0.0; 512], 64);
+            assert!(
+                l.iter().chain(&r).all(|&v| v == 0.0),
+                "{mode:?}: silence after reset"
+            );
+        }
+    }
+}
+
+/// `set_gain_db` is smoothed: −20 dB on a constant 1 N bridge force moves the output by at
+/// most 1 % of its level per sample and reaches the target within 0.1 % after 100 ms.
+#[test]
+fn gain_is_smoothed() {
+    let mut stage = OutputStage::new(&OutputConfig::default(), FS, 64);
+    let force = vec![1.0; 64];
+    let (mut l, mut r) = ([0.0f32; 64], [0.0f32; 64]);
+    stage.process(&force, &mut l, &mut r);
+    assert_eq!(l[63], 0.25);
+    stage.set_gain_db(-20.0);
+    assert_eq!(stage.config().gain_db, -20.0);
+    let mut prev = 0.25f32;
+    let mut out = Vec::new();
+    for _ in 0..80 {
+        stage.process(&force, &mut l, &mut r);
+        for &v in &l {
+            assert!((prev - v).abs() <= 0.01 * 0.25, "step {prev} -> {v}");
+            prev = v;
+            out.push(v);
+        }
+    }
+    assert!(
+        (out[4800] - 0.025).abs() < 0.001 * 0.025 + 1e-7,
+        "{}",
+        out[4800]
+    );
+    assert!(out[0] < 0.25 && out[0] > 0.24);
+}
+
+/// Names for UIs and CLIs round-trip; the default configuration is the research
+/// bridge-force mode (so existing renders do not change) and the musicians' one radiated.
+#[test]
+fn mode_names_and_defaults() {
+    for m in OutputMode::ALL {
+        assert_eq!(OutputMode::by_name(m.name()), Some(m));
+    }
+    assert_eq!(OutputMode::by_name("Radiated"), Some(OutputMode::Radiated));
+    assert_eq!(OutputMode::by_name("loud"), None);
+    assert_eq!(OutputConfig::default().mode, OutputMode::BridgeForce);
+    assert_eq!(
+        OutputConfig::radiated(&cello_modes()).mode,
+        OutputMode::Radiated
+    );
+}
