@@ -255,8 +255,11 @@ impl Radiation {
 
     /// Flush denormal-range state (once per block); false if any state is not finite.
     pub fn flush(&mut self) -> bool {
-        let mut ok = self.shaping.iter_mut().fold(true, |ok, b| b.flush() && ok);
-        ok &= self.highpass.flush();
+        // Flush every section (no short-circuit), then report.
+        let mut ok = self.highpass.flush();
+        for b in &mut self.shaping {
+            ok &= b.flush();
+        }
         for s in self.s1.iter_mut().chain(self.s2.iter_mut()) {
             if s.abs() < 1e-30 {
                 *s = 0.0;
