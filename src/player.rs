@@ -17,9 +17,6 @@ pub use crate::performer::LiveControls;
 /// 44.1 kHz).
 pub const SUB_BLOCK: usize = 32;
 
-/// Smoothing time constant of the live output gain, s.
-const GAIN_SMOOTHING_S: f64 = 0.02;
-
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlayerConfig {
@@ -42,7 +39,11 @@ impl PlayerConfig {
                 ..EngineConfig::new(output_rate_hz)
             },
             performer: PerformerConfig::default(),
-            output: OutputConfig::default(),
+            output: OutputConfig::radiated(
+                &crate::body::body_preset("cello")
+                    .expect("built-in body")
+                    .modes,
+            ),
         }
     }
 }
@@ -54,9 +55,8 @@ pub struct Player {
     engine: Engine,
     output: OutputStage,
     live: LiveControls,
-    /// Smoothed linear live gain and its per-sample coefficient.
-    gain: f64,
-    gain_coeff: f64,
+    /// The configured output gain ([`OutputConfig::gain_db`]), dB.
+    base_gain_db: f64,
     /// Output samples played since `new` / `reset`.
     clock: u64,
     rate_hz: f64,
@@ -75,8 +75,7 @@ impl Player {
             engine,
             output,
             live,
-            gain: db_to_gain(live.gain_db),
-            gain_coeff: (-1.0 / (GAIN_SMOOTHING_S * rate_hz)).exp(),
+            base_gain_db: config.output.gain_db,
             clock: 0,
             rate_hz,
         }
@@ -86,6 +85,8 @@ impl Player {
     pub fn set_live(&mut self, live: &LiveControls) {
         self.live = *live;
         self.performer.set_live(live);
+        // The live gain adds to the configured one.
+        self.output.set_gain_db(self.base_gain_db + live.gain_db);
     }
 
     /// Render `left.len()` samples (left and right the same length) with `events` (sorted
@@ -120,7 +121,6 @@ impl Player {
         let mut force = [0.0f64; SUB_BLOCK];
         let mut pos = 0;
         let mut ev = 0;
-        let target_gain = db_to_gain(self.live.gain_db);
         while pos < n {
             while ev < events.len() && events[ev].sample <= pos {
                 let t = self.time_s(pos);
@@ -157,11 +157,6 @@ impl Player {
             }
             self.output
                 .process(&force[..len], &mut left[pos..end], &mut right[pos..end]);
-            for (l, r) in left[pos..end].iter_mut().zip(&mut right[pos..end]) {
-                self.gain = target_gain + self.gain_coeff * (self.gain - target_gain);
-                *l = finite_f32(*l * self.gain as f32);
-                *r = finite_f32(*r * self.gain as f32);
-            }
             pos = end;
         }
         // Events at or past the block's end (out of contract): taken now.
@@ -183,7 +178,6 @@ impl Player {
         self.performer.set_live(&self.live);
         self.engine.reset();
         self.output.reset();
-        self.gain = db_to_gain(self.live.gain_db);
         self.clock = 0;
     }
 
@@ -202,18 +196,4 @@ impl Player {
     pub fn performer(&self) -> &Performer {
         &self.performer
     }
-}
-
-/// dB to a linear gain (non-finite → 1).
-fn db_to_gain(db: f64) -> f64 {
-    if db.is_finite() {
-        10f64.powf(db.clamp(-120.0, 40.0) / 20.0)
-    } else {
-        1.0
-    }
-}
-
-/// `x` if finite, else 0.
-fn finite_f32(x: f32) -> f32 {
-    if x.is_finite() { x } else { 0.0 }
 }
