@@ -134,6 +134,12 @@ struct Smoothed {
     force_n: f64,
     speed_mps: f64,
     beta: f64,
+    /// log₂ of the ramp's start and end pitch (log₂ Hz): pitch glides are linear in
+    /// cents within a block.
+    from_log2_pitch: f64,
+    to_log2_pitch: f64,
+    /// Smoothed log₂ pitch, log₂ Hz.
+    log2_pitch: f64,
 }
 
 /// The engine.
@@ -295,24 +301,38 @@ impl Engine {
             if !c.beta.is_finite() {
                 c.beta = self.smoothed[i].to.beta;
             }
+            // The stopped pitch: 0 is open, never below open; not finite keeps the last.
+            let w = &mut self.instrument.strings_mut()[i];
+            let open = w.params().open_freq_hz;
+            c.pitch_hz = if !c.pitch_hz.is_finite() {
+                self.smoothed[i].to.pitch_hz.max(open)
+            } else if c.pitch_hz > 0.0 {
+                c.pitch_hz.max(open)
+            } else {
+                open
+            };
+            c.damping_per_s = if c.damping_per_s.is_finite() {
+                c.damping_per_s.max(0.0)
+            } else {
+                0.0
+            };
+            w.set_damping(c.damping_per_s);
             let s = &mut self.smoothed[i];
             s.from = if self.started { s.to } else { c };
             s.to = c;
+            s.from_log2_pitch = s.from.pitch_hz.log2();
+            s.to_log2_pitch = c.pitch_hz.log2();
             if !self.started {
                 s.force_n = c.bow_force_n;
                 s.speed_mps = c.bow_speed_mps;
                 s.beta = c.beta;
+                s.log2_pitch = s.to_log2_pitch;
+                // The first block: stop the string at once (a loop design).
+                w.set_pitch(c.pitch_hz);
             }
-            // A new note: stop the string (bounded redesign, no allocation).
-            let w = &mut self.instrument.strings_mut()[i];
-            let pitch = if c.pitch_hz > 0.0 {
-                c.pitch_hz
-            } else {
-                w.params().open_freq_hz
-            };
-            w.set_pitch(pitch);
-            // β moved far from the loop's design: redesign, at most every
-            // REDESIGN_INTERVAL_S per string (bounded cost per block).
+            // The pitch glided, or β moved, far from the loop's design: redesign (keeping
+            // the pitch), at most every REDESIGN_INTERVAL_S per string (bounded cost per
+            // block). Within a block the pitch ramps on the cheap path (`Waveguide::glide`).
             if self.since_redesign[i] >= self.redesign_interval && w.refresh_design() {
                 self.since_redesign[i] = 0;
             }
@@ -352,9 +372,11 @@ impl Engine {
                     let force = ramp(s.from.bow_force_n, s.to.bow_force_n);
                     let speed = ramp(s.from.bow_speed_mps, s.to.bow_speed_mps);
                     let beta = ramp(s.from.beta, s.to.beta);
+                    let log2_pitch = ramp(s.from_log2_pitch, s.to_log2_pitch);
                     s.force_n = force + a * (s.force_n - force);
                     s.speed_mps = speed + a * (s.speed_mps - speed);
                     s.beta = beta + a * (s.beta - beta);
+                    s.log2_pitch = log2_pitch + a * (s.log2_pitch - log2_pitch);
                     bows[i] = BowState {
                         speed_mps: s.speed_mps,
                         force_n: s.force_n.max(0.0),
@@ -365,10 +387,12 @@ impl Engine {
                     y = v;
                 }
             }
-            // β moves at most once per output sample (cheap, §5.3).
+            // β and the finger move at most once per output sample (the cheap path, §5.3;
+            // nothing to do while both hold still).
             for i in 0..n_strings {
-                let beta = self.smoothed[i].beta;
-                self.instrument.strings_mut()[i].set_beta(beta);
+                let s = &self.smoothed[i];
+                let (pitch, beta) = (s.log2_pitch.exp2(), s.beta);
+                self.instrument.strings_mut()[i].glide(pitch, beta);
             }
             finite &= y.is_finite();
             write(j, y);
@@ -400,15 +424,17 @@ impl Engine {
         }
     }
 
-    /// Pluck string `string` (pizzicato, [`Pluck`]) at the start of the next block.
-    ///
-    /// [ENG] For now the pulse is delivered as one impulse at the bow point; the pulse
-    /// shape and plucking point of [`Pluck`] are the performer's contract.
+    /// Pluck string `string` (pizzicato, [`Pluck`]) from the start of the next block: a
+    /// raised-cosine force pulse of `pluck.impulse_ns` over `pluck.duration_s`, delivered
+    /// over successive internal samples at the plucking point `pluck.position_beta` (see
+    /// [`crate::string::waveguide::Waveguide::pluck`] for how the point is realised,
+    /// [ENG]). The bow stays where it is; lift it (force 0) for a clean pizzicato. An
+    /// unknown string or a non-finite impulse is ignored. Never allocates.
     pub fn pluck(&mut self, string: usize, pluck: Pluck) {
         if let Some(w) = self.instrument.strings_mut().get_mut(string)
             && pluck.impulse_ns.is_finite()
         {
-            w.strike(pluck.impulse_ns);
+            w.pluck(&pluck);
         }
     }
 

@@ -56,6 +56,20 @@ impl Allpass1 {
         y
     }
 
+    /// Hand the section over to a new input stream without a jump in its output: the
+    /// state is set so that this sample's output from `x_new` (with the current
+    /// coefficient) equals what the section would have output from `x_old` with
+    /// coefficient `a_old`. Used when a fractional delay's integer part changes (the
+    /// input is read one or more samples further along the line). Not energy-preserving.
+    #[inline]
+    pub fn hand_over(&mut self, x_old: f64, a_old: f64, x_new: f64) {
+        let c_old = (1.0 - a_old * a_old).max(0.0).sqrt();
+        let y_old = c_old * self.s + a_old * x_old;
+        if self.c > 1e-6 {
+            self.s = (y_old - self.a * x_new) / self.c;
+        }
+    }
+
     /// State energy s² (for energy bookkeeping).
     pub fn energy(&self) -> f64 {
         self.s * self.s

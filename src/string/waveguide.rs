@@ -26,6 +26,12 @@
 //! 192 kHz or faster (§5.4). With torsion off none of this code runs, and the string is
 //! bit-identical to the transverse-only model.
 
+mod pluck;
+mod tap;
+
+pub use pluck::PluckPulse;
+pub use tap::{FRAC_MAX, FRAC_MIN};
+
 use super::allpass::{self, Allpass1};
 use super::delay_line::DelayLine;
 use super::design::{
@@ -33,6 +39,8 @@ use super::design::{
 };
 use super::presets::StringParams;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
+use crate::controls::Pluck;
+use tap::FracTap;
 
 /// Options fixed when the string is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,6 +89,9 @@ struct TorsionLine {
     state: f64,
     /// Round trip (samples) the loss was designed for (NaN: none yet).
     design_round_trip: f64,
+    /// Input gain of the low-pass: G (1 − p) times the extra damping of one trip
+    /// ([`Waveguide::set_damping`]).
+    input_gain: f64,
 }
 
 impl TorsionLine {
@@ -95,13 +106,15 @@ impl TorsionLine {
             loss: TorsionLoss::NONE,
             state: 0.0,
             design_round_trip: f64::NAN,
+            input_gain: 1.0,
         }
     }
 
     /// Set the round trip to `round_trip` samples (≥ [`MIN_TORSION_ROUND_TRIP`]) for quality
     /// factor `q`; the loss is redesigned when the trip moved by more than
-    /// [`BETA_REDESIGN_TOLERANCE`] (relative) since its last design. Never allocates.
-    fn set_round_trip(&mut self, round_trip: f64, q: f64, lossless: bool) {
+    /// [`BETA_REDESIGN_TOLERANCE`] (relative) since its last design; `damping_per_sample`
+    /// is the extra amplitude decay rate ÷ f_s (0 = none). Never allocates.
+    fn set_round_trip(&mut self, round_trip: f64, q: f64, lossless: bool, damping_per_sample: f64) {
         let round_trip = round_trip.max(MIN_TORSION_ROUND_TRIP);
         if !((round_trip / self.design_round_trip - 1.0).abs() <= BETA_REDESIGN_TOLERANCE) {
             self.loss = TorsionLoss::design(round_trip, q, round_trip - 1.5, lossless);
@@ -114,6 +127,12 @@ impl TorsionLine {
         self.idx = (int - 1).min(self.line.max_delay());
         self.frac
             .set_coefficient(allpass::thiran_coefficient(d - int as f64));
+        let damping = if damping_per_sample > 0.0 {
+            (-damping_per_sample * round_trip).exp()
+        } else {
+            1.0
+        };
+        self.input_gain = self.loss.gain * (1.0 - self.loss.pole) * damping;
     }
 
     /// The wave arriving back at the bow this sample: H_R(−read) (§5.3 step 3).
@@ -121,7 +140,7 @@ impl TorsionLine {
     fn incoming(&mut self) -> f64 {
         let x = self.frac.tick(-self.line.read(self.idx));
         let p = self.loss.pole;
-        let y = self.loss.gain * (1.0 - p) * x + p * self.state;
+        let y = self.input_gain * x + p * self.state;
         self.state = y;
         y
     }
@@ -150,6 +169,22 @@ impl TorsionLine {
 
 /// Relative β change beyond which [`Waveguide::refresh_design`] redesigns the whole loop.
 pub const BETA_REDESIGN_TOLERANCE: f64 = 0.02;
+
+/// Pitch distance from the design pitch beyond which [`Waveguide::refresh_design`]
+/// redesigns the loop after a glide, cents. [ENG] At 50 cents the glide path's partials
+/// n ≤ 20 are within about 1 cent of the stiff-string targets and its Q-factors within
+/// 3 % (the length, and so B and the trips per second, moved 2.9 %); vibrato (±20–30
+/// cents) never redesigns.
+pub const GLIDE_REDESIGN_CENTS: f64 = 50.0;
+
+/// Relative change of the bow–bridge distance βL beyond which the bridge shelf is
+/// redesigned while β or the pitch glides.
+const BRIDGE_LOSS_RETUNE_TOLERANCE: f64 = 1e-3;
+
+/// Most the bow → bridge integer delay D_b1 may drift from half the bridge-side round
+/// trip before it is re-centred, samples (the split of the trip between the two
+/// directions only shifts the bridge force by a fraction of a sample).
+const MAX_BRIDGE_SPLIT_DRIFT: f64 = 1.5;
 
 /// Smallest bridge-side round trip, samples: D_b1 ≥ 1 plus a Thiran section ≥ 0.5.
 const MIN_BRIDGE_ROUND_TRIP: f64 = 2.0;
@@ -189,6 +224,25 @@ impl LossFilter {
     }
 }
 
+/// Where a pluck acts: delay-line indices standing for the plucking point (see
+/// [`Waveguide::pluck`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PluckPoint {
+    /// At the bow point: the newest outgoing samples of both sides.
+    Bow,
+    /// On the finger side of the bow: the finger loop's samples of the wave leaving x_p
+    /// toward the finger (outgoing half) and toward the bridge (returning half).
+    Finger {
+        toward_finger: usize,
+        toward_bridge: usize,
+    },
+    /// Between bow and bridge: the `to_bridge` and `from_bridge` samples at x_p.
+    Bridge {
+        toward_bridge: usize,
+        toward_bow: usize,
+    },
+}
+
 /// One string: delay lines, loop filters, bow contact.
 #[derive(Debug, Clone)]
 pub struct Waveguide {
@@ -213,27 +267,43 @@ pub struct Waveguide {
     from_bridge: DelayLine,
     /// Waves travelling bow → finger → bow, m/s.
     finger: DelayLine,
-    /// Fractional part of the bridge side.
-    bridge_frac: Allpass1,
-    /// Fractional part of the finger loop.
-    finger_frac: Allpass1,
+    /// Bow's read of `from_bridge` (after this sample's push, so the reflection of this
+    /// sample is index 0): integer part D_b2 − frac, plus the bridge side's Thiran.
+    from_bridge_tap: FracTap,
+    /// Bow's read of `finger` (before this sample's push): index = integer delay − 1,
+    /// plus the finger loop's Thiran.
+    finger_tap: FracTap,
     /// Bridge-side loss shelf and its state (x₁, y₁).
     bridge_loss: BridgeLoss,
     bridge_loss_state: (f64, f64),
+    /// Input gain of the bridge shelf: (1 − p)/(1 − q) times the extra damping of the
+    /// bridge side (exactly (1 − p)/(1 − q) without damping).
+    bridge_shelf_gain: f64,
+    /// Bow–bridge distance x_b = βL the bridge shelf was designed for, m (NaN: none).
+    bridge_loss_x_b: f64,
     /// Whether the current design is finger-stopped.
     design_stopped: bool,
     /// β the current design was made for.
     design_beta: f64,
+    /// Pitch the current design was made for, Hz.
+    design_pitch_hz: f64,
+    /// Digital radian frequency of the fundamental partial at the current length,
+    /// rad/sample (the design's `w1` until the pitch glides).
+    w1: f64,
+    /// Extra amplitude decay rate of every wave (finger or hand damping), 1/s.
+    damping_per_s: f64,
+    /// Extra damping gain of one finger-loop trip, exp(−rate τ_f) (1 without damping).
+    finger_damping_gain: f64,
+    /// A pluck in progress.
+    pluck: PluckPulse,
+    /// Where the pluck in progress acts.
+    pluck_point: PluckPoint,
     loss: LossFilter,
     dispersion: [Allpass1; MAX_DISPERSION_SECTIONS],
     num_dispersion: usize,
     design: LoopDesign,
     /// Bridge read index: the bridge reads `to_bridge.read(d_b1_idx)`, D_b1 = idx + 1.
     d_b1_idx: usize,
-    /// Bow reads `from_bridge.read(d_b2_idx)` (this sample's reflection is index 0).
-    d_b2_idx: usize,
-    /// Bow reads `finger.read(d_f_idx)`, integer finger delay = idx + 1.
-    d_f_idx: usize,
     /// Current playing length L, m.
     length_m: f64,
     /// Current sounding pitch (flexible string), Hz.
@@ -295,19 +365,25 @@ impl Waveguide {
             to_bridge: DelayLine::new(max / 2 + 2),
             from_bridge: DelayLine::new(max / 2 + 2),
             finger: DelayLine::new(max),
-            bridge_frac: Allpass1::thiran(1.0),
-            finger_frac: Allpass1::thiran(1.0),
+            from_bridge_tap: FracTap::new(),
+            finger_tap: FracTap::new(),
             bridge_loss: BridgeLoss::NONE,
             bridge_loss_state: (0.0, 0.0),
+            bridge_shelf_gain: 1.0,
+            bridge_loss_x_b: f64::NAN,
             design_stopped: false,
             design_beta: 0.1,
+            design_pitch_hz: 0.0,
+            w1: 0.0,
+            damping_per_s: 0.0,
+            finger_damping_gain: 1.0,
+            pluck: PluckPulse::default(),
+            pluck_point: PluckPoint::Bow,
             loss: LossFilter::default(),
             dispersion: [Allpass1::new(0.0); MAX_DISPERSION_SECTIONS],
             num_dispersion: 0,
             design: dummy,
             d_b1_idx: 0,
-            d_b2_idx: 0,
-            d_f_idx: 0,
             length_m: params.open_length_m(),
             pitch_hz: 0.0,
             beta: 0.1,
@@ -358,63 +434,130 @@ impl Waveguide {
     /// Stop the string to sound `pitch_hz` (clamped at or above the open pitch): L =
     /// c/(2f), loop filters redesigned (§5.3 "changing the note"). The bow keeps its
     /// distance from the bridge, so β = x_b/L changes. Never allocates; costs a loop
-    /// design (about a millisecond for a stiff string).
+    /// design (about a millisecond for a stiff string). For continuous finger moves use
+    /// [`Self::glide`].
     pub fn set_pitch(&mut self, pitch_hz: f64) {
-        let open = self.params.open_freq_hz;
-        let pitch = if pitch_hz.is_finite() {
-            pitch_hz.max(open)
-        } else {
-            open
-        };
+        let pitch = self.clamp_pitch(pitch_hz);
         if pitch == self.pitch_hz {
             return;
         }
         let x_b = self.beta * self.length_m;
-        self.pitch_hz = pitch;
-        self.length_m = self.params.stopped_length_m(pitch);
+        self.set_length(pitch);
         self.beta = (x_b / self.length_m).clamp(self.min_beta(), 0.499);
         self.redesign();
-        let beta = self.beta;
-        self.beta = f64::NAN; // force the delay update
-        self.set_beta(beta);
+        self.retune(true);
+    }
+
+    /// Move the finger to sound `pitch_hz` (clamped at or above the open pitch) and the
+    /// bow to β = `beta`, without redesigning the loop: the cheap path for vibrato,
+    /// portamento and legato finger moves, meant to be called once per output sample.
+    ///
+    /// [ENG] The loss and dispersion filters keep the design made at
+    /// [`Self::design_pitch_hz`]; the delays are retuned so that the loop's total phase
+    /// delay at the new fundamental ω_1 (stiff partial 1 at the new length) is 2π/ω_1,
+    /// using the design filters' phase delays at ω_1, so the pitch stays right (to the
+    /// design's own accuracy) at any distance from the design pitch. The upper partials
+    /// drift slowly with that distance (the dispersion and the loss are those of the
+    /// design length: about 1 cent at n = 20 and 3 % in Q at 50 cents), which is why
+    /// [`Self::design_is_stale`] asks for a redesign beyond [`GLIDE_REDESIGN_CENTS`].
+    /// Integer-delay changes are click-free (hysteresis and an output-continuous
+    /// all-pass hand-over, [`tap`]). Never allocates.
+    pub fn glide(&mut self, pitch_hz: f64, beta: f64) {
+        let pitch = self.clamp_pitch(pitch_hz);
+        let moved = pitch != self.pitch_hz;
+        if moved {
+            self.set_length(pitch);
+            self.w1 = self.current_w1();
+        }
+        let beta = if beta.is_finite() {
+            beta.clamp(self.min_beta(), 0.499)
+        } else {
+            self.beta
+        };
+        if !moved && beta == self.beta {
+            return;
+        }
+        self.beta = beta;
+        self.retune(false);
+    }
+
+    fn clamp_pitch(&self, pitch_hz: f64) -> f64 {
+        let open = self.params.open_freq_hz;
+        if pitch_hz.is_finite() {
+            pitch_hz.max(open)
+        } else {
+            open
+        }
+    }
+
+    /// Set the pitch and the length that sounds it (no retuning).
+    fn set_length(&mut self, pitch: f64) {
+        self.pitch_hz = pitch;
+        self.length_m = self.params.stopped_length_m(pitch);
+    }
+
+    /// Fundamental partial at the current length (stiff when stiffness is on), rad/sample.
+    fn current_w1(&self) -> f64 {
+        let spec = self.spec(self.design_stopped);
+        design::partial_omega(&spec, 1) / self.sample_rate_hz
+    }
+
+    fn spec(&self, finger_stopped: bool) -> LoopSpec<'_> {
+        LoopSpec {
+            params: &self.params,
+            length_m: self.length_m,
+            sample_rate_hz: self.sample_rate_hz,
+            stiffness: self.options.stiffness,
+            finger_stopped,
+            lossless: self.options.lossless,
+            beta: self.beta,
+        }
+    }
+
+    /// Pitch the loop filters were designed for, Hz.
+    pub fn design_pitch_hz(&self) -> f64 {
+        self.design_pitch_hz
     }
 
     /// True when β has moved more than [`BETA_REDESIGN_TOLERANCE`] (relative) from the β
-    /// the loop was designed for (the loss split and the pure delay depend on it).
+    /// the loop was designed for (the loss split and the pure delay depend on it), the
+    /// pitch more than [`GLIDE_REDESIGN_CENTS`] from the design pitch, or the string
+    /// became stopped or open (finger-stopped damping).
     pub fn design_is_stale(&self) -> bool {
+        let cents = 1200.0 * (self.pitch_hz / self.design_pitch_hz).log2();
         (self.beta / self.design_beta - 1.0).abs() > BETA_REDESIGN_TOLERANCE
+            || cents.abs() > GLIDE_REDESIGN_CENTS
+            || self.is_stopped() != self.design_stopped
     }
 
-    /// Redesign the loop for the current β if it is stale; returns whether it did. Costs a
-    /// loop design (about a millisecond for a stiff string), so callers rate-limit it.
+    /// Redesign the loop for the current pitch and β if it is stale; returns whether it
+    /// did. The redesign keeps the pitch (the glide path and the design agree on it to
+    /// their accuracy, well under a cent). Costs a loop design (about a millisecond for a
+    /// stiff string), so callers rate-limit it.
     // TODO: move the redesign off the audio thread for β automation (issue 7).
     pub fn refresh_design(&mut self) -> bool {
         if !self.design_is_stale() {
             return false;
         }
         self.redesign();
-        let beta = self.beta;
-        self.beta = f64::NAN;
-        self.set_beta(beta);
+        self.retune(false);
         true
+    }
+
+    /// A stopped string (above the open pitch by more than a cent) is finger-damped.
+    fn is_stopped(&self) -> bool {
+        self.options.finger_stopped && self.pitch_hz > self.params.open_freq_hz * 1.0006
     }
 
     /// Design the loop for the current length and β.
     fn redesign(&mut self) {
-        let open = self.params.open_freq_hz;
-        // A stopped string (above the open pitch by more than a cent) is finger-damped.
-        let stopped = self.options.finger_stopped && self.pitch_hz > open * 1.0006;
-        self.design = design::design_loop(&LoopSpec {
-            params: &self.params,
-            length_m: self.length_m,
-            sample_rate_hz: self.sample_rate_hz,
-            stiffness: self.options.stiffness,
-            finger_stopped: stopped,
-            lossless: self.options.lossless,
-            beta: self.beta,
-        });
+        let stopped = self.is_stopped();
+        self.design = design::design_loop(&self.spec(stopped));
         self.design_beta = self.beta;
+        self.design_pitch_hz = self.pitch_hz;
         self.design_stopped = stopped;
+        self.w1 = self.design.w1;
+        self.bridge_loss_x_b = f64::NAN;
         self.loss.set(&self.design);
         self.num_dispersion = self.design.num_dispersion;
         for ap in &mut self.dispersion[..self.num_dispersion] {
@@ -444,8 +587,8 @@ impl Waveguide {
 
     /// Move the bow to β (clamped to [min β, 0.5)). Cheap: delays, two Thiran
     /// coefficients and the bridge loss shelf; the finger loop keeps its design until
-    /// [`Self::refresh_design`]. Integer-delay changes are not cross-faded yet.
-    // TODO: cross-fade when an integer delay changes (β automation, issue 7).
+    /// [`Self::refresh_design`]. Integer-delay changes are click-free as in
+    /// [`Self::glide`].
     pub fn set_beta(&mut self, beta: f64) {
         let beta = if beta.is_finite() {
             beta.clamp(self.min_beta(), 0.499)
@@ -456,55 +599,124 @@ impl Waveguide {
             return;
         }
         self.beta = beta;
-        // The bridge side's share of the loss follows β (cheap).
-        self.bridge_loss = BridgeLoss::design(&LoopSpec {
-            params: &self.params,
-            length_m: self.length_m,
-            sample_rate_hz: self.sample_rate_hz,
-            stiffness: self.options.stiffness,
-            finger_stopped: self.design_stopped,
-            lossless: self.options.lossless,
-            beta,
-        });
+        self.retune(false);
+    }
+
+    /// Extra decay of every wave on the string (a finger or hand resting on it): the
+    /// amplitude of each travelling wave falls as e^(−rate·t) on top of the string's own
+    /// loss, applied per trip as exp(−rate τ) on each delay loop (bridge side, finger
+    /// loop, torsional lines), so every mode decays by exactly exp(−rate T_1) more per
+    /// period T_1 at the fundamental. `rate_per_s` ≤ 0 or not finite is none: the string
+    /// is then bit-identical to one never damped. Never allocates.
+    pub fn set_damping(&mut self, rate_per_s: f64) {
+        let rate = if rate_per_s.is_finite() {
+            rate_per_s.max(0.0)
+        } else {
+            0.0
+        };
+        if rate == self.damping_per_s {
+            return;
+        }
+        self.damping_per_s = rate;
+        self.retune(false);
+    }
+
+    /// Extra damping rate in use, 1/s.
+    pub fn damping_per_s(&self) -> f64 {
+        self.damping_per_s
+    }
+
+    /// Set every delay, Thiran fraction, the bridge shelf and the damping gains for the
+    /// current length, β and design (§5.2). `force` re-centres every integer delay (after
+    /// a note change); otherwise the integer parts keep their values within the
+    /// hysteresis of [`tap`] (gliding pitch or β).
+    fn retune(&mut self, force: bool) {
+        let beta = self.beta;
+        let x_b = beta * self.length_m;
+        // The bridge side's share of the loss follows x_b = βL (its target is β × the
+        // loop's loss at a fixed frequency, ∝ βL). Within 0.1 % it is kept: the shelf's
+        // design costs 48 bisection steps, too much per output sample while gliding.
+        if force || !((x_b / self.bridge_loss_x_b - 1.0).abs() <= BRIDGE_LOSS_RETUNE_TOLERANCE) {
+            self.bridge_loss = BridgeLoss::design(&self.spec(self.design_stopped));
+            self.bridge_loss_x_b = x_b;
+        }
         let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
-        // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran ∈ [0.5, 1.5).
-        let rb = 2.0 * beta * self.length_m * samples_per_m;
-        let d_b1 = ((rb / 2.0).floor() as usize).max(1);
+        // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran. D_b1 stays
+        // within MAX_BRIDGE_SPLIT_DRIFT of half the trip (re-centred beyond), k within the
+        // Thiran hysteresis.
+        let rb = 2.0 * x_b * samples_per_m;
+        let centred = ((rb / 2.0).floor() as usize).max(1);
+        let current = self.d_b1_idx + 1;
+        let d_b1 = if !force
+            && (current as f64 - rb / 2.0).abs() <= MAX_BRIDGE_SPLIT_DRIFT
+            && rb - current as f64 >= FRAC_MIN
+        {
+            current
+        } else {
+            centred
+        };
         let d_b2 = rb - d_b1 as f64;
-        let k = (d_b2 - 0.5).floor().max(0.0);
+        let k = tap::split(d_b2, self.from_bridge_tap.idx(), 0, !force);
         self.d_b1_idx = d_b1 - 1;
-        self.d_b2_idx = k as usize;
-        let frac_b = d_b2 - k;
-        self.bridge_frac
-            .set_coefficient(allpass::thiran_coefficient(frac_b));
-        // Finger loop: with the bridge side, the pure delay the design asks for.
-        let w1 = self.design.w1;
+        let frac_b = d_b2 - k as f64;
+        self.from_bridge_tap.set(k, frac_b);
+        // Finger loop: with the bridge side, the pure delay the loop needs at ω_1.
+        let w1 = self.w1;
         let bridge_pd = d_b1 as f64
-            + k
-            + allpass::phase_delay(self.bridge_frac.coefficient(), w1)
-            // The design's pure delay already allows for its own bridge filter; count only
-            // the change since (β moved).
-            + self.bridge_loss.phase_delay(w1)
-            - self.design.bridge_loss.phase_delay(w1);
-        let finger_pd = self.design.pure_delay_samples - bridge_pd;
-        let int = ((finger_pd - 0.5).floor().max(1.0)) as usize;
+            + k as f64
+            + allpass::phase_delay(self.from_bridge_tap.allpass().coefficient(), w1)
+            + self.bridge_loss.phase_delay(w1);
+        let finger_pd = self.pure_delay_target() - bridge_pd;
+        let int = tap::split(finger_pd, self.finger_tap.idx() + 1, 1, !force);
         let mut frac = finger_pd - int as f64;
         // The Thiran phase delay at w_1 differs slightly from its DC delay: iterate.
         for _ in 0..4 {
             let err = allpass::phase_delay(allpass::thiran_coefficient(frac), w1) - frac;
             frac = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
         }
-        self.d_f_idx = (int - 1).min(self.finger.max_delay());
-        self.finger_frac
-            .set_coefficient(allpass::thiran_coefficient(frac));
+        self.finger_tap
+            .set((int - 1).min(self.finger.max_delay()), frac);
+        // Damping per trip: the bridge side's share rb, the finger loop the rest of the
+        // round trip 2π/ω_1 (§5.2), so the product is exp(−rate T_1).
+        let shelf = self.bridge_loss.shelf;
+        let shelf_gain = (1.0 - shelf.pole) / (1.0 - shelf.zero);
+        let per_sample = self.damping_per_s / self.sample_rate_hz;
+        if per_sample > 0.0 {
+            let total = 2.0 * std::f64::consts::PI / w1;
+            self.bridge_shelf_gain = shelf_gain * (-per_sample * rb).exp();
+            self.finger_damping_gain = (-per_sample * (total - rb).max(0.0)).exp();
+            self.loss.gain = self.design.gain * self.finger_damping_gain;
+        } else {
+            self.bridge_shelf_gain = shelf_gain;
+            self.finger_damping_gain = 1.0;
+            self.loss.gain = self.design.gain;
+        }
         if self.options.torsion {
             // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
             let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
             let (q, lossless) = (self.params.torsion_q, self.options.lossless);
-            self.torsion_bridge.set_round_trip(beta * trip, q, lossless);
+            self.torsion_bridge
+                .set_round_trip(beta * trip, q, lossless, per_sample);
             self.torsion_finger
-                .set_round_trip((1.0 - beta) * trip, q, lossless);
+                .set_round_trip((1.0 - beta) * trip, q, lossless, per_sample);
         }
+    }
+
+    /// The pure delay (integers + Thiran sections, at ω_1) that bridge side and finger
+    /// loop must supply together, samples, plus the design's bridge-shelf delay at its
+    /// fundamental (the caller subtracts the shelf in use). At the design pitch this is
+    /// the design's value; gliding, the change of the loop target 2π/ω_1 less the change
+    /// of the design filters' phase delay at ω_1 (the design's deliberate offset at the
+    /// fundamental, which balances the partial errors, is kept).
+    fn pure_delay_target(&self) -> f64 {
+        let d = &self.design;
+        let mut pure = d.pure_delay_samples + d.bridge_loss.phase_delay(d.w1);
+        if self.w1 != d.w1 {
+            let two_pi = 2.0 * std::f64::consts::PI;
+            let filters = d.loss_phase_delay(self.w1) + d.dispersion_phase_delay(self.w1);
+            pure += two_pi / self.w1 - two_pi / d.w1 - (filters - d.filter_delay_fundamental);
+        }
+        pure
     }
 
     /// The velocity wave arriving at the bridge this sample, m/s.
@@ -601,6 +813,123 @@ impl Waveguide {
         }
     }
 
+    /// Start a pluck (pizzicato): a raised-cosine force pulse of total impulse
+    /// `pluck.impulse_ns` over `pluck.duration_s` ([`PluckPulse`]), delivered over the
+    /// next internal samples (a pluck already in progress is replaced). Never allocates.
+    ///
+    /// [ENG] The force acts at the plucking point x_p = β_p L, not at the bow: a point
+    /// force F on a free stretch of string launches velocity waves F/(2Z_0) both ways
+    /// (§2.4 with no junction), so each sample's share is added to the two delay-line
+    /// samples that stand for position x_p, one per direction of travel (the positions
+    /// of [`Self::set_helmholtz_state`], rounded to a sample, ≈ 2 mm at 96 kHz). The bow
+    /// junction stays where it is: a resting bow sees the waves arrive as it would on a
+    /// real string, and plucking never moves delays (no clicks on a ringing string).
+    /// Within two samples of the bow point the pulse is launched at the bow itself (as
+    /// [`Self::strike`]). Only transverse waves are excited (a finger pulls the string
+    /// sideways; the torsional lines are bow-centred and stay at rest).
+    pub fn pluck(&mut self, pluck: &Pluck) {
+        let beta_p = if pluck.position_beta.is_finite() {
+            pluck.position_beta.clamp(0.005, 0.995)
+        } else {
+            0.2
+        };
+        self.pluck = PluckPulse::new(
+            pluck.impulse_ns,
+            pluck.duration_s,
+            self.sample_rate_hz,
+            beta_p,
+        );
+        self.pluck_point = self.pluck_point_for(beta_p);
+    }
+
+    /// True while a pluck pulse is being delivered.
+    pub fn is_plucking(&self) -> bool {
+        self.pluck.active()
+    }
+
+    /// The delay-line samples standing for the plucking point β_p (see [`Self::pluck`]).
+    fn pluck_point_for(&self, beta_p: f64) -> PluckPoint {
+        let dx = self.params.wave_speed_mps() / self.sample_rate_hz;
+        let (l, xb, xp) = (
+            self.length_m,
+            self.beta * self.length_m,
+            beta_p * self.length_m,
+        );
+        let index = |x: f64, max: usize| (x.round().max(0.0) as usize).min(max);
+        if (xp - xb).abs() < 2.0 * dx {
+            return PluckPoint::Bow;
+        }
+        if xp > xb {
+            // Finger loop, read before the push: index m is heard at the bow after
+            // d_f − m + 1 samples and the loop filters τ_f.
+            let (d_f_idx, tau_f) = (self.finger_tap.idx(), self.finger_filter_delay());
+            let at =
+                |remaining_m: f64| index(d_f_idx as f64 + 1.0 + tau_f - remaining_m / dx, d_f_idx);
+            PluckPoint::Finger {
+                toward_finger: at(2.0 * l - xp - xb),
+                toward_bridge: at(xp - xb),
+            }
+        } else {
+            let d_b2_idx = self.from_bridge_tap.idx();
+            if d_b2_idx == 0 {
+                return PluckPoint::Bow;
+            }
+            let tau_b = allpass::phase_delay(self.from_bridge_tap.allpass().coefficient(), self.w1)
+                + self.bridge_loss.phase_delay(self.w1);
+            PluckPoint::Bridge {
+                // Read at the bridge before the push: after d_b1 − j + 1 samples.
+                toward_bridge: index(self.d_b1_idx as f64 + 1.0 - xp / dx, self.d_b1_idx),
+                // Read at the bow after the push: after d_b2 − i samples and τ_b.
+                toward_bow: index(d_b2_idx as f64 + tau_b - (xb - xp) / dx, d_b2_idx - 1),
+            }
+        }
+    }
+
+    /// One sample of the pluck pulse (after this sample's outgoing waves are pushed).
+    #[inline(never)]
+    fn pluck_step(&mut self) {
+        let v = self.pluck.next_impulse_ns() * self.sample_rate_hz / (2.0 * self.z0);
+        let add = |line: &mut DelayLine, idx: usize, v: f64| {
+            let x = line.read(idx) + v;
+            line.set(idx, x);
+        };
+        match self.pluck_point {
+            PluckPoint::Bow => {
+                add(&mut self.to_bridge, 0, v);
+                add(&mut self.finger, 0, v);
+            }
+            PluckPoint::Finger {
+                toward_finger,
+                toward_bridge,
+            } => {
+                let max = self.finger_tap.idx();
+                add(&mut self.finger, toward_finger.min(max), v);
+                // The returning half is stored before the finger's −1 reflection.
+                add(&mut self.finger, toward_bridge.min(max), -v);
+            }
+            PluckPoint::Bridge {
+                toward_bridge,
+                toward_bow,
+            } => {
+                add(&mut self.to_bridge, toward_bridge.min(self.d_b1_idx), v);
+                let max = self.from_bridge_tap.idx().saturating_sub(1);
+                add(&mut self.from_bridge, toward_bow.min(max), v);
+            }
+        }
+    }
+
+    /// Phase delay of the finger loop's Thiran and filters at the current fundamental,
+    /// samples.
+    fn finger_filter_delay(&self) -> f64 {
+        let w1 = self.w1;
+        let filters = if w1 == self.design.w1 {
+            self.design.filter_delay_fundamental
+        } else {
+            self.design.loss_phase_delay(w1) + self.design.dispersion_phase_delay(w1)
+        };
+        allpass::phase_delay(self.finger_tap.allpass().coefficient(), w1) + filters
+    }
+
     /// Put the string into ideal Helmholtz motion at bow speed `bow_speed_mps` (§1.1), the
     /// bow just captured (stuck), with the corner leaving the bow toward the finger: the
     /// starting state of a Schelleng run (§5.5). [ENG] This replaces the prescribed-velocity
@@ -627,19 +956,20 @@ impl Waveguide {
         }
         // Bridge → bow (right-going on [0, βL]): reaches the bow after its remaining delay
         // plus the Thiran section and the bridge shelf.
-        let w1 = self.design.w1;
-        let tau_b = allpass::phase_delay(self.bridge_frac.coefficient(), w1)
+        let w1 = self.w1;
+        let d_b2_idx = self.from_bridge_tap.idx();
+        let tau_b = allpass::phase_delay(self.from_bridge_tap.allpass().coefficient(), w1)
             + self.bridge_loss.phase_delay(w1);
-        for i in 0..self.d_b2_idx {
-            let x = (xb - ((self.d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
+        for i in 0..d_b2_idx {
+            let x = (xb - ((d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
             self.from_bridge.set(i, v_plus(x));
         }
         // Finger loop (out along v⁺, back along v⁻, stored before the −1 reflection).
-        let tau_f = allpass::phase_delay(self.finger_frac.coefficient(), w1)
-            + self.design.filter_delay_fundamental;
+        let tau_f = self.finger_filter_delay();
+        let d_f_idx = self.finger_tap.idx();
         let leg = l - xb;
-        for m in 0..=self.d_f_idx {
-            let remaining = ((self.d_f_idx - m + 1) as f64 + tau_f) * dx;
+        for m in 0..=d_f_idx {
+            let remaining = ((d_f_idx - m + 1) as f64 + tau_f) * dx;
             let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
             let stored = if s < leg {
                 v_plus(xb + s)
@@ -660,13 +990,14 @@ impl Waveguide {
     #[inline]
     fn incoming(&mut self, reflected: f64) -> (f64, f64) {
         // Bridge-side loss shelf on the reflected wave.
+        // (The shelf's input gain (1 − p)/(1 − q), times the damping, is precomputed.)
         let (p, q) = (self.bridge_loss.shelf.pole, self.bridge_loss.shelf.zero);
         let (x1, y1) = self.bridge_loss_state;
-        let y = (1.0 - p) / (1.0 - q) * (reflected - q * x1) + p * y1;
+        let y = self.bridge_shelf_gain * (reflected - q * x1) + p * y1;
         self.bridge_loss_state = (reflected, y);
         self.from_bridge.push(y);
-        let a_b = self.bridge_frac.tick(self.from_bridge.read(self.d_b2_idx));
-        let mut x = self.finger_frac.tick(self.finger.read(self.d_f_idx));
+        let a_b = self.from_bridge_tap.tick(&self.from_bridge);
+        let mut x = self.finger_tap.tick(&self.finger);
         x = self.loss.tick(x);
         // All sections share one coefficient: the shorter-latency cascade (§5.2).
         x = allpass::tick_cascade(&mut self.dispersion[..self.num_dispersion], x);
@@ -690,6 +1021,9 @@ impl Waveguide {
         self.finger.push(a_b + half);
         self.last = sol;
         self.last_bow_speed_mps = bow_speed_mps;
+        if self.pluck.active() {
+            self.pluck_step();
+        }
     }
 
     /// Last contact solution.
@@ -713,10 +1047,10 @@ impl Waveguide {
     /// exactly conserved when lossless, unbowed and rigid-ended.
     pub fn stored_energy_j(&self) -> f64 {
         let mut e = self.to_bridge.sum_squares(self.d_b1_idx + 1)
-            + self.from_bridge.sum_squares(self.d_b2_idx)
-            + self.finger.sum_squares(self.d_f_idx + 1)
-            + self.bridge_frac.energy()
-            + self.finger_frac.energy();
+            + self.from_bridge.sum_squares(self.from_bridge_tap.idx())
+            + self.finger.sum_squares(self.finger_tap.idx() + 1)
+            + self.from_bridge_tap.allpass().energy()
+            + self.finger_tap.allpass().energy();
         e += self.dispersion[..self.num_dispersion]
             .iter()
             .map(|a| a.energy())
@@ -734,8 +1068,9 @@ impl Waveguide {
         self.to_bridge.reset();
         self.from_bridge.reset();
         self.finger.reset();
-        self.bridge_frac.reset();
-        self.finger_frac.reset();
+        self.from_bridge_tap.reset();
+        self.finger_tap.reset();
+        self.pluck = PluckPulse::default();
         self.bridge_loss_state = (0.0, 0.0);
         self.loss.reset();
         for ap in &mut self.dispersion {
@@ -754,15 +1089,15 @@ impl Waveguide {
         let mut ok = self.to_bridge.flush_denormals_and_check();
         ok &= self.from_bridge.flush_denormals_and_check();
         ok &= self.finger.flush_denormals_and_check();
-        self.bridge_frac.flush_denormals();
-        self.finger_frac.flush_denormals();
+        self.from_bridge_tap.allpass_mut().flush_denormals();
+        self.finger_tap.allpass_mut().flush_denormals();
         for ap in &mut self.dispersion {
             ap.flush_denormals();
         }
         ok &= self.torsion_bridge.flush_denormals_and_check();
         ok &= self.torsion_finger.flush_denormals_and_check();
-        ok && self.bridge_frac.is_finite()
-            && self.finger_frac.is_finite()
+        ok && self.from_bridge_tap.allpass().is_finite()
+            && self.finger_tap.allpass().is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())
     }
 }
