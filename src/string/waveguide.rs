@@ -230,12 +230,9 @@ impl LossFilter {
 enum PluckPoint {
     /// At the bow point: the newest outgoing samples of both sides.
     Bow,
-    /// On the finger side of the bow: the finger loop's samples of the wave leaving x_p
-    /// toward the finger (outgoing half) and toward the bridge (returning half).
-    Finger {
-        toward_finger: usize,
-        toward_bridge: usize,
-    },
+    /// On the finger side of the bow: the wave toward the bridge leaves the bow now, the
+    /// one toward the finger is at this finger-loop index (see [`Waveguide::pluck`]).
+    Finger { toward_finger: usize },
     /// Between bow and bridge: the `to_bridge` and `from_bridge` samples at x_p.
     Bridge {
         toward_bridge: usize,
@@ -850,24 +847,23 @@ impl Waveguide {
     /// The delay-line samples standing for the plucking point β_p (see [`Self::pluck`]).
     fn pluck_point_for(&self, beta_p: f64) -> PluckPoint {
         let dx = self.params.wave_speed_mps() / self.sample_rate_hz;
-        let (l, xb, xp) = (
-            self.length_m,
-            self.beta * self.length_m,
-            beta_p * self.length_m,
-        );
+        let (xb, xp) = (self.beta * self.length_m, beta_p * self.length_m);
         let index = |x: f64, max: usize| (x.round().max(0.0) as usize).min(max);
         if (xp - xb).abs() < 2.0 * dx {
             return PluckPoint::Bow;
         }
         if xp > xb {
-            // Finger loop, read before the push: index m is heard at the bow after
-            // d_f − m + 1 samples and the loop filters τ_f.
-            let (d_f_idx, tau_f) = (self.finger_tap.idx(), self.finger_filter_delay());
-            let at =
-                |remaining_m: f64| index(d_f_idx as f64 + 1.0 + tau_f - remaining_m / dx, d_f_idx);
+            // The wave toward the bridge reaches the bow after (x_p − x_b)/c, but the
+            // last stretch of the finger loop is inside its filters (the dispersion
+            // cascade holds ~100 samples), where no sample can be added. So the whole
+            // pluck is moved (x_p − x_b)/c earlier (≤ 0.4 ms; only the two waves'
+            // relative timing shapes the spectrum): that wave leaves the bow toward the
+            // bridge now, and the one toward the finger is (x_p − x_b)/c further on, at
+            // age 2(x_p − x_b)/c in the finger loop (stored before the −1, so with the
+            // same sign whether or not it has reflected). [ENG] With the bow resting on
+            // the string the first wave thereby skips the bow junction.
             PluckPoint::Finger {
-                toward_finger: at(2.0 * l - xp - xb),
-                toward_bridge: at(xp - xb),
+                toward_finger: index(2.0 * (xp - xb) / dx, self.finger_tap.idx()),
             }
         } else {
             let d_b2_idx = self.from_bridge_tap.idx();
@@ -898,14 +894,13 @@ impl Waveguide {
                 add(&mut self.to_bridge, 0, v);
                 add(&mut self.finger, 0, v);
             }
-            PluckPoint::Finger {
-                toward_finger,
-                toward_bridge,
-            } => {
-                let max = self.finger_tap.idx();
-                add(&mut self.finger, toward_finger.min(max), v);
-                // The returning half is stored before the finger's −1 reflection.
-                add(&mut self.finger, toward_bridge.min(max), -v);
+            PluckPoint::Finger { toward_finger } => {
+                add(&mut self.to_bridge, 0, v);
+                add(
+                    &mut self.finger,
+                    toward_finger.min(self.finger_tap.idx()),
+                    v,
+                );
             }
             PluckPoint::Bridge {
                 toward_bridge,
