@@ -7,7 +7,9 @@ pub const MAX_STRINGS: usize = 4;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StringControls {
     /// Sounding pitch of the stopped string, Hz (the finger sets L = c/(2f)); at or above
-    /// the open pitch. `0.0` means open.
+    /// the open pitch. `0.0` means open. The engine glides from the previous block's target
+    /// linearly in cents over the block (then smooths), so vibrato and portamento are
+    /// continuous and click-free; a jump is a fast glide (PHYSICS.md §5.3).
     pub pitch_hz: f64,
     /// Normal bow force F_b ≥ 0, N; 0 lifts the bow.
     pub bow_force_n: f64,
@@ -16,7 +18,9 @@ pub struct StringControls {
     /// Bow position β = x_b/L, 0 < β < 1/2.
     pub beta: f64,
     /// Extra damping of the string's vibration (a finger or hand resting on it), as a decay
-    /// rate of the wave amplitude, 1/s (0 = none).
+    /// rate of the wave amplitude, 1/s (0 = none, exactly the undamped string): every mode's
+    /// amplitude decays by e^(−rate·t) more. A large value (≈ 200/s) silences an unbowed
+    /// string: this is how "sympathetic strings off" is done.
     pub damping_per_s: f64,
 }
 
@@ -40,6 +44,11 @@ pub struct BowControls {
 }
 
 /// A pluck (pizzicato) of one string: a short force pulse at a point of the string.
+///
+/// The engine delivers it as a raised-cosine pulse F(t) = (J/T)(1 − cos 2πt/T) over
+/// successive internal samples, acting at x_p = β_p L, so harmonic n ≈ 1/β_p is missing
+/// from the spectrum (see `Waveguide::pluck` for the [ENG] realisation). The tests pluck
+/// with 2 mN·s over 1 ms at β_p = 0.2 and 0.25 (`tests/instrument.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pluck {
     /// Plucking point as a fraction of the sounding length, 0 < β_p < 1/2.
