@@ -1,137 +1,142 @@
-//! Rosin as a CLAP/VST3 instrument: MIDI notes and host parameters become
-//! [`BowControls`] once per sub-block, and the core [`Engine`] renders them.
+//! Rosin as a CLAP/VST3 instrument (issue 7). Host parameters ([`params`]) become
+//! [`voice::LiveControls`] once per (sample-accurately split) block; notes, MIDI and CLAP
+//! note expressions become core performance events ([`events`]); one adapter
+//! ([`voice::Voice`], the shape of `rosin::player::Player`) renders them; structural
+//! changes switch voices with a cross-fade prepared off the audio thread ([`switch`]).
 //!
-//! This is the minimal plugin of issue 2: four parameters (see [`params`]), note on/off,
-//! mono engine output copied to every output channel. The full parameter set, expression
-//! input and host tests are issue 7.
-//!
-//! MIDI (defaults of DESIGN.md, "MIDI and expression"):
-//! - note on: the note goes to the highest string whose open pitch is at or below it; that
-//!   string is stopped at the note's pitch and bowed with the current force, speed and β.
-//!   Notes below the lowest open string are ignored.
-//! - note off (or choke) of the note a string is playing: the bow is lifted (force 0) and
-//!   the string rings on.
+//! See `docs/plugin.md` for the parameters, MIDI controls, presets and the real-time design.
 
 use std::sync::Arc;
 
 use nice_plug::prelude::*;
-use rosin::controls::{BowControls, MAX_STRINGS};
-use rosin::engine::{Engine, EngineConfig};
-use rosin::string::{StringSet, string_set};
+use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionKind};
+use rosin::engine::EngineConfig;
+use rosin::output::{OutputConfig, OutputMode};
+use rosin::performer::{Event, TimedEvent};
 
+pub mod events;
+pub mod notes;
 pub mod params;
+pub mod presets;
+pub mod switch;
+pub mod voice;
 
-use params::RosinParams;
+use params::{ContactLawChoice, FrictionChoice, OutputModeChoice, RosinParams, Structure};
+use switch::{BuildRequest, VoiceSlot};
+use voice::{Voice, VoiceConfig};
 
-/// Largest block the engine renders at once, samples: host blocks are split at note events
-/// and at this size, and rendered into a stack scratch buffer (STYLE.md, "Fast loops").
-pub const MAX_BLOCK_SIZE: usize = 64;
-
-/// A note may be this far below a string's open pitch, in semitones, and still be played on
-/// that string (at its open pitch): MIDI C2 is 65.406 Hz, the C string is tuned to 65.41 Hz.
-const OPEN_PITCH_TOLERANCE_SEMITONES: f64 = 0.5;
+/// Most events one `process` call keeps; more are dropped and counted (never allocated).
+pub const MAX_EVENTS_PER_BLOCK: usize = 1024;
 
 /// The plugin instance.
 pub struct Rosin {
     /// Host parameters, shared with the wrapper.
     params: Arc<RosinParams>,
-    /// The engine, made in `activate` (where it allocates) and `None` before.
-    engine: Option<Engine>,
-    /// Sample rate the engine was prepared for, Hz (0 before the first `activate`).
-    engine_rate_hz: f32,
-    /// Which note each string plays.
-    notes: NoteState,
+    /// The voice and its switcher, made in `activate` (where it allocates).
+    slot: Option<VoiceSlot>,
+    /// This block's events, preallocated ([`MAX_EVENTS_PER_BLOCK`]); `num_events` are valid.
+    events: Box<[TimedEvent]>,
+    /// Events dropped because a block had more than [`MAX_EVENTS_PER_BLOCK`].
+    dropped_events: u64,
 }
 
 impl Default for Rosin {
     fn default() -> Self {
+        let filler = TimedEvent {
+            sample: 0,
+            event: Event::ControlChange {
+                channel: 0,
+                cc: 0,
+                value: 0.0,
+            },
+        };
         Self {
             params: Arc::new(RosinParams::default()),
-            engine: None,
-            engine_rate_hz: 0.0,
-            notes: NoteState::new(string_set("cello").expect("built-in string set")),
+            slot: None,
+            events: vec![filler; MAX_EVENTS_PER_BLOCK].into_boxed_slice(),
+            dropped_events: 0,
         }
     }
 }
 
-/// Index of the string a note of `note_hz` is played on: the highest string of `set` whose
-/// open pitch is at or below the note (within [`OPEN_PITCH_TOLERANCE_SEMITONES`]). `None`
-/// if the note is below the lowest string.
-pub fn string_for_note(set: &StringSet, note_hz: f64) -> Option<usize> {
-    let tolerance = 2f64.powf(-OPEN_PITCH_TOLERANCE_SEMITONES / 12.0);
-    set.strings
-        .iter()
-        .take(MAX_STRINGS)
-        .rposition(|s| note_hz >= s.open_freq_hz * tolerance)
+/// The voice configuration for `structure` at `rate_hz` (the params → core mapping).
+pub fn voice_config(structure: &Structure, rate_hz: f64) -> VoiceConfig {
+    let mut engine = EngineConfig::new(rate_hz);
+    engine.string_set =
+        rosin::string::string_set(structure.string_set.set_name()).expect("built-in string set");
+    engine.body_modes = rosin::body::body_preset(structure.body.preset_name())
+        .expect("built-in body")
+        .modes
+        .to_vec();
+    engine.friction = FrictionConfig {
+        kind: match structure.friction {
+            FrictionChoice::Curve => FrictionKind::Curve,
+            FrictionChoice::ThermalOriginal => FrictionKind::ThermalOriginal,
+            FrictionChoice::ThermalEnhanced => FrictionKind::ThermalEnhanced,
+        },
+        contact: ContactParams {
+            law: match structure.contact_law {
+                ContactLawChoice::Coulomb => ContactLaw::Coulomb,
+                ContactLawChoice::Hertz => ContactLaw::Hertz,
+            },
+            area_scale: f64::from(structure.contact_area_scale),
+            aspect_ratio: f64::from(structure.aspect_ratio),
+            rosin_thickness_m: f64::from(structure.rosin_thickness_um) * 1e-6,
+        },
+        ..FrictionConfig::default()
+    };
+    engine.torsion = structure.torsion;
+    engine.stiffness = structure.stiffness;
+    engine.max_block = voice::MAX_SUB_BLOCK;
+    let output = OutputConfig {
+        // TODO: body-velocity and radiated once `rosin::output` has them (issue 6); until
+        // then both render the bridge force.
+        mode: match structure.output_mode {
+            OutputModeChoice::BridgeForce
+            | OutputModeChoice::BodyVelocity
+            | OutputModeChoice::Radiated => OutputMode::BridgeForce,
+        },
+        gain_db: 0.0,
+    };
+    let mapping = notes::Mapping {
+        bend_range_st: f64::from(structure.bend_range_st),
+        mpe: structure.mpe,
+        velocity_curve: structure.velocity_curve,
+        cc_force: structure.cc_force,
+        cc_speed: structure.cc_speed,
+        cc_beta: structure.cc_beta,
+    };
+    VoiceConfig {
+        engine,
+        mapping,
+        output,
+    }
 }
 
-/// Note-to-string assignment and the per-string pitch targets.
-#[derive(Debug, Clone)]
-struct NoteState {
-    /// The instrument's strings (cello for now).
-    string_set: &'static StringSet,
-    /// MIDI key each string is bowing, `None` while its bow is lifted. Indexed like
-    /// `string_set.strings` (lowest first).
-    held_key: [Option<u8>; MAX_STRINGS],
-    /// Stopped pitch of each string, Hz (`0.0` = open). Kept after note off, so the string
-    /// rings on at the pitch it was playing.
-    pitch_hz: [f64; MAX_STRINGS],
+/// Build the voice of a request (runs on the worker thread, or in `activate`).
+fn build_voice(request: &BuildRequest) -> Voice {
+    Voice::new(&voice_config(&request.structure, request.rate_hz))
 }
 
-impl NoteState {
-    fn new(string_set: &'static StringSet) -> Self {
-        Self {
-            string_set,
-            held_key: [None; MAX_STRINGS],
-            pitch_hz: [0.0; MAX_STRINGS],
-        }
+impl Rosin {
+    /// Whether a structural switch is being built or cross-faded (tests wait on this).
+    pub fn is_switching(&self) -> bool {
+        self.slot.as_ref().is_some_and(VoiceSlot::is_switching)
     }
 
-    /// Lift every bow and open every string.
-    fn reset(&mut self) {
-        self.held_key = [None; MAX_STRINGS];
-        self.pitch_hz = [0.0; MAX_STRINGS];
+    /// Completed structural switches since activation.
+    pub fn switches(&self) -> u64 {
+        self.slot.as_ref().map_or(0, VoiceSlot::switches)
     }
 
-    /// Apply one note event; other events are ignored.
-    fn handle_event<S>(&mut self, event: NoteEvent<S>) {
-        match event {
-            NoteEvent::NoteOn { key, .. } => {
-                let Some(key) = key.number() else { return };
-                let note_hz = f64::from(util::f32_midi_key_to_freq(f32::from(key)));
-                if let Some(string_idx) = string_for_note(self.string_set, note_hz) {
-                    let open_hz = self.string_set.strings[string_idx].open_freq_hz;
-                    self.held_key[string_idx] = Some(key);
-                    self.pitch_hz[string_idx] = note_hz.max(open_hz);
-                }
-            }
-            NoteEvent::NoteOff { key, .. } | NoteEvent::Choke { key, .. } => {
-                for held in &mut self.held_key {
-                    // A wildcard key releases every string.
-                    if held.is_some() && (key.is_wildcard() || *held == key.number()) {
-                        *held = None;
-                    }
-                }
-            }
-            _ => (),
-        }
+    /// The structure the current voice was built with.
+    pub fn voice_structure(&self) -> Option<Structure> {
+        self.slot.as_ref().map(VoiceSlot::structure)
     }
 
-    /// The engine's control targets: held strings bowed with the given force, speed and β,
-    /// the others with the bow lifted.
-    fn controls(&self, bow_force_n: f64, bow_speed_mps: f64, beta: f64) -> BowControls {
-        let mut controls = BowControls::default();
-        for (string_idx, string) in controls.strings.iter_mut().enumerate() {
-            string.pitch_hz = self.pitch_hz[string_idx];
-            string.bow_force_n = if self.held_key[string_idx].is_some() {
-                bow_force_n
-            } else {
-                0.0
-            };
-            string.bow_speed_mps = bow_speed_mps;
-            string.beta = beta;
-        }
-        controls
+    /// Events dropped because a block had too many.
+    pub fn dropped_events(&self) -> u64 {
+        self.dropped_events
     }
 }
 
@@ -155,7 +160,8 @@ impl Plugin for Rosin {
         },
     ];
 
-    const MIDI_INPUT: MidiConfig = MidiConfig::Basic;
+    const MIDI_INPUT: MidiConfig = MidiConfig::MidiCCs;
+    const SAMPLE_ACCURATE_AUTOMATION: bool = true;
 
     type Editor = ();
     type SysExMessage = ();
@@ -171,24 +177,37 @@ impl Plugin for Rosin {
         buffer_config: &BufferConfig,
         context: &mut impl ActivateContext<Self>,
     ) -> bool {
-        // The host may activate several times in a row: prepare only for a new rate.
-        if self.engine.is_none() || self.engine_rate_hz != buffer_config.sample_rate {
-            let mut config = EngineConfig::new(f64::from(buffer_config.sample_rate));
-            config.max_block = MAX_BLOCK_SIZE;
-            // Allocates: every delay line, filter and scratch buffer of the engine.
-            self.engine = Some(Engine::new(&config));
-            self.engine_rate_hz = buffer_config.sample_rate;
+        let rate_hz = f64::from(buffer_config.sample_rate);
+        let structure = self.params.structure();
+        // The host may activate several times in a row: rebuild only when needed. Main
+        // thread: building (allocating) here is fine.
+        let same = self
+            .slot
+            .as_ref()
+            .is_some_and(|slot| slot.structure() == structure && !slot.is_switching());
+        if !same
+            || self
+                .slot
+                .as_ref()
+                .map(|s| s.voice().engine().config().output_rate_hz)
+                != Some(rate_hz)
+        {
+            // Drop the old slot (and join its worker) before making the new one.
+            self.slot = None;
+            self.slot = Some(VoiceSlot::new(
+                BuildRequest { structure, rate_hz },
+                build_voice,
+            ));
         }
-        if let Some(engine) = &self.engine {
-            context.set_latency_samples(engine.latency_samples() as u32);
+        if let Some(slot) = &self.slot {
+            context.set_latency_samples(slot.voice().latency_samples() as u32);
         }
         true
     }
 
     fn reset(&mut self) {
-        self.notes.reset();
-        if let Some(engine) = &mut self.engine {
-            engine.reset();
+        if let Some(slot) = &mut self.slot {
+            slot.reset();
         }
     }
 
@@ -198,63 +217,69 @@ impl Plugin for Rosin {
         _aux: &mut AuxiliaryBuffers,
         context: &mut impl ProcessContext<Self>,
     ) -> ProcessStatus {
-        let Self {
-            params,
-            engine,
-            notes,
-            ..
-        } = self;
-        let Some(engine) = engine.as_mut() else {
+        let num_samples = buffer.samples();
+        let Some(slot) = self.slot.as_mut() else {
             for channel in buffer.as_slice() {
                 channel.fill(0.0);
             }
             return ProcessStatus::Normal;
         };
-
-        let num_samples = buffer.samples();
-        let mut next_event = context.next_event();
-        let mut block_start = 0;
-        while block_start < num_samples {
-            // Events at or before the block start take effect now; the block ends at the next.
-            while let Some(event) = next_event {
-                if event.timing() as usize > block_start {
-                    break;
+        let mut num_events = 0;
+        while let Some(event) = context.next_event() {
+            let Some(core_event) = events::to_event(&event) else {
+                continue;
+            };
+            if num_events == self.events.len() {
+                self.dropped_events += 1;
+                continue;
+            }
+            self.events[num_events] = TimedEvent {
+                sample: (event.timing() as usize).min(num_samples.saturating_sub(1)),
+                event: core_event,
+            };
+            num_events += 1;
+        }
+        slot.request(self.params.structure());
+        slot.set_live(&self.params.live());
+        let channels = buffer.as_slice();
+        match channels {
+            [] => (),
+            [mono] => {
+                let mut right = [0.0f32; 256];
+                let len = mono.len();
+                // Mono layout: render in chunks with a stack scratch for the right side.
+                let mut start = 0;
+                let mut event_idx = 0;
+                let mut chunk_events = [self.events[0]; 64];
+                while start < len {
+                    let end = len.min(start + right.len());
+                    let mut count = 0;
+                    while event_idx < num_events && self.events[event_idx].sample < end {
+                        if count < chunk_events.len() {
+                            let e = self.events[event_idx];
+                            chunk_events[count] = TimedEvent {
+                                sample: e.sample - start.min(e.sample),
+                                event: e.event,
+                            };
+                            count += 1;
+                        }
+                        event_idx += 1;
+                    }
+                    slot.process(
+                        &chunk_events[..count],
+                        &mut mono[start..end],
+                        &mut right[..end - start],
+                    );
+                    start = end;
                 }
-                notes.handle_event(event);
-                next_event = context.next_event();
             }
-            let next_event_at = next_event.map_or(num_samples, |e| e.timing() as usize);
-            let block_end = num_samples
-                .min(block_start + MAX_BLOCK_SIZE)
-                .min(next_event_at.max(block_start + 1));
-
-            let controls = notes.controls(
-                f64::from(params.bow_force_n.value()),
-                f64::from(params.bow_speed_mps.value()),
-                f64::from(params.beta.value()),
-            );
-            let mut scratch = [0.0f32; MAX_BLOCK_SIZE];
-            let mono = &mut scratch[..block_end - block_start];
-            engine.process(&controls, mono);
-            // The engine guarantees finite output; never pass anything else to the host.
-            if !mono.iter().all(|s| s.is_finite()) {
-                mono.fill(0.0);
-                engine.reset();
+            [left, right, rest @ ..] => {
+                slot.process(&self.events[..num_events], left, right);
+                for extra in rest {
+                    extra.fill(0.0);
+                }
             }
-            for sample in mono.iter_mut() {
-                *sample *= util::db_to_gain_fast(params.gain_db.smoothed.next());
-            }
-            for channel in buffer.as_slice().iter_mut() {
-                channel[block_start..block_end].copy_from_slice(mono);
-            }
-            block_start = block_end;
         }
-        // Events timed at or past the end of the buffer (hosts should not send these).
-        while let Some(event) = next_event {
-            notes.handle_event(event);
-            next_event = context.next_event();
-        }
-
         // Unbowed strings ring (and sound sympathetically) for tens of seconds.
         ProcessStatus::KeepAlive
     }
@@ -272,6 +297,32 @@ impl ClapPlugin for Rosin {
         ClapFeature::Stereo,
         ClapFeature::Mono,
     ];
+
+    fn remote_controls(&self, context: &mut impl RemoteControlsContext) {
+        let p = &self.params;
+        context.add_section("Bow", |section| {
+            section.add_page("Bowing", |page| {
+                page.add_param(&p.bow_force_n);
+                page.add_param(&p.bow_speed_mps);
+                page.add_param(&p.beta);
+                page.add_param(&p.gain_db);
+                page.add_param(&p.friction);
+                page.add_param(&p.body);
+                page.add_param(&p.sympathetic);
+                page.add_param(&p.finger_damping);
+            });
+            section.add_page("Contact", |page| {
+                page.add_param(&p.contact_law);
+                page.add_param(&p.contact_area_scale);
+                page.add_param(&p.aspect_ratio);
+                page.add_param(&p.rosin_thickness_um);
+                page.add_param(&p.string_set);
+                page.add_param(&p.torsion);
+                page.add_param(&p.stiffness);
+                page.add_param(&p.output_mode);
+            });
+        });
+    }
 }
 
 impl Vst3Plugin for Rosin {
@@ -290,117 +341,7 @@ nice_export_vst3!(Rosin);
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn cello() -> &'static StringSet {
-        string_set("cello").unwrap()
-    }
-
-    fn key_hz(key: u8) -> f64 {
-        f64::from(util::f32_midi_key_to_freq(f32::from(key)))
-    }
-
-    mod string_for_note {
-        use super::*;
-
-        #[test]
-        fn open_strings_go_to_their_own_string() {
-            // C2, G2, D3, A3.
-            for (key, want) in [(36, 0), (43, 1), (50, 2), (57, 3)] {
-                assert_eq!(
-                    string_for_note(cello(), key_hz(key)),
-                    Some(want),
-                    "key {key}"
-                );
-            }
-        }
-
-        #[test]
-        fn stopped_notes_go_to_the_highest_string_below() {
-            for (key, want) in [(42, 0), (44, 1), (49, 1), (56, 2), (81, 3)] {
-                assert_eq!(
-                    string_for_note(cello(), key_hz(key)),
-                    Some(want),
-                    "key {key}"
-                );
-            }
-        }
-
-        #[test]
-        fn notes_below_the_lowest_string_are_unplayable() {
-            assert_eq!(string_for_note(cello(), key_hz(35)), None);
-        }
-    }
-
-    mod note_state {
-        use super::*;
-        use nice_plug::midi::{Channel, Key, VoiceID};
-
-        fn on(key: u8) -> NoteEvent<()> {
-            NoteEvent::NoteOn {
-                timing: 0,
-                voice_id: VoiceID::Wildcard,
-                channel: Channel::Number(0),
-                key: Key::Number(key),
-                velocity: 0.8,
-            }
-        }
-
-        fn off(key: u8) -> NoteEvent<()> {
-            NoteEvent::NoteOff {
-                timing: 0,
-                voice_id: VoiceID::Wildcard,
-                channel: Channel::Number(0),
-                key: Key::Number(key),
-                velocity: 0.0,
-            }
-        }
-
-        #[test]
-        fn note_on_bows_one_string_at_the_note_pitch() {
-            let mut notes = NoteState::new(cello());
-            notes.handle_event(on(53)); // F3 on the D string.
-            let c = notes.controls(0.8, 0.15, 0.1);
-            assert_eq!(c.strings[2].bow_force_n, 0.8);
-            assert_eq!(c.strings[2].bow_speed_mps, 0.15);
-            assert_eq!(c.strings[2].beta, 0.1);
-            assert!((c.strings[2].pitch_hz - key_hz(53)).abs() < 1e-9);
-            for idx in [0, 1, 3] {
-                assert_eq!(c.strings[idx].bow_force_n, 0.0);
-            }
-        }
-
-        #[test]
-        fn open_pitch_is_never_undershot() {
-            let mut notes = NoteState::new(cello());
-            notes.handle_event(on(36));
-            let c = notes.controls(0.8, 0.15, 0.1);
-            assert!(c.strings[0].pitch_hz >= cello().strings[0].open_freq_hz);
-        }
-
-        #[test]
-        fn note_off_lifts_only_its_own_note() {
-            let mut notes = NoteState::new(cello());
-            notes.handle_event(on(53));
-            notes.handle_event(on(55)); // G3 takes over the D string.
-            notes.handle_event(off(53));
-            assert_eq!(notes.controls(0.8, 0.15, 0.1).strings[2].bow_force_n, 0.8);
-            notes.handle_event(off(55));
-            let c = notes.controls(0.8, 0.15, 0.1);
-            assert_eq!(c.strings[2].bow_force_n, 0.0);
-            // The finger stays: the string rings on at the last pitch.
-            assert!((c.strings[2].pitch_hz - key_hz(55)).abs() < 1e-9);
-        }
-
-        #[test]
-        fn double_stops_bow_two_strings() {
-            let mut notes = NoteState::new(cello());
-            notes.handle_event(on(50));
-            notes.handle_event(on(57));
-            let c = notes.controls(1.0, 0.2, 0.12);
-            assert_eq!(c.strings[2].bow_force_n, 1.0);
-            assert_eq!(c.strings[3].bow_force_n, 1.0);
-        }
-    }
+    use params::BodyChoice;
 
     #[test]
     fn plugin_exposes_the_params() {
@@ -411,6 +352,36 @@ mod tests {
             .into_iter()
             .map(|(id, _, _)| id)
             .collect();
-        assert_eq!(ids, ["bow_force", "bow_speed", "beta", "gain"]);
+        assert_eq!(ids, params::PARAM_IDS);
+    }
+
+    #[test]
+    fn default_structure_maps_to_the_default_engine() {
+        let params = RosinParams::default();
+        let config = voice_config(&params.structure(), 48_000.0);
+        let reference = EngineConfig::new(48_000.0);
+        assert_eq!(config.engine.string_set.name, "cello");
+        assert_eq!(config.engine.body_modes, reference.body_modes);
+        assert_eq!(config.engine.friction, reference.friction);
+        assert_eq!(config.engine.stiffness, reference.stiffness);
+        assert_eq!(config.engine.torsion, reference.torsion);
+    }
+
+    #[test]
+    fn every_choice_maps_to_a_core_setting() {
+        let mut s = RosinParams::default().structure();
+        s.body = BodyChoice::Rigid;
+        s.friction = FrictionChoice::ThermalEnhanced;
+        s.contact_law = ContactLawChoice::Hertz;
+        s.rosin_thickness_um = 2.0;
+        s.string_set = params::StringSetChoice::Violin;
+        s.torsion = true;
+        let c = voice_config(&s, 44_100.0);
+        assert!(c.engine.body_modes.is_empty());
+        assert_eq!(c.engine.friction.kind, FrictionKind::ThermalEnhanced);
+        assert_eq!(c.engine.friction.contact.law, ContactLaw::Hertz);
+        assert!((c.engine.friction.contact.rosin_thickness_m - 2e-6).abs() < 1e-15);
+        assert_eq!(c.engine.string_set.name, "violin");
+        assert!(c.engine.torsion);
     }
 }

@@ -1,8 +1,12 @@
 //! Host parameters of the plugin: ids, ranges, defaults, units and text conversion.
 //!
 //! The ids are stable: hosts store automation and state under them, so an id is never
-//! renamed or reused. Values are plain targets; the engine smooths the bow controls
-//! (DESIGN.md, "Real-time rules"), only the output gain is smoothed here.
+//! renamed or reused; new parameters are appended. Continuous values are plain targets
+//! the engine smooths (DESIGN.md, "Real-time rules"); the switches that need a new engine
+//! (body, friction model, contact, string set, torsion, stiffness, output mode, MIDI
+//! mapping) are collected in [`Structure`] and applied by a cross-fade (`crate::switch`).
+
+use std::sync::Arc;
 
 use nice_plug::prelude::*;
 
@@ -14,6 +18,32 @@ pub const BOW_SPEED_ID: &str = "bow_speed";
 pub const BETA_ID: &str = "beta";
 /// Stable id of the output gain parameter.
 pub const GAIN_ID: &str = "gain";
+
+/// Every parameter's stable id, in host order (the order of [`RosinParams`]' fields).
+pub const PARAM_IDS: &[&str] = &[
+    "bow_force",
+    "bow_speed",
+    "beta",
+    "gain",
+    "body",
+    "friction",
+    "contact_law",
+    "contact_area",
+    "aspect_ratio",
+    "rosin_thickness",
+    "string_set",
+    "torsion",
+    "stiffness",
+    "sympathetic",
+    "finger_damping",
+    "output_mode",
+    "bend_range",
+    "mpe",
+    "velocity_curve",
+    "cc_force",
+    "cc_speed",
+    "cc_beta",
+];
 
 /// Default normal bow force, N.
 pub const DEFAULT_BOW_FORCE_N: f32 = 0.8;
@@ -53,24 +83,252 @@ const GAIN_RANGE: FloatRange = FloatRange::Linear {
     max: 12.0,
 };
 
+/// Range of the contact-footprint area multiplier at 1 N (1 = the 0.26 mm datum circle,
+/// PHYSICS.md §3.4), skewed so 1 sits near mid-travel: ((1 − 0.25)/(4 − 0.25))^f = 1/2 gives
+/// f = ln 0.5 / ln 0.2 = 0.431.
+const CONTACT_AREA_RANGE: FloatRange = FloatRange::Skewed {
+    min: 0.25,
+    max: 4.0,
+    factor: 0.431,
+};
+
+/// Footprint aspect ratio q = b/a at constant area (§3.4; [S0] tried 3 and 9).
+const ASPECT_RATIO_RANGE: FloatRange = FloatRange::Skewed {
+    min: 1.0,
+    max: 9.0,
+    factor: 0.5,
+};
+
+/// Rosin layer thickness δ, µm (§8.3: 1 µm datum).
+const ROSIN_THICKNESS_RANGE: FloatRange = FloatRange::Skewed {
+    min: 0.1,
+    max: 10.0,
+    factor: 0.5,
+};
+
 /// Output gain smoothing time, ms.
-const GAIN_SMOOTHING_MS: f32 = 20.0;
+pub const GAIN_SMOOTHING_MS: f32 = 20.0;
+
+/// The body the bridge sits on: the built-in presets of `rosin::body::BODY_PRESETS`.
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodyChoice {
+    /// Rigid bridge (Y = 0).
+    #[id = "rigid"]
+    #[name = "Rigid"]
+    Rigid,
+    /// One extreme wolf mode (172 Hz, 0.12 kg).
+    #[id = "wolf"]
+    #[name = "Wolf (extreme)"]
+    Wolf,
+    /// One realistic wolf mode (172 Hz, 0.30 kg).
+    #[id = "wolf-mild"]
+    #[name = "Wolf (mild)"]
+    WolfMild,
+    /// The generic 15-mode cello.
+    #[id = "cello"]
+    #[name = "Cello"]
+    Cello,
+}
+
+impl BodyChoice {
+    /// The name in `rosin::body::BODY_PRESETS`.
+    pub fn preset_name(self) -> &'static str {
+        match self {
+            Self::Rigid => "rigid",
+            Self::Wolf => "wolf",
+            Self::WolfMild => "wolf-mild",
+            Self::Cello => "cello",
+        }
+    }
+}
+
+/// The friction law (`rosin::bow::FrictionKind`, PHYSICS.md §3, §4).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionChoice {
+    /// Friction curve μ(u) (FC-H) with the hysteresis rule (§3.2, §3.3).
+    #[id = "curve"]
+    #[name = "Friction curve"]
+    Curve,
+    /// The original thermal model (§4.4).
+    #[id = "thermal-original"]
+    #[name = "Thermal (original)"]
+    ThermalOriginal,
+    /// The enhanced thermal model (§4.5).
+    #[id = "thermal-enhanced"]
+    #[name = "Thermal (enhanced)"]
+    ThermalEnhanced,
+}
+
+/// Contact-footprint scaling law (`rosin::bow::ContactLaw`, §3.4).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactLawChoice {
+    /// a, b ∝ F_b^{1/2}.
+    #[id = "coulomb"]
+    #[name = "Coulomb"]
+    Coulomb,
+    /// a, b ∝ F_b^{1/3}.
+    #[id = "hertz"]
+    #[name = "Hertz"]
+    Hertz,
+}
+
+/// The instrument's strings (`rosin::string::STRING_SETS`; no viola set exists yet).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StringSetChoice {
+    /// C2 G2 D3 A3.
+    #[id = "cello"]
+    #[name = "Cello"]
+    Cello,
+    /// G3 D4 A4 E5.
+    #[id = "violin"]
+    #[name = "Violin"]
+    Violin,
+}
+
+impl StringSetChoice {
+    /// The name in `rosin::string::STRING_SETS`.
+    pub fn set_name(self) -> &'static str {
+        match self {
+            Self::Cello => "cello",
+            Self::Violin => "violin",
+        }
+    }
+}
+
+/// What the audio output is (`rosin::output`, PHYSICS.md §2.5).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputModeChoice {
+    /// The bridge force (research).
+    #[id = "bridge-force"]
+    #[name = "Bridge force"]
+    BridgeForce,
+    /// The body velocity at the bridge.
+    #[id = "body-velocity"]
+    #[name = "Body velocity"]
+    BodyVelocity,
+    /// The radiated sound (body impulse response).
+    #[id = "radiated"]
+    #[name = "Radiated"]
+    Radiated,
+}
+
+/// How note-on velocity scales the bow force.
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VelocityCurve {
+    /// Force ∝ velocity.
+    #[id = "linear"]
+    #[name = "Linear"]
+    Linear,
+    /// Force ∝ √velocity (light touch plays louder).
+    #[id = "soft"]
+    #[name = "Soft"]
+    Soft,
+    /// Force ∝ velocity² (needs a firm touch).
+    #[id = "hard"]
+    #[name = "Hard"]
+    Hard,
+    /// Velocity ignored: always the base force.
+    #[id = "fixed"]
+    #[name = "Fixed"]
+    Fixed,
+}
+
+impl VelocityCurve {
+    /// Force multiplier for a velocity in 0..=1.
+    pub fn scale(self, velocity: f64) -> f64 {
+        let v = velocity.clamp(0.0, 1.0);
+        match self {
+            Self::Linear => v,
+            Self::Soft => v.sqrt(),
+            Self::Hard => v * v,
+            Self::Fixed => 1.0,
+        }
+    }
+}
+
+/// A float shown with 4 significant digits: fine enough that text → value → text is
+/// stable across skewed ranges.
+fn v2s_significant() -> Arc<dyn Fn(f32) -> String + Send + Sync> {
+    Arc::new(|value| {
+        let magnitude = if value == 0.0 {
+            0
+        } else {
+            value.abs().log10().floor() as i32
+        };
+        let decimals = (3 - magnitude).clamp(0, 6) as usize;
+        format!("{value:.decimals$}")
+    })
+}
 
 /// The plugin's host parameters.
 #[derive(Params)]
 pub struct RosinParams {
-    /// Normal bow force F_b of the bowed strings, N.
+    /// Normal bow force F_b of the bowed strings, N (velocity, CC1 and pressure scale it).
     #[id = "bow_force"]
     pub bow_force_n: FloatParam,
-    /// Bow speed v_b, m/s (the bow direction is not a parameter yet: always positive).
+    /// Bow speed v_b, m/s (CC2/CC11 scale it; always positive).
     #[id = "bow_speed"]
     pub bow_speed_mps: FloatParam,
-    /// Bow position β = x_b/L, from the bridge, dimensionless.
+    /// Bow position β = x_b/L, from the bridge (CC74 / timbre move around it).
     #[id = "beta"]
     pub beta: FloatParam,
-    /// Output gain applied after the engine, dB (smoothed per sample).
+    /// Output gain, dB (smoothed per sample).
     #[id = "gain"]
     pub gain_db: FloatParam,
+    /// Body preset.
+    #[id = "body"]
+    pub body: EnumParam<BodyChoice>,
+    /// Friction model.
+    #[id = "friction"]
+    pub friction: EnumParam<FrictionChoice>,
+    /// Contact-footprint scaling law of the thermal models.
+    #[id = "contact_law"]
+    pub contact_law: EnumParam<ContactLawChoice>,
+    /// Footprint area multiplier at 1 N (thermal models).
+    #[id = "contact_area"]
+    pub contact_area_scale: FloatParam,
+    /// Footprint aspect ratio q = b/a (thermal models).
+    #[id = "aspect_ratio"]
+    pub aspect_ratio: FloatParam,
+    /// Rosin layer thickness δ, µm (thermal models).
+    #[id = "rosin_thickness"]
+    pub rosin_thickness_um: FloatParam,
+    /// The instrument's string set.
+    #[id = "string_set"]
+    pub string_set: EnumParam<StringSetChoice>,
+    /// Torsional waves on (raises the internal rate to 192 kHz, §5.4).
+    #[id = "torsion"]
+    pub torsion: BoolParam,
+    /// Bending stiffness (dispersion) on.
+    #[id = "stiffness"]
+    pub stiffness: BoolParam,
+    /// Unbowed strings ring sympathetically (on) or are damped (off).
+    #[id = "sympathetic"]
+    pub sympathetic: BoolParam,
+    /// How fast a released stopped note is damped, 0..1.
+    #[id = "finger_damping"]
+    pub finger_damping: FloatParam,
+    /// What the audio output is.
+    #[id = "output_mode"]
+    pub output_mode: EnumParam<OutputModeChoice>,
+    /// Pitch-bend range, semitones (MPE member channels use 48).
+    #[id = "bend_range"]
+    pub bend_range_st: IntParam,
+    /// MPE: member channels 2–16 carry one note each with ±48 st bend.
+    #[id = "mpe"]
+    pub mpe: BoolParam,
+    /// Velocity → bow force curve.
+    #[id = "velocity_curve"]
+    pub velocity_curve: EnumParam<VelocityCurve>,
+    /// CC1 (mod wheel) and pressure scale the bow force.
+    #[id = "cc_force"]
+    pub cc_force: BoolParam,
+    /// CC2 (breath) / CC11 (expression) scale the bow speed.
+    #[id = "cc_speed"]
+    pub cc_speed: BoolParam,
+    /// CC74 / CLAP brightness move β.
+    #[id = "cc_beta"]
+    pub cc_beta: BoolParam,
 }
 
 impl Default for RosinParams {
@@ -78,16 +336,102 @@ impl Default for RosinParams {
         Self {
             bow_force_n: FloatParam::new("Bow force", DEFAULT_BOW_FORCE_N, BOW_FORCE_RANGE)
                 .with_unit(" N")
-                .with_value_to_string(formatters::v2s_f32_rounded(3)),
+                .with_value_to_string(v2s_significant()),
             bow_speed_mps: FloatParam::new("Bow speed", DEFAULT_BOW_SPEED_MPS, BOW_SPEED_RANGE)
                 .with_unit(" m/s")
-                .with_value_to_string(formatters::v2s_f32_rounded(3)),
+                .with_value_to_string(v2s_significant()),
             beta: FloatParam::new("Bow position", DEFAULT_BETA, BETA_RANGE)
-                .with_value_to_string(formatters::v2s_f32_rounded(3)),
+                .with_value_to_string(v2s_significant()),
             gain_db: FloatParam::new("Gain", DEFAULT_GAIN_DB, GAIN_RANGE)
                 .with_unit(" dB")
-                .with_smoother(SmoothingStyle::Linear(GAIN_SMOOTHING_MS))
-                .with_value_to_string(formatters::v2s_f32_rounded(1)),
+                .with_value_to_string(formatters::v2s_f32_rounded(2)),
+            body: EnumParam::new("Body", BodyChoice::Cello),
+            friction: EnumParam::new("Friction model", FrictionChoice::Curve),
+            contact_law: EnumParam::new("Contact law", ContactLawChoice::Coulomb),
+            contact_area_scale: FloatParam::new("Contact area", 1.0, CONTACT_AREA_RANGE)
+                .with_unit(" ×")
+                .with_value_to_string(v2s_significant()),
+            aspect_ratio: FloatParam::new("Aspect ratio", 1.0, ASPECT_RATIO_RANGE)
+                .with_value_to_string(v2s_significant()),
+            rosin_thickness_um: FloatParam::new("Rosin thickness", 1.0, ROSIN_THICKNESS_RANGE)
+                .with_unit(" µm")
+                .with_value_to_string(v2s_significant()),
+            string_set: EnumParam::new("Strings", StringSetChoice::Cello),
+            torsion: BoolParam::new("Torsion", false),
+            stiffness: BoolParam::new("Stiffness", true),
+            sympathetic: BoolParam::new("Sympathetic strings", true),
+            finger_damping: FloatParam::new(
+                "Finger damping",
+                0.5,
+                FloatRange::Linear { min: 0.0, max: 1.0 },
+            )
+            .with_value_to_string(formatters::v2s_f32_rounded(3)),
+            output_mode: EnumParam::new("Output", OutputModeChoice::BridgeForce),
+            bend_range_st: IntParam::new("Bend range", 2, IntRange::Linear { min: 0, max: 24 })
+                .with_unit(" st"),
+            mpe: BoolParam::new("MPE", false),
+            velocity_curve: EnumParam::new("Velocity curve", VelocityCurve::Linear),
+            cc_force: BoolParam::new("CC1 → force", true),
+            cc_speed: BoolParam::new("CC2/11 → speed", true),
+            cc_beta: BoolParam::new("CC74 → position", true),
+        }
+    }
+}
+
+/// Everything that needs a new engine (or performer) when it changes: compared per block on
+/// the audio thread, so it is `Copy` and cheap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Structure {
+    pub body: BodyChoice,
+    pub friction: FrictionChoice,
+    pub contact_law: ContactLawChoice,
+    pub contact_area_scale: f32,
+    pub aspect_ratio: f32,
+    pub rosin_thickness_um: f32,
+    pub string_set: StringSetChoice,
+    pub torsion: bool,
+    pub stiffness: bool,
+    pub output_mode: OutputModeChoice,
+    pub bend_range_st: i32,
+    pub mpe: bool,
+    pub velocity_curve: VelocityCurve,
+    pub cc_force: bool,
+    pub cc_speed: bool,
+    pub cc_beta: bool,
+}
+
+impl RosinParams {
+    /// The current values of the structural parameters.
+    pub fn structure(&self) -> Structure {
+        Structure {
+            body: self.body.value(),
+            friction: self.friction.value(),
+            contact_law: self.contact_law.value(),
+            contact_area_scale: self.contact_area_scale.value(),
+            aspect_ratio: self.aspect_ratio.value(),
+            rosin_thickness_um: self.rosin_thickness_um.value(),
+            string_set: self.string_set.value(),
+            torsion: self.torsion.value(),
+            stiffness: self.stiffness.value(),
+            output_mode: self.output_mode.value(),
+            bend_range_st: self.bend_range_st.value(),
+            mpe: self.mpe.value(),
+            velocity_curve: self.velocity_curve.value(),
+            cc_force: self.cc_force.value(),
+            cc_speed: self.cc_speed.value(),
+            cc_beta: self.cc_beta.value(),
+        }
+    }
+
+    /// The live (per-block) controls.
+    pub fn live(&self) -> crate::voice::LiveControls {
+        crate::voice::LiveControls {
+            bow_force_n: f64::from(self.bow_force_n.value()),
+            bow_speed_mps: f64::from(self.bow_speed_mps.value()),
+            beta: f64::from(self.beta.value()),
+            sympathetic: self.sympathetic.value(),
+            finger_damping: f64::from(self.finger_damping.value()),
+            gain_db: f64::from(self.gain_db.value()),
         }
     }
 }
@@ -110,13 +454,14 @@ mod tests {
     fn ids_are_stable_and_defaults_match() {
         let params = RosinParams::default();
         let got = ids_and_defaults(&params);
+        let ids: Vec<&str> = got.iter().map(|(id, _)| id.as_str()).collect();
+        assert_eq!(ids, PARAM_IDS);
         let want = [
             (BOW_FORCE_ID, DEFAULT_BOW_FORCE_N),
             (BOW_SPEED_ID, DEFAULT_BOW_SPEED_MPS),
             (BETA_ID, DEFAULT_BETA),
             (GAIN_ID, DEFAULT_GAIN_DB),
         ];
-        assert_eq!(got.len(), want.len(), "{got:?}");
         for ((id, default), (want_id, want_default)) in got.iter().zip(want) {
             assert_eq!(id, want_id);
             assert!((default - want_default).abs() < 1e-6, "{id}: {default}");
