@@ -260,6 +260,20 @@ fn v2s_significant() -> Arc<dyn Fn(f32) -> String + Send + Sync> {
     })
 }
 
+/// An on/off switch whose text parser rejects anything but on/off, true/false, yes/no, 1/0
+/// (nice-plug's default reads any other text as "off").
+fn switch(name: &str, default: bool) -> BoolParam {
+    BoolParam::new(name, default)
+        .with_value_to_string(Arc::new(|on| String::from(if on { "On" } else { "Off" })))
+        .with_string_to_value(Arc::new(|text| {
+            match text.trim().to_ascii_lowercase().as_str() {
+                "on" | "true" | "yes" | "1" => Some(true),
+                "off" | "false" | "no" | "0" => Some(false),
+                _ => None,
+            }
+        }))
+}
+
 /// The plugin's host parameters.
 #[derive(Params)]
 pub struct RosinParams {
@@ -357,9 +371,9 @@ impl Default for RosinParams {
                 .with_unit(" µm")
                 .with_value_to_string(v2s_significant()),
             string_set: EnumParam::new("Strings", StringSetChoice::Cello),
-            torsion: BoolParam::new("Torsion", false),
-            stiffness: BoolParam::new("Stiffness", true),
-            sympathetic: BoolParam::new("Sympathetic strings", true),
+            torsion: switch("Torsion", false),
+            stiffness: switch("Stiffness", true),
+            sympathetic: switch("Sympathetic strings", true),
             finger_damping: FloatParam::new(
                 "Finger damping",
                 0.5,
@@ -369,11 +383,11 @@ impl Default for RosinParams {
             output_mode: EnumParam::new("Output", OutputModeChoice::BridgeForce),
             bend_range_st: IntParam::new("Bend range", 2, IntRange::Linear { min: 0, max: 24 })
                 .with_unit(" st"),
-            mpe: BoolParam::new("MPE", false),
+            mpe: switch("MPE", false),
             velocity_curve: EnumParam::new("Velocity curve", VelocityCurve::Linear),
-            cc_force: BoolParam::new("CC1 → force", true),
-            cc_speed: BoolParam::new("CC2/11 → speed", true),
-            cc_beta: BoolParam::new("CC74 → position", true),
+            cc_force: switch("CC1 → force", true),
+            cc_speed: switch("CC2/11 → speed", true),
+            cc_beta: switch("CC74 → position", true),
         }
     }
 }

@@ -11,7 +11,30 @@ use host::{Ev, Instance, ParamInfo, clap_param_id, load_entry};
 
 /// The parameter string ids, in host order. Hosts store automation and state under the
 /// numbers derived from these: never rename, reorder only with care, append new ones.
-const EXPECTED_IDS: &[&str] = &["bow_force", "bow_speed", "beta", "gain"];
+const EXPECTED_IDS: &[&str] = &[
+    "bow_force",
+    "bow_speed",
+    "beta",
+    "gain",
+    "body",
+    "friction",
+    "contact_law",
+    "contact_area",
+    "aspect_ratio",
+    "rosin_thickness",
+    "string_set",
+    "torsion",
+    "stiffness",
+    "sympathetic",
+    "finger_damping",
+    "output_mode",
+    "bend_range",
+    "mpe",
+    "velocity_curve",
+    "cc_force",
+    "cc_speed",
+    "cc_beta",
+];
 
 /// Largest |sample| accepted from any render: the engine's bridge force is full scale
 /// at 4 N (×0.25) and gain tops out at +12 dB, so 16 is beyond anything physical.
@@ -144,9 +167,9 @@ fn parameters_have_stable_ids_ranges_defaults_and_text_both_ways() {
                 .text_to_value(p.id, &text)
                 .unwrap_or_else(|| panic!("{}: text '{text}' not parsed back", p.name));
             // The texts are rounded for display; a round trip lands within 1 % of the
-            // range (stepped: exactly).
+            // range (stepped: the same step, up to f32 rounding).
             let tolerance = if stepped {
-                1e-9
+                1e-6
             } else {
                 0.01 * (p.max - p.min)
             };

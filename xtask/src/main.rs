@@ -48,7 +48,7 @@ Commands:
   demo                           setup, release build, bundle CLAP + VST3 into target/bundled/,
                                  render examples/demo.toml to demo.wav
   figures                        regenerate examples/figures/ (PNG + CSV of the seed figures)
-  test [ARGS]                    setup, bundle, then cargo test --workspace [ARGS]
+  test [ARGS]                    setup, bundle (debug), then cargo test --workspace [ARGS]
                                  (e.g. cargo xtask test -- --nocapture)
   install [--clap-dir DIR] [--vst3-dir DIR]
                                  bundle (release) and copy Rosin.clap and Rosin.vst3 into the
@@ -162,12 +162,13 @@ fn figures() -> Result<()> {
     Ok(())
 }
 
-/// `cargo xtask test`: set up, bundle the release plugin (the host tests load it from
-/// `target/bundled/`), then run the whole test suite with `extra_args` appended.
+/// `cargo xtask test`: set up, bundle the plugin in debug (the host tests load it from
+/// `target/bundled/`; debug keeps nice-plug's `assert_process_allocs` armed inside the
+/// host), then run the whole test suite with `extra_args` appended.
 fn test(extra_args: Vec<String>) -> Result<()> {
     let root = enter_workspace_root()?;
     setup::run()?;
-    bundle_plugin(&root, &[String::from("--release")])?;
+    bundle_plugin(&root, &[])?;
     run(Command::new(cargo())
         .args(["test", "--workspace"])
         .args(&extra_args))

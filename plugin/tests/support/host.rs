@@ -59,7 +59,12 @@ pub fn bundle_path(file_name: &str) -> PathBuf {
             path.display()
         );
     };
-    let built = meta.modified().unwrap();
+    // A VST3 bundle is a folder: its age is that of its newest file.
+    let built = if meta.is_dir() {
+        newest_mtime(&path).unwrap_or(std::time::UNIX_EPOCH)
+    } else {
+        meta.modified().unwrap()
+    };
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     for dir in [root.join("plugin/src"), root.join("src")] {
         if let Some(newer) = newest_file_after(&dir, built) {
@@ -71,6 +76,21 @@ pub fn bundle_path(file_name: &str) -> PathBuf {
         }
     }
     path
+}
+
+/// The newest modification time of the files under `dir`.
+fn newest_mtime(dir: &Path) -> Option<std::time::SystemTime> {
+    let mut newest = None;
+    for entry in std::fs::read_dir(dir).ok()?.flatten() {
+        let path = entry.path();
+        let time = if path.is_dir() {
+            newest_mtime(&path)
+        } else {
+            entry.metadata().ok()?.modified().ok()
+        };
+        newest = newest.max(time);
+    }
+    newest
 }
 
 /// A file under `dir` modified after `time`, if any.
