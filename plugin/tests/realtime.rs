@@ -161,6 +161,116 @@ fn note_storm_never_allocates() {
     assert!(left.iter().all(|s| s.is_finite()));
 }
 
+/// Set parameter `id` to the normalised value `normalized`, as the wrapper does between
+/// blocks.
+fn set_param(plugin: &Rosin, id: &str, normalized: f32) {
+    let map = plugin.params().param_map();
+    let (_, ptr, _) = map
+        .iter()
+        .find(|(i, _, _)| i == id)
+        .unwrap_or_else(|| panic!("no parameter {id}"));
+    // SAFETY: `ptr` points into the plugin's params, which outlive this call.
+    unsafe {
+        ptr._internal_set_normalized_value(normalized);
+    }
+}
+
+/// Every parameter automated block by block, enum switches completed (the worker builds,
+/// the audio thread cross-fades), with notes and controllers throughout: no allocation in
+/// any `process` call, every sample finite and below full scale × 4.
+#[test]
+fn automation_switches_and_storms_never_allocate() {
+    let mut plugin = activated(48_000.0);
+    let ids = rosin_plugin::params::PARAM_IDS;
+    let midi = |timing, cc, value| NoteEvent::MidiCC {
+        timing,
+        channel: 0,
+        cc,
+        value,
+    };
+    let mut rendered = 0usize;
+    let check = |out: &[Vec<f32>; 2], what: &str| {
+        for channel in out {
+            assert!(
+                channel.iter().all(|s| s.is_finite() && s.abs() <= 4.0),
+                "{what}: non-finite or runaway output"
+            );
+        }
+    };
+    // Every parameter through five values, one block each, notes held.
+    for (param_idx, id) in ids.iter().enumerate() {
+        // Torsion and thermal models raise the internal rate 2-4x: keep them for the switch
+        // pass below, where each is rendered only as long as its cross-fade needs.
+        if matches!(*id, "torsion" | "friction") {
+            continue;
+        }
+        for (step, normalized) in [0.0f32, 0.37, 1.0, 0.6, 0.5].into_iter().enumerate() {
+            set_param(&plugin, id, normalized);
+            let key = 36 + ((param_idx * 5 + step) % 40) as u8;
+            let events = vec![
+                note(true, 0, key),
+                midi(10, 1, 0.7),
+                midi(20, 74, 0.2),
+                note(false, 200, key),
+            ];
+            let out = process_block(&mut plugin, 256, events);
+            rendered += 256;
+            check(&out, id);
+        }
+        // Let any structural switch this caused finish (built off-thread, then faded).
+        wait_for_switches(&mut plugin, &mut rendered);
+    }
+    // Enum switches, each completed, with a note storm across the fade.
+    let switches_before = plugin.switches();
+    for (id, normalized) in [
+        ("body", 0.0),
+        ("string_set", 1.0),
+        ("friction", 1.0),
+        ("friction", 0.0),
+        ("torsion", 1.0),
+        ("torsion", 0.0),
+        ("body", 1.0),
+        ("string_set", 0.0),
+    ] {
+        set_param(&plugin, id, normalized);
+        let storm: Vec<_> = (0..64u8)
+            .flat_map(|k| {
+                [
+                    note(true, u32::from(k), 30 + k),
+                    note(false, u32::from(k) + 100, 30 + k),
+                ]
+            })
+            .collect();
+        let mut storm = storm;
+        storm.sort_by_key(|e| e.timing());
+        let out = process_block(&mut plugin, 512, storm);
+        check(&out, id);
+        wait_for_switches(&mut plugin, &mut rendered);
+    }
+    assert!(
+        plugin.switches() >= switches_before + 6,
+        "the enum changes switched voices: {} → {}",
+        switches_before,
+        plugin.switches()
+    );
+    assert!(rendered > 0);
+}
+
+/// Process short blocks (with a held note) until the plugin has no switch in flight.
+fn wait_for_switches(plugin: &mut Rosin, rendered: &mut usize) {
+    let start = std::time::Instant::now();
+    while plugin.is_switching() {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(20),
+            "a voice switch did not complete in 20 s"
+        );
+        let out = process_block(plugin, 128, vec![note(true, 0, 50)]);
+        *rendered += 128;
+        assert!(out[0].iter().all(|s| s.is_finite()));
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
 /// The guard the other tests rely on is really on: in a child run of this test, an
 /// allocation inside `assert_no_alloc` must abort the process.
 #[test]
