@@ -15,6 +15,7 @@ mod input;
 mod merge;
 mod minforce;
 mod output;
+mod play;
 mod plot;
 mod qfactors;
 mod render;
@@ -56,6 +57,9 @@ enum Command {
     Schelleng(Box<schelleng::SchellengArgs>),
     /// Join the shard CSVs of one study into the full result (and plot).
     Merge(merge::MergeArgs),
+    /// Play live: nice-plug's standalone host (JACK / ALSA / dummy) with MIDI input; all
+    /// flags go to it (`rosin play --help`).
+    Play(play::PlayArgs),
 }
 
 /// Exit code for a malformed score, body file or option value (clap uses the same for a
@@ -75,6 +79,7 @@ fn main() -> ExitCode {
         Command::Guettler(args) => guettler::run(args),
         Command::Schelleng(args) => schelleng::run(args),
         Command::Merge(args) => merge::run(args),
+        Command::Play(args) => play::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
