@@ -15,7 +15,6 @@ use rosin::output::{OutputConfig, OutputMode};
 use rosin::performer::{Event, TimedEvent};
 
 pub mod events;
-pub mod notes;
 pub mod params;
 pub mod presets;
 pub mod switch;
@@ -89,16 +88,15 @@ pub fn voice_config(structure: &Structure, rate_hz: f64) -> VoiceConfig {
     engine.stiffness = structure.stiffness;
     engine.max_block = voice::MAX_SUB_BLOCK;
     let output = OutputConfig {
-        // TODO: body-velocity and radiated once `rosin::output` has them (issue 6); until
-        // then both render the bridge force.
         mode: match structure.output_mode {
-            OutputModeChoice::BridgeForce
-            | OutputModeChoice::BodyVelocity
-            | OutputModeChoice::Radiated => OutputMode::BridgeForce,
+            OutputModeChoice::BridgeForce => OutputMode::BridgeForce,
+            OutputModeChoice::BodyVelocity => OutputMode::BodyVelocity,
+            OutputModeChoice::Radiated => OutputMode::Radiated,
         },
         gain_db: 0.0,
+        body_modes: engine.body_modes.clone(),
     };
-    let mapping = notes::Mapping {
+    let mapping = voice::Mapping {
         bend_range_st: f64::from(structure.bend_range_st),
         mpe: structure.mpe,
         velocity_curve: structure.velocity_curve,

@@ -212,36 +212,37 @@ pub enum OutputModeChoice {
     Radiated,
 }
 
-/// How note-on velocity scales the bow force.
+/// How note-on velocity is shaped before the performer maps it to bow force and speed
+/// (velocity 0.5 plays the base force and speed).
 #[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VelocityCurve {
-    /// Force ∝ velocity.
+    /// Velocity as played.
     #[id = "linear"]
     #[name = "Linear"]
     Linear,
-    /// Force ∝ √velocity (light touch plays louder).
+    /// √velocity (a light touch plays louder).
     #[id = "soft"]
     #[name = "Soft"]
     Soft,
-    /// Force ∝ velocity² (needs a firm touch).
+    /// velocity² (needs a firm touch).
     #[id = "hard"]
     #[name = "Hard"]
     Hard,
-    /// Velocity ignored: always the base force.
+    /// Velocity ignored: always the base force and speed.
     #[id = "fixed"]
     #[name = "Fixed"]
     Fixed,
 }
 
 impl VelocityCurve {
-    /// Force multiplier for a velocity in 0..=1.
-    pub fn scale(self, velocity: f64) -> f64 {
+    /// The velocity the performer sees for a played velocity in 0..=1.
+    pub fn shape(self, velocity: f64) -> f64 {
         let v = velocity.clamp(0.0, 1.0);
         match self {
             Self::Linear => v,
             Self::Soft => v.sqrt(),
             Self::Hard => v * v,
-            Self::Fixed => 1.0,
+            Self::Fixed => 0.5,
         }
     }
 }

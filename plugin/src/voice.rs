@@ -1,96 +1,148 @@
-//! The one adapter between the plugin and the core: [`Voice`] has the shape of
-//! `rosin::player::Player` (`new(&config)`, `set_live`, `process(events, left, right)`,
-//! `reset`, `latency_samples`), so swapping in `Player` when it lands is a change of this
-//! file only: `VoiceConfig` → `PlayerConfig`, `LiveControls` → `rosin::player::LiveControls`.
-//!
-//! Until then it is the core [`Engine`] (bridge force), the core [`OutputStage`], a
-//! per-sample smoothed output gain and the stand-in [`NotePerformer`].
+//! The one adapter between the plugin and the core: [`Voice`] is the core
+//! [`rosin::player::Player`] (performer + engine + output stage) behind the plugin's MIDI
+//! mapping choices, which act on the events before the performer sees them: the velocity
+//! curve reshapes note-on velocities, and the controller switches drop the controllers
+//! they turn off.
 
-use rosin::engine::{Engine, EngineConfig};
-use rosin::output::{OutputConfig, OutputStage};
-use rosin::performer::TimedEvent;
+use rosin::output::OutputConfig;
+use rosin::performer::{ChannelMode, Event, PerformerConfig, TimedEvent};
+use rosin::player::{Player, PlayerConfig};
 
-use crate::notes::{Mapping, NotePerformer};
+pub use rosin::player::LiveControls;
 
-/// Largest sub-block the voice renders at once, samples (the `Player` contract: events
-/// split blocks, and so does this size). Stack scratch buffers have this length.
-pub const MAX_SUB_BLOCK: usize = 32;
+use crate::params::VelocityCurve;
 
-/// Output-gain smoothing time constant, s.
-const GAIN_SMOOTHING_S: f64 = 0.02;
+/// Largest sub-block the player renders at once, samples (`rosin::player::SUB_BLOCK`).
+pub const MAX_SUB_BLOCK: usize = rosin::player::SUB_BLOCK;
 
-/// Everything fixed when a voice is built (the `PlayerConfig` of the agreed interface).
-#[derive(Debug, Clone, PartialEq)]
-pub struct VoiceConfig {
-    /// Strings, body, friction, torsion, stiffness, rates.
-    pub engine: EngineConfig,
-    /// MIDI / expression mapping (`PerformerConfig` in the `Player`).
-    pub mapping: Mapping,
-    /// Output mode (gain comes from [`LiveControls`]).
-    pub output: OutputConfig,
-}
+/// Most events one `process` call takes (the plugin collects at most this many per block).
+pub const MAX_EVENTS: usize = 1024;
 
-/// Host/live parameters, set once per block (targets; smoothed inside).
+/// The mapping choices (the MIDI part of the plugin's parameters).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LiveControls {
-    /// Base bow force that velocity, CC1 and pressure scale, N.
-    pub bow_force_n: f64,
-    /// Base bow speed that CC2/CC11 scale, m/s.
-    pub bow_speed_mps: f64,
-    /// Base bow position β; CC74 / timbre move around it.
-    pub beta: f64,
-    /// Unbowed strings ring (true) or are damped (false).
-    pub sympathetic: bool,
-    /// 0..1: how fast a released stopped note is damped.
-    pub finger_damping: f64,
-    /// Output gain, dB.
-    pub gain_db: f64,
+pub struct Mapping {
+    /// Pitch-bend range of channel bends, semitones.
+    pub bend_range_st: f64,
+    /// MPE (lower zone: channel 1 master, 2–16 members bending ±48 semitones).
+    pub mpe: bool,
+    /// Velocity shaping before the performer's velocity → force/speed mapping.
+    pub velocity_curve: VelocityCurve,
+    /// CC1 and pressure scale the force.
+    pub cc_force: bool,
+    /// CC2 / CC11 scale the speed.
+    pub cc_speed: bool,
+    /// CC74 / note timbre move β.
+    pub cc_beta: bool,
 }
 
-impl Default for LiveControls {
+impl Default for Mapping {
     fn default() -> Self {
         Self {
-            bow_force_n: 0.8,
-            bow_speed_mps: 0.15,
-            beta: 0.1,
-            sympathetic: true,
-            finger_damping: 0.5,
-            gain_db: 0.0,
+            bend_range_st: 2.0,
+            mpe: false,
+            velocity_curve: VelocityCurve::Linear,
+            cc_force: true,
+            cc_speed: true,
+            cc_beta: true,
         }
     }
 }
 
-/// The engine with its performer and output stage.
+impl Mapping {
+    /// The event the performer sees for `event`, or `None` when a switch drops it.
+    pub fn apply(&self, event: Event) -> Option<Event> {
+        match event {
+            Event::NoteOn {
+                channel,
+                key,
+                velocity,
+                note_id,
+                string,
+            } => Some(Event::NoteOn {
+                channel,
+                key,
+                velocity: self.velocity_curve.shape(velocity),
+                note_id,
+                string,
+            }),
+            Event::NotePressure { .. } | Event::ChannelPressure { .. } if !self.cc_force => None,
+            Event::NoteTimbre { .. } if !self.cc_beta => None,
+            Event::ControlChange { cc, .. } => {
+                let off = match cc {
+                    1 => !self.cc_force,
+                    2 | 11 => !self.cc_speed,
+                    74 => !self.cc_beta,
+                    _ => false,
+                };
+                (!off).then_some(event)
+            }
+            other => Some(other),
+        }
+    }
+}
+
+/// Everything fixed when a voice is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VoiceConfig {
+    /// Strings, body, friction, torsion, stiffness, rates.
+    pub engine: rosin::engine::EngineConfig,
+    /// MIDI / expression mapping.
+    pub mapping: Mapping,
+    /// Output mode and body radiation (gain comes from [`LiveControls`]).
+    pub output: OutputConfig,
+}
+
+/// The player with the plugin's mapping in front of it.
 pub struct Voice {
-    engine: Engine,
-    output: OutputStage,
-    performer: NotePerformer,
+    player: Player,
+    mapping: Mapping,
     live: LiveControls,
-    /// Smoothed linear output gain and its per-sample one-pole coefficient.
-    gain: f64,
-    gain_coeff: f64,
+    /// Mapped events of the block being processed (allocated once).
+    scratch: Box<[TimedEvent]>,
 }
 
 impl Voice {
-    /// Build a voice. Allocates: the engine's delay lines, filters and scratch.
+    /// Build a voice. Allocates: the player's delay lines, filters and scratch.
     pub fn new(config: &VoiceConfig) -> Self {
-        let mut engine_config = config.engine.clone();
-        engine_config.max_block = engine_config.max_block.max(MAX_SUB_BLOCK);
-        let rate = engine_config.output_rate_hz;
+        let mut engine = config.engine.clone();
+        engine.max_block = engine.max_block.max(MAX_SUB_BLOCK);
+        let performer = PerformerConfig {
+            bend_range_semitones: config.mapping.bend_range_st,
+            channel_mode: if config.mapping.mpe {
+                ChannelMode::Mpe
+            } else {
+                ChannelMode::Omni
+            },
+            ..PerformerConfig::default()
+        };
+        let player = Player::new(&PlayerConfig {
+            engine,
+            performer,
+            output: config.output.clone(),
+        });
+        let filler = TimedEvent {
+            sample: 0,
+            event: Event::ControlChange {
+                channel: 0,
+                cc: 0,
+                value: 0.0,
+            },
+        };
         let live = LiveControls::default();
-        Self {
-            engine: Engine::new(&engine_config),
-            output: OutputStage::new(&config.output, rate, MAX_SUB_BLOCK),
-            performer: NotePerformer::new(engine_config.string_set, config.mapping),
-            gain: db_to_gain(live.gain_db),
-            gain_coeff: (-1.0 / (GAIN_SMOOTHING_S * rate)).exp(),
+        let mut voice = Self {
+            player,
+            mapping: config.mapping,
             live,
-        }
+            scratch: vec![filler; MAX_EVENTS].into_boxed_slice(),
+        };
+        voice.set_live(&live);
+        voice
     }
 
     /// Set the live controls for the following `process` calls.
     pub fn set_live(&mut self, live: &LiveControls) {
         self.live = *live;
+        self.player.set_live(live);
     }
 
     /// The live controls last set.
@@ -99,71 +151,93 @@ impl Voice {
     }
 
     /// Render `left`/`right` (same length) with `events` (sorted by `sample`, each `<
-    /// left.len()`), splitting at events and at [`MAX_SUB_BLOCK`]. Never allocates; the
+    /// left.len()`; at most [`MAX_EVENTS`], later ones are dropped). Never allocates; the
     /// output is always finite.
     pub fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]) {
-        debug_assert_eq!(left.len(), right.len());
-        let len = left.len().min(right.len());
-        let mut event_idx = 0;
-        let mut start = 0;
-        while start < len {
-            while let Some(e) = events.get(event_idx).filter(|e| e.sample <= start) {
-                if let Some((string, pluck)) = self.performer.handle(&e.event) {
-                    self.engine.pluck(string, pluck);
-                }
-                event_idx += 1;
+        let mut count = 0;
+        for e in events {
+            if count == self.scratch.len() {
+                break;
             }
-            let next_event = events.get(event_idx).map_or(len, |e| e.sample.min(len));
-            let end = len
-                .min(start + MAX_SUB_BLOCK)
-                .min(next_event.max(start + 1));
-            let controls = self.performer.controls(&self.live);
-            let mut force_n = [0.0f64; MAX_SUB_BLOCK];
-            let force_n = &mut force_n[..end - start];
-            self.engine.process_force(&controls, force_n);
-            let (l, r) = (&mut left[start..end], &mut right[start..end]);
-            self.output.process(force_n, l, r);
-            let target = db_to_gain(self.live.gain_db);
-            for (l, r) in l.iter_mut().zip(r.iter_mut()) {
-                self.gain = target + (self.gain - target) * self.gain_coeff;
-                *l *= self.gain as f32;
-                *r *= self.gain as f32;
-            }
-            // The engine guarantees finite output; never hand anything else on.
-            if !l.iter().chain(r.iter()).all(|s| s.is_finite()) {
-                l.fill(0.0);
-                r.fill(0.0);
-                self.engine.reset();
-            }
-            start = end;
-        }
-        // Events at or past the end (hosts should not send these) still take effect.
-        for e in &events[event_idx..] {
-            if let Some((string, pluck)) = self.performer.handle(&e.event) {
-                self.engine.pluck(string, pluck);
+            if let Some(event) = self.mapping.apply(e.event) {
+                self.scratch[count] = TimedEvent {
+                    sample: e.sample,
+                    event,
+                };
+                count += 1;
             }
         }
+        self.player.process(&self.scratch[..count], left, right);
     }
 
     /// All notes off, silence.
     pub fn reset(&mut self) {
-        self.performer.reset();
-        self.engine.reset();
-        self.output.reset();
-        self.gain = db_to_gain(self.live.gain_db);
+        self.player.reset();
     }
 
     /// Output latency, samples.
     pub fn latency_samples(&self) -> usize {
-        self.engine.latency_samples()
+        self.player.latency_samples()
     }
 
     /// The engine (tests, probes).
-    pub fn engine(&self) -> &Engine {
-        &self.engine
+    pub fn engine(&self) -> &rosin::engine::Engine {
+        self.player.engine()
     }
 }
 
-fn db_to_gain(db: f64) -> f64 {
-    10f64.powf(db.clamp(-120.0, 40.0) / 20.0)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cc(cc: u8) -> Event {
+        Event::ControlChange {
+            channel: 0,
+            cc,
+            value: 0.3,
+        }
+    }
+
+    /// The switches drop exactly the controllers they turn off; the curve reshapes
+    /// velocities.
+    #[test]
+    fn mapping_filters_and_shapes() {
+        let all = Mapping::default();
+        for c in [1, 2, 11, 20, 74] {
+            assert_eq!(all.apply(cc(c)), Some(cc(c)));
+        }
+        let off = Mapping {
+            cc_force: false,
+            cc_speed: false,
+            cc_beta: false,
+            ..all
+        };
+        for c in [1, 2, 11, 74] {
+            assert_eq!(off.apply(cc(c)), None, "CC{c}");
+        }
+        assert_eq!(off.apply(cc(20)), Some(cc(20)), "pizz switch stays");
+        let pressure = Event::ChannelPressure {
+            channel: 0,
+            value: 0.5,
+        };
+        assert_eq!(off.apply(pressure), None);
+        assert_eq!(all.apply(pressure), Some(pressure));
+        let on = |velocity| Event::NoteOn {
+            channel: 0,
+            key: 50,
+            velocity,
+            note_id: None,
+            string: None,
+        };
+        let hard = Mapping {
+            velocity_curve: VelocityCurve::Hard,
+            ..all
+        };
+        assert_eq!(hard.apply(on(0.5)), Some(on(0.25)));
+        let fixed = Mapping {
+            velocity_curve: VelocityCurve::Fixed,
+            ..all
+        };
+        assert_eq!(fixed.apply(on(0.9)), Some(on(0.5)));
+    }
 }
