@@ -17,6 +17,7 @@ pub mod bow;
 pub mod controls;
 pub mod engine;
 pub mod instrument;
+pub mod midi_file;
 pub mod output;
 pub mod performer;
 pub mod playability;
