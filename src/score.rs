@@ -29,10 +29,17 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 mod locate;
+mod performance;
 mod raw;
 
 use locate::{Ctx, line_of, unit_suffix};
 use raw::{RawContact, RawControls, RawInstrument, RawLane, RawNote, RawPitch, RawScore};
+
+pub use performance::{
+    ARTICULATIONS, Articulation, CC_BREATH, CC_EXPRESSION, CC_MODULATION, CC_PIZZ_SWITCH,
+    CC_TIMBRE, CONTROL_RATE_HZ, DEFAULT_VELOCITY, ExpressionLanes, GAIN_RANGE_DB, KEYSWITCH_ARCO,
+    KEYSWITCH_PIZZ, OUTPUT_MODES, OutputModeName, OutputSpec, ScoreKind, performance_events,
+};
 
 /// A piecewise-linear control lane: (time s, value) points, sorted by time; constant
 /// before the first and after the last point.
@@ -88,6 +95,18 @@ pub struct Note {
     pub pitch_hz: f64,
     /// Index of the string in the instrument's set.
     pub string_idx: usize,
+    /// The score named the string (`string = "D"`); otherwise it is the automatic choice.
+    pub string_forced: bool,
+    /// The MIDI key nearest the pitch (`None` outside 0..=127, which only a research score
+    /// allows).
+    pub key: Option<u8>,
+    /// Pitch minus the key, semitones (non-zero only for a pitch given in Hz; a performed
+    /// score sends it as a NoteTuning).
+    pub tuning_semitones: f64,
+    /// Strike velocity, (0, 1] ([`DEFAULT_VELOCITY`] unless given; performed scores).
+    pub velocity: f64,
+    /// Bowed or plucked (performed scores).
+    pub articulation: Articulation,
 }
 
 /// The instrument of a score, resolved from preset names.
@@ -120,8 +139,14 @@ pub struct Score {
     pub instrument: InstrumentSpec,
     /// The notes, sorted by start time.
     pub notes: Vec<Note>,
-    /// The control lanes.
+    /// Research (with `[controls]`) or performed.
+    pub kind: ScoreKind,
+    /// The bowing lanes of a research score (the defaults, constant, for a performed one).
     pub controls: ControlLanes,
+    /// The expression lanes of a performed score (all `None` for a research one).
+    pub expression: ExpressionLanes,
+    /// The `[output]` table of a performed score (defaults for a research one).
+    pub output: OutputSpec,
 }
 
 /// A score error, naming the file, line and key.
@@ -338,6 +363,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         }
     };
 
+    let kind = performance::score_kind(&cx, &raw)?;
     let mut instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
     instrument.friction.contact = parse_contact(&cx, raw.contact.as_ref())?;
     let notes = parse_notes(
@@ -345,15 +371,21 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         raw.notes.as_deref().unwrap_or(&[]),
         instrument.strings,
         duration_s,
+        kind,
     )?;
-    let controls = parse_controls(&cx, raw.controls.as_ref())?;
+    let controls = parse_controls(&cx, raw.controls.as_ref().map(Spanned::get_ref))?;
+    let expression = performance::parse_expression(&cx, raw.expression.as_ref())?;
+    let output = performance::parse_output(&cx, raw.output.as_ref())?;
 
     Ok(Score {
         sample_rate_hz,
         duration_s,
         instrument,
         notes,
+        kind,
         controls,
+        expression,
+        output,
     })
 }
 
@@ -496,6 +528,7 @@ fn parse_notes(
     raw: &[Spanned<RawNote>],
     set: &'static StringSet,
     duration_s: f64,
+    kind: ScoreKind,
 ) -> Result<Vec<Note>, ScoreError> {
     // (note, index in the file, span of the note's table) for the overlap check.
     let mut notes: Vec<(Note, usize, Range<usize>)> = Vec::with_capacity(raw.len());
@@ -556,6 +589,48 @@ fn parse_notes(
             )));
         }
         let described = describe_pitch(pitch.get_ref(), pitch_hz);
+        // The nearest key and the offset from it (non-zero only for a pitch in Hz).
+        let exact_key = 69.0 + 12.0 * (pitch_hz / 440.0).log2();
+        let nearest = exact_key.round();
+        let key_of_pitch = (0.0..=127.0).contains(&nearest).then_some(nearest as u8);
+        let tuning_semitones = match pitch.get_ref() {
+            RawPitch::Hz(_) => exact_key - nearest,
+            _ => 0.0,
+        };
+        if kind == ScoreKind::Performed && key_of_pitch.is_none() {
+            return Err(pitch_err(format!(
+                "{described} is outside the MIDI keys (C-1..G9, 8.18 Hz to 12.5 kHz): the notes \
+                 of a performed score (one without [controls]) are played as keys"
+            )));
+        }
+        let velocity = match &n.velocity {
+            None => DEFAULT_VELOCITY,
+            Some(v) => {
+                let x = *v.get_ref();
+                if !(x > 0.0 && x <= 1.0) {
+                    return Err(cx.err(
+                        Some(v.span()),
+                        key("velocity"),
+                        format!("{x} is out of range: a velocity is above 0 and at most 1 (MIDI velocity / 127)"),
+                    ));
+                }
+                x
+            }
+        };
+        let articulation = match &n.articulation {
+            None => Articulation::Arco,
+            Some(a) => ARTICULATIONS
+                .iter()
+                .find(|(name, _)| name.eq_ignore_ascii_case(a.get_ref()))
+                .map(|&(_, art)| art)
+                .ok_or_else(|| {
+                    cx.err(
+                        Some(a.span()),
+                        key("articulation"),
+                        format!("unknown articulation `{}`; valid: arco, pizz", a.get_ref()),
+                    )
+                })?,
+        };
 
         let string_idx = match &n.string {
             Some(s) => {
@@ -598,6 +673,11 @@ fn parse_notes(
                 end_s,
                 pitch_hz,
                 string_idx,
+                string_forced: n.string.is_some(),
+                key: key_of_pitch,
+                tuning_semitones,
+                velocity,
+                articulation,
             },
             i,
             start.span(),
@@ -631,18 +711,18 @@ fn parse_notes(
     Ok(notes.into_iter().map(|(n, _, _)| n).collect())
 }
 
-fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLanes, ScoreError> {
-    let lane = |v: Option<&Spanned<RawLane>>,
-                key: &str,
-                default: f64,
-                range: (f64, f64),
-                hi_exclusive: bool,
-                unit: &str|
-     -> Result<Lane, ScoreError> {
-        let unit = unit_suffix(unit);
-        let Some(v) = v else {
-            return Ok(Lane::constant(default));
-        };
+/// A lane (constant or `[t_s, value]` points) at `key`, its values in `range` (`hi_exclusive`
+/// makes the upper bound strict), in `unit` for messages.
+fn parse_lane(
+    cx: &Ctx<'_>,
+    v: &Spanned<RawLane>,
+    key: &str,
+    range: (f64, f64),
+    hi_exclusive: bool,
+    unit: &str,
+) -> Result<Lane, ScoreError> {
+    let unit = unit_suffix(unit);
+    {
         match v.get_ref() {
             RawLane::Constant(x) => {
                 let x =
@@ -691,6 +771,21 @@ fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLane
                 }
                 Ok(Lane { points: out })
             }
+        }
+    }
+}
+
+fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLanes, ScoreError> {
+    let lane = |v: Option<&Spanned<RawLane>>,
+                key: &str,
+                default: f64,
+                range: (f64, f64),
+                hi_exclusive: bool,
+                unit: &str|
+     -> Result<Lane, ScoreError> {
+        match v {
+            None => Ok(Lane::constant(default)),
+            Some(v) => parse_lane(cx, v, key, range, hi_exclusive, unit),
         }
     };
     Ok(ControlLanes {

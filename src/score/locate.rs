@@ -132,6 +132,11 @@ pub(super) fn tidy_message(msg: &str) -> String {
         .replace("expected struct RawControls", "expected a table [controls]")
         .replace("expected struct RawContact", "expected a table [contact]")
         .replace("expected struct RawNote", "expected a table [[notes]]")
+        .replace(
+            "expected struct RawExpression",
+            "expected a table [expression]",
+        )
+        .replace("expected struct RawOutput", "expected a table [output]")
 }
 
 /// Builds errors for one file.

@@ -17,7 +17,9 @@ pub(super) struct RawScore {
     pub(super) instrument: Option<RawInstrument>,
     pub(super) contact: Option<RawContact>,
     pub(super) notes: Option<Vec<Spanned<RawNote>>>,
-    pub(super) controls: Option<RawControls>,
+    pub(super) controls: Option<Spanned<RawControls>>,
+    pub(super) expression: Option<Spanned<RawExpression>>,
+    pub(super) output: Option<Spanned<RawOutput>>,
 }
 
 #[derive(Deserialize)]
@@ -48,6 +50,8 @@ pub(super) struct RawNote {
     pub(super) end_s: Option<Spanned<f64>>,
     pub(super) pitch: Option<Spanned<RawPitch>>,
     pub(super) string: Option<Spanned<String>>,
+    pub(super) velocity: Option<Spanned<f64>>,
+    pub(super) articulation: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -56,6 +60,24 @@ pub(super) struct RawControls {
     pub(super) bow_force_n: Option<Spanned<RawLane>>,
     pub(super) bow_speed_mps: Option<Spanned<RawLane>>,
     pub(super) beta: Option<Spanned<RawLane>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawExpression {
+    pub(super) modulation: Option<Spanned<RawLane>>,
+    pub(super) breath: Option<Spanned<RawLane>>,
+    pub(super) expression: Option<Spanned<RawLane>>,
+    pub(super) timbre: Option<Spanned<RawLane>>,
+    pub(super) pressure: Option<Spanned<RawLane>>,
+    pub(super) pitch_bend: Option<Spanned<RawLane>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawOutput {
+    pub(super) mode: Option<Spanned<String>>,
+    pub(super) gain_db: Option<Spanned<f64>>,
 }
 
 /// A pitch as written: note name, MIDI number or Hz.
