@@ -579,3 +579,278 @@ mod note_name_to_midi {
         assert!((midi_to_hz(60.0) - 261.625_565_3).abs() < 1e-6);
     }
 }
+
+mod performed {
+    use super::*;
+    use crate::performer::Event;
+
+    const PERFORMED: &str = r#"duration_s = 2.0
+[output]
+mode = "body-velocity"
+gain_db = -6
+[expression]
+modulation = 0.5
+pitch_bend = [[0.0, 0.0], [1.0, -0.5]]
+[[notes]]
+start_s = 0.0
+end_s = 1.0
+pitch = "D3"
+velocity = 0.9
+[[notes]]
+start_s = 1.0
+end_s = 1.5
+pitch = "E3"
+articulation = "pizz"
+"#;
+
+    #[test]
+    fn fields_and_kind() {
+        let s = parse(PERFORMED).unwrap();
+        assert_eq!(s.kind, ScoreKind::Performed);
+        assert_eq!(s.output.mode, OutputModeName::BodyVelocity);
+        assert_eq!(s.output.gain_db, -6.0);
+        assert_eq!(s.expression.modulation, Some(Lane::constant(0.5)));
+        assert_eq!(s.expression.breath, None);
+        let bend = s.expression.pitch_bend.as_ref().unwrap();
+        assert_eq!(bend.points, [(0.0, 0.0), (1.0, -0.5)]);
+        assert_eq!((s.notes[0].velocity, s.notes[0].key), (0.9, Some(50)));
+        assert_eq!(s.notes[0].articulation, Articulation::Arco);
+        assert_eq!(s.notes[1].velocity, DEFAULT_VELOCITY);
+        assert_eq!(s.notes[1].articulation, Articulation::Pizz);
+        assert!(!s.notes[0].string_forced);
+        // [controls] makes it research; defaults elsewhere.
+        assert_eq!(parse(GOOD).unwrap().kind, ScoreKind::Research);
+        assert_eq!(parse(GOOD).unwrap().output, OutputSpec::default());
+        assert_eq!(parse(MIN).unwrap().kind, ScoreKind::Performed);
+    }
+
+    #[test]
+    fn bad_performed_values() {
+        let note = |extra: &str| {
+            format!(
+                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\n{extra}\n"
+            )
+        };
+        for v in ["0", "-0.1", "1.01", "100"] {
+            let e = expect_err(&note(&format!("velocity = {v}")), 6, "notes[0].velocity");
+            assert!(e.message.contains("out of range"), "{e}");
+        }
+        expect_err(&note("velocity = \"loud\""), 6, "notes[0].velocity");
+        let e = expect_err(
+            &note("articulation = \"spiccato\""),
+            6,
+            "notes[0].articulation",
+        );
+        assert!(e.message.contains("arco, pizz"), "{e}");
+        assert_eq!(
+            parse(&note("articulation = \"Pizz\"")).unwrap().notes[0].articulation,
+            Articulation::Pizz
+        );
+        let ex = |l: &str| format!("duration_s = 1.0\n[expression]\n{l}\n");
+        expect_err(&ex("modulation = 1.2"), 3, "expression.modulation");
+        expect_err(
+            &ex("breath = [[0, 0.1], [1, -0.1]]"),
+            3,
+            "expression.breath",
+        );
+        expect_err(&ex("pitch_bend = -1.5"), 3, "expression.pitch_bend");
+        assert!(parse(&ex("pitch_bend = -1.0")).is_ok());
+        expect_err(&ex("vibrato = 0.5"), 3, "expression.vibrato");
+        expect_err(
+            &ex("timbre = [[0.5, 0.1], [0.2, 0.2]]"),
+            3,
+            "expression.timbre",
+        );
+        let out = |l: &str| format!("duration_s = 1.0\n[output]\n{l}\n");
+        let e = expect_err(&out("mode = \"loud\""), 3, "output.mode");
+        assert!(
+            e.message.contains("radiated, body-velocity, bridge-force"),
+            "{e}"
+        );
+        expect_err(&out("gain_db = 30"), 3, "output.gain_db");
+        expect_err(&out("level = 1"), 3, "output.level");
+        // A key outside MIDI in a performed score; fine with [controls].
+        let high = "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = 15000.0\n";
+        expect_err(high, 5, "notes[0].pitch");
+        assert!(parse(&format!("{high}[controls]\nbeta = 0.1\n")).is_ok());
+    }
+
+    #[test]
+    fn research_scores_reject_performer_keys() {
+        let research = "duration_s = 1.0\n[controls]\nbeta = 0.1\n";
+        let e = expect_err(
+            &format!(
+                "{research}[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\nvelocity = 0.5\n"
+            ),
+            8,
+            "notes[0].velocity",
+        );
+        assert!(e.message.contains("[controls] (line 2)"), "{e}");
+        expect_err(
+            &format!(
+                "{research}[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\narticulation = \"arco\"\n"
+            ),
+            8,
+            "notes[0].articulation",
+        );
+        let e = expect_err(
+            &format!("{research}\n[expression]\nbreath = 0.5\n"),
+            5,
+            "expression",
+        );
+        assert!(e.message.contains("research score"), "{e}");
+        // Order does not matter: [expression] before [controls].
+        expect_err(
+            "duration_s = 1.0\n[expression]\nbreath = 0.5\n[controls]\nbeta = 0.1\n",
+            2,
+            "expression",
+        );
+        expect_err(&format!("{research}[output]\ngain_db = 0\n"), 4, "output");
+    }
+
+    fn events(text: &str) -> Vec<(f64, Event)> {
+        performance_events(&parse(text).unwrap())
+    }
+
+    fn on(key: u8, velocity: f64) -> Event {
+        Event::NoteOn {
+            channel: 0,
+            key,
+            velocity,
+            note_id: None,
+            string: None,
+        }
+    }
+
+    fn off(key: u8) -> Event {
+        Event::NoteOff {
+            channel: 0,
+            key,
+            note_id: None,
+        }
+    }
+
+    #[test]
+    fn notes_legato_restrike_and_keyswitches() {
+        let n = |s: f64, e: f64, p: &str, extra: &str| {
+            format!("[[notes]]\nstart_s = {s}\nend_s = {e}\npitch = \"{p}\"\n{extra}\n")
+        };
+        let text = [
+            "duration_s = 3.0\n".to_owned(),
+            n(0.0, 0.5, "D3", "velocity = 0.5"),
+            n(0.5, 1.0, "E3", "velocity = 1.0"), // legato from D3
+            n(1.0, 1.5, "E3", ""),               // restruck E3
+            n(1.5, 2.0, "G3", "articulation = \"pizz\""),
+            n(2.0, 2.5, "A3", "articulation = \"pizz\""),
+            n(2.5, 3.5, "D3", "string = \"D\""), // back to arco, past the end
+        ]
+        .concat();
+        let v = |x: f64| f64::from(crate::midi_file::unit_to_7bit(x)) / 127.0;
+        let d = v(DEFAULT_VELOCITY);
+        let forced = Event::NoteOn {
+            channel: 0,
+            key: 50,
+            velocity: d,
+            note_id: None,
+            string: Some(2),
+        };
+        let expected = vec![
+            (0.0, on(50, v(0.5))),
+            (0.5, on(52, 1.0)), // new note before the old one's off: legato
+            (0.5, off(50)),
+            (1.0, off(52)), // the same key again: off first, re-bowed
+            (1.0, on(52, d)),
+            (1.5, on(KEYSWITCH_PIZZ, 1.0)),
+            (1.5, off(KEYSWITCH_PIZZ)),
+            (1.5, on(55, d)),
+            (1.5, off(52)),
+            (2.0, on(57, d)), // still pizz: no keyswitch
+            (2.0, off(55)),
+            (2.5, on(KEYSWITCH_ARCO, 1.0)),
+            (2.5, off(KEYSWITCH_ARCO)),
+            (2.5, forced),
+            (2.5, off(57)),
+            (3.5, off(50)),
+        ];
+        assert_eq!(events(&text), expected);
+        assert!((v(0.5) - 64.0 / 127.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn hz_pitch_sends_its_nearest_key_and_a_tuning() {
+        let ev = events("duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = 150.0\n");
+        assert_eq!(
+            ev[0].1,
+            on(
+                50,
+                f64::from(crate::midi_file::unit_to_7bit(DEFAULT_VELOCITY)) / 127.0
+            )
+        );
+        let Event::NoteTuning {
+            key: 50, semitones, ..
+        } = ev[1].1
+        else {
+            panic!("{:?}", ev[1]);
+        };
+        // 150 Hz is 12 log2(150 / 146.832) = 0.36951 semitones above D3.
+        assert!((semitones - 0.369_51).abs() < 1e-5, "{semitones}");
+    }
+
+    #[test]
+    fn lanes_are_sampled_every_5_ms_sending_changes() {
+        // A ramp 0 -> 1 over 1 s: every 7-bit value once, 128 events; the constant lane
+        // one event; the bend one event per distinct 14-bit value.
+        let ev = events(
+            "duration_s = 2.0\n[expression]\nbreath = [[0.0, 0.0], [1.0, 1.0]]\ntimbre = 0.25\n\
+             pitch_bend = [[0.0, 0.0], [0.01, 0.5]]\n",
+        );
+        let breath: Vec<(f64, f64)> = ev
+            .iter()
+            .filter_map(|&(t, e)| match e {
+                Event::ControlChange {
+                    cc: CC_BREATH,
+                    value,
+                    ..
+                } => Some((t, value)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(breath.len(), 128);
+        assert_eq!(breath[0], (0.0, 0.0));
+        assert_eq!(*breath.last().unwrap(), (1.0, 1.0));
+        for w in breath.windows(2) {
+            assert!(w[1].1 > w[0].1 && w[1].0 > w[0].0);
+            // On the 5 ms grid.
+            assert!((w[1].0 * CONTROL_RATE_HZ - (w[1].0 * CONTROL_RATE_HZ).round()).abs() < 1e-9);
+        }
+        let timbre: Vec<_> = ev
+            .iter()
+            .filter(|(_, e)| matches!(e, Event::ControlChange { cc: CC_TIMBRE, .. }))
+            .collect();
+        assert_eq!(
+            timbre,
+            [&(
+                0.0,
+                Event::ControlChange {
+                    channel: 0,
+                    cc: CC_TIMBRE,
+                    value: 32.0 / 127.0
+                }
+            )]
+        );
+        let bends: Vec<(f64, f64)> = ev
+            .iter()
+            .filter_map(|&(t, e)| match e {
+                Event::PitchBend { value, .. } => Some((t, value)),
+                _ => None,
+            })
+            .collect();
+        // Samples at 0, 5 and 10 ms: 0, 0.25 and 0.5 (at 14-bit resolution).
+        assert_eq!(bends.len(), 3);
+        assert_eq!(bends[0], (0.0, 0.0));
+        assert!((bends[1].1 - 0.25).abs() < 1e-4 && (bends[2].1 - 0.5).abs() < 1e-4);
+        assert_eq!(bends[2].0, 0.01);
+        // Sorted by time overall.
+        assert!(ev.windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+}
