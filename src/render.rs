@@ -8,10 +8,16 @@
 //! breakpoints and to within a block elsewhere. No extra smoothing is applied: the score's
 //! lanes are the gesture. During a note its string is stopped at the note's pitch and bowed
 //! with the lanes; outside notes every bow is lifted (F_b = 0) and the strings ring.
+//!
+//! Performed scores and MIDI files take the other path, [`render_performance`]: their
+//! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
+//! played by a [`PerformanceSink`] (the `Player`: performer, engine and output stage) to
+//! stereo audio.
 
 use crate::controls::{BowControls, MAX_STRINGS};
 use crate::engine::{Engine, EngineConfig, Probe};
-use crate::score::Score;
+use crate::performer::{Event, TimedEvent};
+use crate::score::{InstrumentSpec, OutputSpec, Score};
 
 /// Longest block the renderer hands the engine, samples.
 pub const RENDER_BLOCK: usize = 32;
@@ -133,5 +139,154 @@ pub fn render(score: &Score) -> Rendered {
         },
         latency_samples: engine.latency_samples(),
         reset_events: engine.reset_events(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Performances: event lists through a PerformanceSink (the Player) to stereo audio
+// ---------------------------------------------------------------------------------------
+
+/// Longest block [`render_performance`] hands its sink, samples.
+pub const PERFORMANCE_BLOCK: usize = 512;
+
+/// What plays a performance: the `Player` (performer + engine + output stage), or a test
+/// double. The contract is the Player's: `events` are sorted by `sample`, each `< left.len()`;
+/// `left` and `right` have the same length; output is always finite.
+pub trait PerformanceSink {
+    /// Play one block.
+    fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]);
+    /// Play one block and fill `probes` (same length as `left`).
+    fn process_with_probes(
+        &mut self,
+        events: &[TimedEvent],
+        left: &mut [f32],
+        right: &mut [f32],
+        probes: &mut [Probe],
+    );
+    /// Latency of the audio, samples.
+    fn latency_samples(&self) -> usize;
+}
+
+/// What a performance is played on: what the `PlayerConfig` is built from, from a
+/// performed score's tables or from `rosin render`'s flags for a MIDI file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerformanceSetup {
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Strings, body, friction and switches.
+    pub instrument: InstrumentSpec,
+    /// Output mode and gain.
+    pub output: OutputSpec,
+}
+
+impl PerformanceSetup {
+    /// The setup of a (performed) score.
+    pub fn from_score(score: &Score) -> Self {
+        Self {
+            sample_rate_hz: score.sample_rate_hz,
+            instrument: score.instrument.clone(),
+            output: score.output,
+        }
+    }
+
+    /// The engine part of the Player's configuration: the instrument on the engine's
+    /// musician defaults (its own smoothing and block size).
+    pub fn engine_config(&self) -> EngineConfig {
+        let inst = &self.instrument;
+        EngineConfig {
+            string_set: inst.strings,
+            body_modes: inst.body_modes.clone(),
+            friction: inst.friction,
+            stiffness: inst.stiffness,
+            finger_stopped: inst.finger_stopped,
+            torsion: inst.torsion,
+            ..EngineConfig::new(self.sample_rate_hz)
+        }
+    }
+}
+
+/// A rendered performance.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RenderedPerformance {
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Left channel.
+    pub left: Vec<f32>,
+    /// Right channel.
+    pub right: Vec<f32>,
+    /// Probe channels, when asked for.
+    pub probes: Option<Probes>,
+    /// Latency of the audio, samples (the sink's).
+    pub latency_samples: usize,
+    /// Events at or after the end of the render, left out.
+    pub dropped_events: usize,
+}
+
+/// The output sample of an event at `time_s`: round(time × rate), negative times at 0.
+pub fn event_sample(time_s: f64, sample_rate_hz: f64) -> usize {
+    (time_s * sample_rate_hz).round().max(0.0) as usize
+}
+
+/// Play `events` (`(time_s, event)`, sorted by time) on `sink` for `duration_s` at
+/// `sample_rate_hz`: blocks of at most [`PERFORMANCE_BLOCK`] samples, each event at sample
+/// [`event_sample`] given to the block holding it as an offset into it. Events at or
+/// after the end are left out (counted). With `with_probes` the sink's probes are kept.
+pub fn render_performance<S: PerformanceSink + ?Sized>(
+    sink: &mut S,
+    events: &[(f64, Event)],
+    sample_rate_hz: f64,
+    duration_s: f64,
+    with_probes: bool,
+) -> RenderedPerformance {
+    let total = (duration_s * sample_rate_hz).round().max(0.0) as usize;
+    let mut timed: Vec<(usize, Event)> = events
+        .iter()
+        .map(|&(t, e)| (event_sample(t, sample_rate_hz), e))
+        .collect();
+    // Stable: rounding never reorders a sorted list, but an unsorted one is put right
+    // without disturbing events of one sample.
+    timed.sort_by_key(|&(sample, _)| sample);
+    let dropped_events = timed.iter().filter(|&&(s, _)| s >= total).count();
+    let mut left = vec![0.0f32; total];
+    let mut right = vec![0.0f32; total];
+    let mut probes = if with_probes {
+        vec![Probe::default(); total]
+    } else {
+        Vec::new()
+    };
+    let mut block_events: Vec<TimedEvent> = Vec::with_capacity(timed.len().min(4096));
+    let mut next = 0;
+    let mut pos = 0;
+    while pos < total {
+        let end = (pos + PERFORMANCE_BLOCK).min(total);
+        block_events.clear();
+        while next < timed.len() && timed[next].0 < end {
+            block_events.push(TimedEvent {
+                sample: timed[next].0 - pos,
+                event: timed[next].1,
+            });
+            next += 1;
+        }
+        let (l, r) = (&mut left[pos..end], &mut right[pos..end]);
+        if with_probes {
+            sink.process_with_probes(&block_events, l, r, &mut probes[pos..end]);
+        } else {
+            sink.process(&block_events, l, r);
+        }
+        pos = end;
+    }
+    RenderedPerformance {
+        sample_rate_hz,
+        left,
+        right,
+        probes: with_probes.then(|| Probes {
+            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
+            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
+            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
+            stuck: probes.iter().map(|p| p.stuck).collect(),
+            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
+        }),
+        latency_samples: sink.latency_samples(),
+        dropped_events,
     }
 }
