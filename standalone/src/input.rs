@@ -66,6 +66,20 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+impl From<rosin::midi_file::MidiFileError> for InputError {
+    /// A malformed MIDI file, displayed as `FILE: track 2, event 15 (tick 480): message`.
+    fn from(e: rosin::midi_file::MidiFileError) -> Self {
+        let shown = e.to_string();
+        let prefix = format!("{}: ", e.path.display());
+        Self {
+            message: shown.strip_prefix(&prefix).unwrap_or(&shown).to_owned(),
+            path: Some(e.path),
+            line: None,
+            key: None,
+        }
+    }
+}
+
 /// Fail with an [`InputError`] on option `option` unless `ok`.
 pub fn ensure_option(ok: bool, option: &str, message: impl FnOnce() -> String) -> Result<()> {
     if ok {

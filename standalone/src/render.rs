@@ -1,15 +1,26 @@
-//! `rosin render SCORE.toml -o OUT.wav [--probes OUT.csv] [--normalize]`: a score rendered
-//! offline by [`rosin::render::render`] to a mono 32-bit float WAV and, optionally, the
-//! probe channels as CSV. The score format is in `docs/score-format.md`.
+//! `rosin render SCORE.toml|FILE.mid -o OUT.wav [--probes OUT.csv] [--normalize]`: render
+//! offline to a 32-bit float WAV and, optionally, the probe channels as CSV. The score
+//! format and the MIDI flags are in `docs/score-format.md`.
+//!
+//! A research score (one with `[controls]`) goes through [`rosin::render::render`] to a
+//! mono WAV of the bridge force. A performed score (no `[controls]`) and a MIDI file
+//! (`.mid`/`.midi`, by extension) become an event list played by the Player through
+//! [`rosin::render::render_performance`] to a stereo WAV.
 //!
 //! Nothing is written unless the score is valid, and each output file appears whole or
 //! not at all (see [`crate::output`]).
 
+use crate::input::InputError;
 use crate::output::PendingFile;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use rosin::render::{Probes, Rendered};
-use rosin::score::{Score, ScoreError, parse_score};
+use rosin::bow::FrictionConfig;
+use rosin::performer::Event;
+use rosin::render::{PerformanceSetup, PerformanceSink, Probes, RenderedPerformance};
+use rosin::score::{
+    InstrumentSpec, MAX_DURATION_S, OUTPUT_MODES, OutputModeName, OutputSpec, SAMPLE_RATE_RANGE_HZ,
+    Score, ScoreError, ScoreKind, parse_score,
+};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -20,15 +31,46 @@ const NORMALIZE_PEAK: f32 = 0.891_250_94;
 pub const PROBES_HEADER: &str =
     "time_s,bridge_force_n,bow_velocity_mps,friction_force_n,stuck,temperature_k";
 
+/// Default `--strings` of a MIDI file.
+pub const MIDI_DEFAULT_STRINGS: &str = "cello";
+/// Default `--body` of a MIDI file.
+pub const MIDI_DEFAULT_BODY: &str = "cello";
+/// Default `--friction` of a MIDI file.
+pub const MIDI_DEFAULT_FRICTION: &str = "friction-curve";
+/// Default `--sample-rate` of a MIDI file, Hz.
+pub const MIDI_DEFAULT_SAMPLE_RATE: u32 = 48_000;
+/// Default `--tail-s` of a MIDI file: rendered past its last event, s.
+pub const MIDI_DEFAULT_TAIL_S: f64 = 2.0;
+
 /// Arguments of `rosin render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The score (TOML; see docs/score-format.md).
-    #[arg(value_name = "SCORE.toml")]
+    /// The score (TOML; see docs/score-format.md) or a Standard MIDI File (.mid, .midi).
+    #[arg(value_name = "SCORE.toml|FILE.mid")]
     pub score: PathBuf,
-    /// Output WAV: mono, 32-bit float, at the score's sample rate.
+    /// Output WAV, 32-bit float: mono for a research score, stereo for a performed score
+    /// or a MIDI file.
     #[arg(short = 'o', long = "output", value_name = "OUT.wav")]
     pub output: PathBuf,
+    /// MIDI files only: the string set [default: cello].
+    #[arg(long, value_name = "SET")]
+    pub strings: Option<String>,
+    /// MIDI files only: the body preset [default: cello].
+    #[arg(long, value_name = "NAME")]
+    pub body: Option<String>,
+    /// MIDI files only: friction-curve, thermal-original or thermal-enhanced
+    /// [default: friction-curve].
+    #[arg(long, value_name = "MODEL")]
+    pub friction: Option<String>,
+    /// MIDI files only: radiated, body-velocity or bridge-force [default: radiated].
+    #[arg(long, value_name = "MODE")]
+    pub output_mode: Option<String>,
+    /// MIDI files only: output sample rate, Hz [default: 48000].
+    #[arg(long, value_name = "HZ")]
+    pub sample_rate: Option<f64>,
+    /// MIDI files only: seconds rendered after the file's last event [default: 2].
+    #[arg(long, value_name = "S")]
+    pub tail_s: Option<f64>,
     /// Also write the probe channels at the audio rate as CSV.
     #[arg(long, value_name = "OUT.csv")]
     pub probes: Option<PathBuf>,
@@ -40,7 +82,23 @@ pub struct RenderArgs {
 /// Run `rosin render`. A malformed score is returned as a [`ScoreError`] inside the
 /// [`anyhow::Error`], which `main` turns into exit code 2.
 pub fn run(args: &RenderArgs) -> Result<()> {
+    if is_midi(&args.score) {
+        return run_midi(args);
+    }
+    if let Some(flag) = midi_only_flag(args) {
+        return Err(InputError::option(
+            flag,
+            "applies to MIDI files only; a score names its instrument in [instrument] and \
+             its output in [output]",
+        )
+        .into());
+    }
     let score = read_score(&args.score)?;
+    if score.kind == ScoreKind::Performed {
+        let events = rosin::score::performance_events(&score);
+        let setup = PerformanceSetup::from_score(&score);
+        return run_performance(args, &setup, &events, score.duration_s);
+    }
     let rendered = rosin::render::render(&score);
 
     let mut audio = rendered.audio.clone();
@@ -55,7 +113,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     // Write everything to temporaries first, then rename: either all outputs appear or none.
     let wav = write_wav(&args.output, &audio, sample_rate)?;
     let csv = match &args.probes {
-        Some(path) => Some(write_probes(path, &rendered, score.sample_rate_hz)?),
+        Some(path) => Some(write_probes(
+            path,
+            &rendered.probes,
+            audio.len(),
+            score.sample_rate_hz,
+        )?),
         None => None,
     };
     let (pending, writer) = wav;
@@ -64,6 +127,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         pending.commit(writer)?;
     }
 
+    report(args, score.duration_s, sample_rate, &audio);
+    Ok(())
+}
+
+/// Print what was written.
+fn report(args: &RenderArgs, duration_s: f64, sample_rate: u32, audio: &[f32]) {
     let peak = audio.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
     let level = if peak > 0.0 {
         format!("peak {:.1} dBFS", 20.0 * peak.log10())
@@ -71,14 +140,186 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         "silent".to_owned()
     };
     println!(
-        "rendered {} s at {sample_rate} Hz to {} ({level}){}",
-        score.duration_s,
+        "rendered {duration_s} s at {sample_rate} Hz to {} ({level}){}",
         args.output.display(),
         args.probes
             .as_ref()
             .map(|p| format!(", probes to {}", p.display()))
             .unwrap_or_default()
     );
+}
+
+/// A `.mid` / `.midi` file (case-insensitive extension).
+fn is_midi(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mid") || e.eq_ignore_ascii_case("midi"))
+}
+
+/// The first MIDI-only flag given, if any.
+fn midi_only_flag(args: &RenderArgs) -> Option<&'static str> {
+    [
+        (args.strings.is_some(), "--strings"),
+        (args.body.is_some(), "--body"),
+        (args.friction.is_some(), "--friction"),
+        (args.output_mode.is_some(), "--output-mode"),
+        (args.sample_rate.is_some(), "--sample-rate"),
+        (args.tail_s.is_some(), "--tail-s"),
+    ]
+    .into_iter()
+    .find(|&(given, _)| given)
+    .map(|(_, flag)| flag)
+}
+
+/// The instrument and output of a MIDI file, from the flags (checked, exit 2).
+fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
+    let strings =
+        crate::input::resolve_set(args.strings.as_deref().unwrap_or(MIDI_DEFAULT_STRINGS))?;
+    let body = crate::input::BodyArgs {
+        body: args
+            .body
+            .clone()
+            .unwrap_or_else(|| MIDI_DEFAULT_BODY.to_owned()),
+        body_file: None,
+    }
+    .resolve()?;
+    let friction_name = args.friction.as_deref().unwrap_or(MIDI_DEFAULT_FRICTION);
+    let kind = rosin::score::friction_kind_by_name(friction_name).ok_or_else(|| {
+        let names: Vec<&str> = rosin::score::FRICTION_MODELS
+            .iter()
+            .map(|(n, _)| *n)
+            .collect();
+        InputError::option(
+            "--friction",
+            format!(
+                "unknown friction model `{friction_name}`; valid: {}",
+                names.join(", ")
+            ),
+        )
+    })?;
+    let mode = match &args.output_mode {
+        None => OutputModeName::default(),
+        Some(name) => OutputModeName::by_name(name).ok_or_else(|| {
+            let names: Vec<&str> = OUTPUT_MODES.iter().map(|(n, _)| *n).collect();
+            InputError::option(
+                "--output-mode",
+                format!("unknown output mode `{name}`; valid: {}", names.join(", ")),
+            )
+        })?,
+    };
+    let rate = args
+        .sample_rate
+        .unwrap_or(f64::from(MIDI_DEFAULT_SAMPLE_RATE));
+    let (lo, hi) = SAMPLE_RATE_RANGE_HZ;
+    crate::input::ensure_option(
+        rate >= lo && rate <= hi && rate.fract() == 0.0,
+        "--sample-rate",
+        || format!("must be a whole number of Hz in {lo}..={hi}, got {rate}"),
+    )?;
+    Ok(PerformanceSetup {
+        sample_rate_hz: rate,
+        instrument: InstrumentSpec {
+            strings,
+            body_name: body.name,
+            body_modes: body.modes,
+            friction: FrictionConfig {
+                kind,
+                ..FrictionConfig::default()
+            },
+            stiffness: true,
+            finger_stopped: false,
+            torsion: false,
+        },
+        output: OutputSpec { mode, gain_db: 0.0 },
+    })
+}
+
+/// `rosin render FILE.mid`: flags and file checked (exit 2) before anything is written.
+fn run_midi(args: &RenderArgs) -> Result<()> {
+    let setup = midi_setup(args)?;
+    let tail_s = args.tail_s.unwrap_or(MIDI_DEFAULT_TAIL_S);
+    crate::input::ensure_option(
+        tail_s.is_finite() && (0.0..=60.0).contains(&tail_s),
+        "--tail-s",
+        || format!("must be 0..=60 s, got {tail_s}"),
+    )?;
+    let bytes = std::fs::read(&args.score)
+        .with_context(|| format!("cannot read the MIDI file `{}`", args.score.display()))?;
+    let midi = rosin::midi_file::read_smf(&bytes, &args.score).map_err(InputError::from)?;
+    let duration_s = midi.end_s + tail_s;
+    if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
+        return Err(InputError {
+            path: Some(args.score.clone()),
+            line: None,
+            key: None,
+            message: format!(
+                "the file lasts {:.3} s (+ {tail_s} s tail): a render must be above 0 s and at most {MAX_DURATION_S} s",
+                midi.end_s
+            ),
+        }
+        .into());
+    }
+    run_performance(args, &setup, &midi.events, duration_s)
+}
+
+/// The Player for `setup`.
+///
+/// NOTE: the Player (`rosin::player`) is not in this branch yet. On merge, replace the
+/// body with:
+/// `Ok(Box::new(rosin::player::Player::new(&player_config(setup))))`, where `player_config`
+/// builds `PlayerConfig { engine: setup.engine_config(), output: OutputConfig { mode, gain_db:
+/// setup.output.gain_db }, ..PlayerConfig::new(setup.sample_rate_hz) }` with `mode` mapped
+/// from `setup.output.mode`, and `impl PerformanceSink for Player` forwards `process`,
+/// `process_with_probes` and `latency_samples`.
+fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
+    let _ = setup;
+    bail!(
+        "performed scores and MIDI files are played by the Player, which this build of \
+         `rosin` does not have yet; give the score a [controls] table to render it as a \
+         research score"
+    )
+}
+
+/// Play `events` for `duration_s` and write the stereo WAV (and probes).
+fn run_performance(
+    args: &RenderArgs,
+    setup: &PerformanceSetup,
+    events: &[(f64, Event)],
+    duration_s: f64,
+) -> Result<()> {
+    let mut sink = player(setup)?;
+    let rendered: RenderedPerformance = rosin::render::render_performance(
+        sink.as_mut(),
+        events,
+        setup.sample_rate_hz,
+        duration_s,
+        args.probes.is_some(),
+    );
+    let (mut left, mut right) = (rendered.left, rendered.right);
+    if let Some(i) = left.iter().chain(&right).position(|x| !x.is_finite()) {
+        bail!("the render produced a non-finite sample at index {i}; nothing written");
+    }
+    if args.normalize {
+        normalize_stereo(&mut left, &mut right);
+    }
+    let sample_rate = setup.sample_rate_hz as u32;
+    let wav = write_wav_stereo(&args.output, &left, &right, sample_rate)?;
+    let csv = match (&args.probes, &rendered.probes) {
+        (Some(path), Some(probes)) => Some(write_probes(
+            path,
+            probes,
+            left.len(),
+            setup.sample_rate_hz,
+        )?),
+        _ => None,
+    };
+    let (pending, writer) = wav;
+    pending.commit(writer)?;
+    if let Some((pending, writer)) = csv {
+        pending.commit(writer)?;
+    }
+    let both: Vec<f32> = left.iter().chain(&right).copied().collect();
+    report(args, duration_s, sample_rate, &both);
     Ok(())
 }
 
@@ -102,6 +343,44 @@ fn read_score(path: &Path) -> Result<Score> {
         }
     })?;
     Ok(parse_score(&text, path)?)
+}
+
+/// Scale both channels by one gain so that their joint peak is [`NORMALIZE_PEAK`].
+fn normalize_stereo(left: &mut [f32], right: &mut [f32]) {
+    let peak = left
+        .iter()
+        .chain(right.iter())
+        .fold(0.0_f32, |m, x| m.max(x.abs()));
+    if peak > 0.0 {
+        let gain = NORMALIZE_PEAK / peak;
+        left.iter_mut()
+            .chain(right.iter_mut())
+            .for_each(|x| *x *= gain);
+    }
+}
+
+/// Write `left`/`right` as a stereo 32-bit float WAV to a temporary beside `path`.
+fn write_wav_stereo(
+    path: &Path,
+    left: &[f32],
+    right: &[f32],
+    sample_rate: u32,
+) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
+    let (pending, mut writer) = PendingFile::create(path)?;
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate,
+        bits_per_sample: 32,
+        sample_format: hound::SampleFormat::Float,
+    };
+    let context = || format!("cannot write the WAV `{}`", path.display());
+    let mut wav = hound::WavWriter::new(&mut writer, spec).with_context(context)?;
+    for (&l, &r) in left.iter().zip(right) {
+        wav.write_sample(l).with_context(context)?;
+        wav.write_sample(r).with_context(context)?;
+    }
+    wav.finalize().with_context(context)?;
+    Ok((pending, writer))
 }
 
 /// Scale `audio` in place so that its peak magnitude is [`NORMALIZE_PEAK`].
@@ -140,12 +419,11 @@ fn write_wav(
 /// written to the nanosecond, the probe values in Rust's shortest round-trip form.
 fn write_probes(
     path: &Path,
-    rendered: &Rendered,
+    p: &Probes,
+    n: usize,
     sample_rate_hz: f64,
 ) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
     let (pending, mut w) = PendingFile::create(path)?;
-    let n = rendered.audio.len();
-    let p: &Probes = &rendered.probes;
     let lengths = [
         p.bridge_force_n.len(),
         p.bow_velocity_mps.len(),

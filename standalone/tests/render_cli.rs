@@ -97,8 +97,11 @@ fn good_score_writes_wav_and_probes() {
     let score = dir.join("score.toml");
     fs::write(
         &score,
+        // `[controls]` makes it a research score (mono, bridge force); without it the
+        // score would be performed by the Player.
         "sample_rate = 44100\nduration_s = 0.5\n\
-         [[notes]]\nstart_s = 0.0\nend_s = 0.5\npitch = \"D3\"\n",
+         [[notes]]\nstart_s = 0.0\nend_s = 0.5\npitch = \"D3\"\n\
+         [controls]\nbow_force_n = 0.8\n",
     )
     .unwrap();
     let out = render(&dir, &score, &[]);
@@ -341,4 +344,167 @@ fn failing_probes_leave_no_wav() {
     ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+}
+
+// ---------------------------------------------------------------------------------------
+// MIDI files and performed scores
+// ---------------------------------------------------------------------------------------
+
+/// A two-note format-0 MIDI file (PPQ 480, 120 bpm): D3 for 0.5 s, then A3 for 0.5 s.
+fn good_midi() -> Vec<u8> {
+    let mut track: Vec<u8> = vec![
+        0x00, 0xFF, 0x51, 0x03, 0x07, 0xA1, 0x20, // tempo 500000 µs
+        0x00, 0x90, 50, 100, // D3 on
+        0x83, 0x60, 0x90, 50, 0, // 480 ticks: D3 off (velocity 0)
+        0x00, 0x90, 57, 100, // A3 on
+        0x83, 0x60, 0x80, 57, 64, // A3 off
+    ];
+    track.extend_from_slice(&[0x00, 0xFF, 0x2F, 0x00]);
+    let mut bytes = b"MThd\x00\x00\x00\x06\x00\x00\x00\x01\x01\xe0MTrk".to_vec();
+    bytes.extend_from_slice(&(track.len() as u32).to_be_bytes());
+    bytes.extend_from_slice(&track);
+    bytes
+}
+
+#[test]
+fn malformed_midi_exits_2_naming_the_file_and_writes_nothing() {
+    let good = good_midi();
+    let cases: [(&str, Vec<u8>, &str); 3] = [
+        (
+            "text.mid",
+            b"duration_s = 1.0\n".to_vec(),
+            "text.mid: not a MIDI file",
+        ),
+        // Cut inside the track chunk.
+        (
+            "truncated.mid",
+            good[..good.len() - 6].to_vec(),
+            "truncated.mid: track 0",
+        ),
+        // An undefined status byte (0xF4) as event 2, at tick 480.
+        (
+            "corrupt.mid",
+            {
+                let mut b = good.clone();
+                let at = b.len() - 4 - 5 - 4; // the A3 note on's status byte
+                b[at] = 0xF4;
+                b
+            },
+            "corrupt.mid: track 0, event 3 (tick 480)",
+        ),
+    ];
+    for (name, bytes, expected) in cases {
+        let dir = scratch(&format!("bad-midi-{name}"));
+        let file = dir.join(name);
+        fs::write(&file, bytes).unwrap();
+        let out = render(&dir, &file, &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+        assert_eq!(
+            files_in(&dir),
+            [name.to_owned()],
+            "{name}: output left behind"
+        );
+    }
+}
+
+#[test]
+fn midi_flags_are_checked_and_only_for_midi_files() {
+    let dir = scratch("midi-flags");
+    let file = dir.join("two.mid");
+    fs::write(&file, good_midi()).unwrap();
+    for (flags, option) in [
+        (&["--output-mode", "loud"][..], "--output-mode"),
+        (&["--strings", "lute"][..], "--strings"),
+        (&["--body", "guitar"][..], "--body"),
+        (&["--friction", "glue"][..], "--friction"),
+        (&["--sample-rate", "1000"][..], "--sample-rate"),
+        (&["--tail-s=-1"][..], "--tail-s"),
+    ] {
+        let out = render(&dir, &file, flags);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{option}`")),
+            "{flags:?}: {stderr}"
+        );
+    }
+    // A score names its own instrument: the MIDI flags are refused.
+    let out = render(&dir, &example("demo.toml"), &["--strings", "violin"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`--strings`") && stderr.contains("MIDI files only"),
+        "{stderr}"
+    );
+    assert_eq!(files_in(&dir), ["two.mid"]);
+}
+
+/// Check a stereo WAV at `rate` with `len` frames; returns (left, right).
+fn check_stereo_wav(path: &Path, rate: u32, len: usize) -> (Vec<f32>, Vec<f32>) {
+    let reader = hound::WavReader::open(path).expect("a readable WAV");
+    let spec = reader.spec();
+    assert_eq!((spec.channels, spec.sample_rate), (2, rate));
+    assert_eq!(spec.sample_format, hound::SampleFormat::Float);
+    let samples: Vec<f32> = reader.into_samples::<f32>().map(|s| s.unwrap()).collect();
+    assert_eq!(samples.len(), 2 * len);
+    assert!(samples.iter().all(|x| x.is_finite()));
+    let left = samples.iter().step_by(2).copied().collect();
+    let right = samples.iter().skip(1).step_by(2).copied().collect();
+    (left, right)
+}
+
+#[test]
+#[ignore = "needs Player"]
+fn good_midi_renders_a_stereo_wav() {
+    // 1.0 s of notes + the default 2 s tail at 48 kHz = 144000 frames.
+    let dir = scratch("good-midi");
+    let file = dir.join("two.mid");
+    fs::write(&file, good_midi()).unwrap();
+    let out = render(&dir, &file, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (left, right) = check_stereo_wav(&dir.join("out.wav"), 48_000, 144_000);
+    check_csv(&dir.join("out.csv"), 48_000.0, 144_000);
+    // The notes sound, below 0 dBFS, and decay after the last note-off (1.0 s): the last
+    // 0.5 s is quieter than the first second.
+    let peak = |x: &[f32]| x.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    for ch in [&left, &right] {
+        assert!(peak(ch) > 1e-3 && peak(ch) < 1.0, "peak {}", peak(ch));
+        assert!(peak(&ch[120_000..]) < peak(&ch[..48_000]));
+    }
+    // --output-mode and --tail-s reach the render.
+    let out = render(
+        &dir,
+        &file,
+        &["--output-mode", "bridge-force", "--tail-s", "0.5"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_stereo_wav(&dir.join("out.wav"), 48_000, 72_000);
+}
+
+#[test]
+#[ignore = "needs Player"]
+fn the_example_phrase_renders_from_toml_and_midi() {
+    // 15 s at 48 kHz from the TOML; the MIDI file ends at 15 s too, + 2 s tail.
+    for (name, frames) in [("phrase.toml", 720_000), ("phrase.mid", 816_000)] {
+        let dir = scratch(&format!("phrase-{name}"));
+        let out = render(&dir, &example(name), &[]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (left, _) = check_stereo_wav(&dir.join("out.wav"), 48_000, frames);
+        let peak = left.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        assert!(peak > 1e-3 && peak < 1.0, "{name}: peak {peak}");
+    }
 }
