@@ -7,6 +7,8 @@
 //! cargo xtask setup                          install missing Debian/Ubuntu build packages
 //! cargo xtask bundle rosin-plugin --release  build target/bundled/Rosin.{clap,vst3}
 //! cargo xtask demo                           setup, build, bundle, render examples/demo.toml
+//!                                            (and the phrase, once the Player is in)
+//! cargo xtask phrase-midi                    regenerate examples/phrase.mid from phrase.toml
 //! cargo xtask test [ARGS]                    setup, bundle, cargo test --workspace [ARGS]
 //! cargo xtask install [--clap-dir D] [--vst3-dir D]
 //!                                            bundle and copy into the user's plugin folders
@@ -36,6 +38,15 @@ const BUNDLE_NAME: &str = "Rosin";
 const DEMO_SCORE: &str = "examples/demo.toml";
 /// The WAV `cargo xtask demo` writes, relative to the workspace root.
 const DEMO_WAV: &str = "demo.wav";
+/// The example phrase (a performed score and its MIDI form) and the WAVs `demo` renders
+/// them to, relative to the workspace root.
+const PHRASE_RENDERS: [(&str, &str); 2] = [
+    ("examples/phrase.toml", "phrase.wav"),
+    ("examples/phrase.mid", "phrase-mid.wav"),
+];
+/// Whether `demo` renders the phrase: performed scores and MIDI files need the Player.
+// TODO: set to true when `rosin render` plays them through `rosin::player::Player`.
+const RENDER_PHRASE: bool = false;
 
 const USAGE: &str = "\
 Usage: cargo xtask <command>
@@ -48,6 +59,7 @@ Commands:
   demo                           setup, release build, bundle CLAP + VST3 into target/bundled/,
                                  render examples/demo.toml to demo.wav
   figures                        regenerate examples/figures/ (PNG + CSV of the seed figures)
+  phrase-midi                    regenerate examples/phrase.mid from examples/phrase.toml
   test [ARGS]                    setup, bundle, then cargo test --workspace [ARGS]
                                  (e.g. cargo xtask test -- --nocapture)
   install [--clap-dir DIR] [--vst3-dir DIR]
@@ -80,6 +92,7 @@ fn dispatch() -> Result<()> {
         }
         Some("demo") => demo(),
         Some("figures") => figures(),
+        Some("phrase-midi") => phrase_midi(),
         Some("test") => test(args.collect()),
         Some("install") => install(args.collect()),
         Some("help" | "-h" | "--help") | None => {
@@ -137,6 +150,21 @@ fn demo() -> Result<()> {
             wav.display()
         );
     }
+    if RENDER_PHRASE {
+        for (input, output) in PHRASE_RENDERS {
+            let wav = root.join(output);
+            if wav.exists() {
+                std::fs::remove_file(&wav)
+                    .with_context(|| format!("removing old '{}'", wav.display()))?;
+            }
+            run(Command::new(&binary)
+                .arg("render")
+                .arg(input)
+                .arg("-o")
+                .arg(output))?;
+            println!("demo: wrote {}", wav.display());
+        }
+    }
     // TODO: also render the demo's Guettler diagram to demo.png (DESIGN.md, "Set-up and
     // tests") once the standalone has `rosin guettler`.
     println!("demo: wrote {}", wav.display());
@@ -159,6 +187,24 @@ fn figures() -> Result<()> {
         "examples/figures",
     ]))?;
     println!("figures: wrote examples/figures/");
+    Ok(())
+}
+
+/// `cargo xtask phrase-midi`: rewrite `examples/phrase.mid` from `examples/phrase.toml`
+/// (the test that checks they match writes it when `ROSIN_WRITE_PHRASE_MID` is set).
+fn phrase_midi() -> Result<()> {
+    let _root = enter_workspace_root()?;
+    run(Command::new(cargo())
+        .env("ROSIN_WRITE_PHRASE_MID", "1")
+        .args([
+            "test",
+            "-p",
+            "rosin",
+            "--test",
+            "midi",
+            "phrase_mid_is_generated",
+        ]))?;
+    println!("phrase-midi: wrote examples/phrase.mid");
     Ok(())
 }
 
