@@ -256,7 +256,8 @@ pub fn performance_events(score: &Score) -> Vec<(f64, Event)> {
     let mut out: Vec<(f64, u8, Event)> = Vec::new();
     let channel = 0;
     let e = &score.expression;
-    let lanes: [(&Option<Lane>, fn(f64) -> Event); 6] = [
+    type MakeEvent = fn(f64) -> Event;
+    let lanes: [(&Option<Lane>, MakeEvent); 6] = [
         (&e.modulation, |value| cc(CC_MODULATION, value)),
         (&e.breath, |value| cc(CC_BREATH, value)),
         (&e.expression, |value| cc(CC_EXPRESSION, value)),
