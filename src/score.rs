@@ -23,11 +23,23 @@
 use crate::body::{BODY_PRESETS, Mode, body_preset};
 use crate::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use crate::string::{STRING_SETS, StringSet, string_set};
-use serde::Deserialize;
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
+
+mod locate;
+mod performance;
+mod raw;
+
+use locate::{Ctx, line_of, unit_suffix};
+use raw::{RawContact, RawControls, RawInstrument, RawLane, RawNote, RawPitch, RawScore};
+
+pub use performance::{
+    ARTICULATIONS, Articulation, CC_BREATH, CC_EXPRESSION, CC_MODULATION, CC_PIZZ_SWITCH,
+    CC_TIMBRE, CONTROL_RATE_HZ, DEFAULT_VELOCITY, ExpressionLanes, GAIN_RANGE_DB, KEYSWITCH_ARCO,
+    KEYSWITCH_PIZZ, OUTPUT_MODES, OutputModeName, OutputSpec, ScoreKind, performance_events,
+};
 
 /// A piecewise-linear control lane: (time s, value) points, sorted by time; constant
 /// before the first and after the last point.
@@ -83,6 +95,18 @@ pub struct Note {
     pub pitch_hz: f64,
     /// Index of the string in the instrument's set.
     pub string_idx: usize,
+    /// The score named the string (`string = "D"`); otherwise it is the automatic choice.
+    pub string_forced: bool,
+    /// The MIDI key nearest the pitch (`None` outside 0..=127, which only a research score
+    /// allows).
+    pub key: Option<u8>,
+    /// Pitch minus the key, semitones (non-zero only for a pitch given in Hz; a performed
+    /// score sends it as a NoteTuning).
+    pub tuning_semitones: f64,
+    /// Strike velocity, (0, 1] ([`DEFAULT_VELOCITY`] unless given; performed scores).
+    pub velocity: f64,
+    /// Bowed or plucked (performed scores).
+    pub articulation: Articulation,
 }
 
 /// The instrument of a score, resolved from preset names.
@@ -115,8 +139,14 @@ pub struct Score {
     pub instrument: InstrumentSpec,
     /// The notes, sorted by start time.
     pub notes: Vec<Note>,
-    /// The control lanes.
+    /// Research (with `[controls]`) or performed.
+    pub kind: ScoreKind,
+    /// The bowing lanes of a research score (the defaults, constant, for a performed one).
     pub controls: ControlLanes,
+    /// The expression lanes of a performed score (all `None` for a research one).
+    pub expression: ExpressionLanes,
+    /// The `[output]` table of a performed score (defaults for a research one).
+    pub output: OutputSpec,
 }
 
 /// A score error, naming the file, line and key.
@@ -274,328 +304,6 @@ pub fn note_name_to_hz(name: &str) -> Option<f64> {
 }
 
 // ---------------------------------------------------------------------------------------
-// Raw (deserialized, unvalidated) score
-// ---------------------------------------------------------------------------------------
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawScore {
-    sample_rate: Option<Spanned<f64>>,
-    duration_s: Option<Spanned<f64>>,
-    instrument: Option<RawInstrument>,
-    contact: Option<RawContact>,
-    notes: Option<Vec<Spanned<RawNote>>>,
-    controls: Option<RawControls>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawInstrument {
-    strings: Option<Spanned<String>>,
-    body: Option<Spanned<String>>,
-    friction: Option<Spanned<String>>,
-    friction_curve: Option<Spanned<String>>,
-    stiffness: Option<bool>,
-    finger_stopped: Option<bool>,
-    torsion: Option<bool>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawContact {
-    law: Option<Spanned<String>>,
-    area_scale: Option<Spanned<f64>>,
-    aspect_ratio: Option<Spanned<f64>>,
-    rosin_thickness_m: Option<Spanned<f64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawNote {
-    start_s: Option<Spanned<f64>>,
-    end_s: Option<Spanned<f64>>,
-    pitch: Option<Spanned<RawPitch>>,
-    string: Option<Spanned<String>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawControls {
-    bow_force_n: Option<Spanned<RawLane>>,
-    bow_speed_mps: Option<Spanned<RawLane>>,
-    beta: Option<Spanned<RawLane>>,
-}
-
-/// A pitch as written: note name, MIDI number or Hz.
-enum RawPitch {
-    Name(String),
-    Midi(i64),
-    Hz(f64),
-}
-
-impl<'de> Deserialize<'de> for RawPitch {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl serde::de::Visitor<'_> for V {
-            type Value = RawPitch;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a note name like \"D3\", a MIDI number or a frequency in Hz")
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawPitch, E> {
-                Ok(RawPitch::Name(v.to_owned()))
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawPitch, E> {
-                Ok(RawPitch::Midi(v))
-            }
-            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawPitch, E> {
-                Ok(RawPitch::Midi(i64::try_from(v).unwrap_or(i64::MAX)))
-            }
-            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawPitch, E> {
-                Ok(RawPitch::Hz(v))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// A control as written: a constant or a list of `[t_s, value]` points.
-enum RawLane {
-    Constant(f64),
-    Points(Vec<Spanned<Vec<f64>>>),
-}
-
-impl<'de> Deserialize<'de> for RawLane {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = RawLane;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a number or a lane [[t_s, value], ...]")
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawLane, E> {
-                Ok(RawLane::Constant(v as f64))
-            }
-            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawLane, E> {
-                Ok(RawLane::Constant(v as f64))
-            }
-            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawLane, E> {
-                Ok(RawLane::Constant(v))
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                mut seq: A,
-            ) -> Result<RawLane, A::Error> {
-                let mut points = Vec::new();
-                while let Some(p) = seq.next_element::<Spanned<Vec<f64>>>()? {
-                    points.push(p);
-                }
-                Ok(RawLane::Points(points))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-// ---------------------------------------------------------------------------------------
-// Error location helpers
-// ---------------------------------------------------------------------------------------
-
-/// 1-based line of byte `offset` in `text`.
-fn line_of(text: &str, offset: usize) -> usize {
-    let end = offset.min(text.len());
-    text.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
-}
-
-/// The dotted key path (`notes[2].pitch`) of the innermost key or value whose span holds
-/// byte `offset`, found by walking the spanned document tree. Arrays of tables get an
-/// index; arrays of plain values (lanes) stop at their key.
-fn key_path_at(text: &str, offset: usize) -> Option<String> {
-    use toml::de::{DeTable, DeValue};
-
-    fn walk(table: &DeTable<'_>, offset: usize, path: &mut String) -> bool {
-        for (k, v) in table.iter() {
-            let in_key = k.span().contains(&offset);
-            let in_value = v.span().contains(&offset);
-            let mut child = path.clone();
-            if !child.is_empty() {
-                child.push('.');
-            }
-            child.push_str(k.get_ref());
-            // Containers are searched even when their own span misses the offset: the
-            // spans of `[table]` headers do not always cover the table's body.
-            let found = match v.get_ref() {
-                DeValue::Table(t) => walk(t, offset, &mut child),
-                DeValue::Array(a) => {
-                    let mut hit = false;
-                    for (i, item) in a.iter().enumerate() {
-                        if let DeValue::Table(t) = item.get_ref() {
-                            let mut indexed = format!("{child}[{i}]");
-                            if walk(t, offset, &mut indexed) || item.span().contains(&offset) {
-                                child = indexed;
-                                hit = true;
-                                break;
-                            }
-                        }
-                    }
-                    hit
-                }
-                _ => false,
-            };
-            if found || in_key || in_value {
-                *path = child;
-                return true;
-            }
-        }
-        false
-    }
-
-    let doc = DeTable::parse(text).ok()?;
-    let mut path = String::new();
-    walk(doc.get_ref(), offset, &mut path).then_some(path)
-}
-
-/// A best guess at the key of a line that failed to parse: the `[table]` or `[[table]]`
-/// header above it (`[[notes]]` counted, as `notes[2]`) and the last `key =` at or above
-/// it in that table (so a bad point of a multi-line lane names the lane).
-fn key_guess_at_line(text: &str, line: usize) -> Option<String> {
-    let mut table = String::new();
-    let mut array_counts: Vec<(String, usize)> = Vec::new();
-    let mut key: Option<String> = None;
-    // A header's name starts like a bare or quoted key; a lane point (`[0.5, 0.1],` on a
-    // line of its own) starts with a number.
-    let names_a_table = |rest: &str| {
-        rest.trim_start()
-            .starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
-    };
-    for l in text.lines().take(line) {
-        let t = l.trim();
-        if t.starts_with('#') {
-            continue;
-        }
-        if let Some(rest) = t.strip_prefix("[[").filter(|r| names_a_table(r)) {
-            let name = rest.split("]]").next().unwrap_or("").trim().to_owned();
-            let idx = match array_counts.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, count)) => {
-                    *count += 1;
-                    *count - 1
-                }
-                None => {
-                    array_counts.push((name.clone(), 1));
-                    0
-                }
-            };
-            table = format!("{name}[{idx}]");
-            key = None;
-        } else if let Some(rest) = t.strip_prefix('[').filter(|r| names_a_table(r)) {
-            table = rest.split(']').next().unwrap_or("").trim().to_owned();
-            key = None;
-        } else if let Some((k, _)) = t.split_once('=').filter(|_| !t.starts_with('[')) {
-            let k = k.trim().trim_matches('"');
-            if !k.is_empty() && !k.starts_with('[') {
-                key = Some(k.to_owned());
-            }
-        }
-    }
-    match (table.is_empty(), key) {
-        (true, None) => None,
-        (false, None) => Some(table),
-        (true, Some(k)) => Some(k),
-        (false, Some(k)) => Some(format!("{table}.{k}")),
-    }
-}
-
-/// Tidy a serde message for humans.
-fn tidy_message(msg: &str) -> String {
-    msg.trim()
-        .replace("expected f64", "expected a number")
-        .replace("expected a string", "expected a string in quotes")
-        .replace("expected a boolean", "expected true or false")
-        .replace("expected a sequence", "expected a list [...]")
-        .replace(
-            "expected struct RawInstrument",
-            "expected a table [instrument]",
-        )
-        .replace("expected struct RawControls", "expected a table [controls]")
-        .replace("expected struct RawContact", "expected a table [contact]")
-        .replace("expected struct RawNote", "expected a table [[notes]]")
-}
-
-/// Builds errors for one file.
-struct Ctx<'a> {
-    text: &'a str,
-    path: &'a Path,
-}
-
-impl Ctx<'_> {
-    fn err(
-        &self,
-        span: Option<Range<usize>>,
-        key: impl Into<String>,
-        message: impl Into<String>,
-    ) -> ScoreError {
-        ScoreError {
-            path: self.path.to_path_buf(),
-            line: span.map(|s| line_of(self.text, s.start)),
-            key: Some(key.into()),
-            message: message.into(),
-        }
-    }
-
-    /// Translate a deserializer error (unknown key, wrong type, TOML syntax).
-    fn toml_error(&self, e: &toml::de::Error) -> ScoreError {
-        let line = e.span().map(|s| line_of(self.text, s.start));
-        let key = e
-            .span()
-            .and_then(|s| key_path_at(self.text, s.start))
-            .or_else(|| line.and_then(|l| key_guess_at_line(self.text, l)));
-        ScoreError {
-            path: self.path.to_path_buf(),
-            line,
-            key,
-            message: tidy_message(e.message()),
-        }
-    }
-
-    /// A required number in `lo..=hi` (`hi_exclusive` makes the upper bound strict).
-    fn number_in(
-        &self,
-        v: &Spanned<f64>,
-        key: &str,
-        (lo, hi): (f64, f64),
-        hi_exclusive: bool,
-        unit: &str,
-    ) -> Result<f64, ScoreError> {
-        let x = *v.get_ref();
-        let ok = x >= lo && if hi_exclusive { x < hi } else { x <= hi };
-        if ok {
-            Ok(x)
-        } else {
-            let upper = if hi_exclusive { "below" } else { "at most" };
-            Err(self.err(
-                Some(v.span()),
-                key,
-                format!(
-                    "{x}{unit} is out of range: must be at least {lo}{unit} and {upper} {hi}{unit}"
-                ),
-            ))
-        }
-    }
-}
-
-/// Unit suffix for messages.
-fn unit_suffix(unit: &str) -> String {
-    if unit.is_empty() {
-        String::new()
-    } else {
-        format!(" {unit}")
-    }
-}
-
-// ---------------------------------------------------------------------------------------
 // Parsing and validation
 // ---------------------------------------------------------------------------------------
 
@@ -655,6 +363,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         }
     };
 
+    let kind = performance::score_kind(&cx, &raw)?;
     let mut instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
     instrument.friction.contact = parse_contact(&cx, raw.contact.as_ref())?;
     let notes = parse_notes(
@@ -662,15 +371,21 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         raw.notes.as_deref().unwrap_or(&[]),
         instrument.strings,
         duration_s,
+        kind,
     )?;
-    let controls = parse_controls(&cx, raw.controls.as_ref())?;
+    let controls = parse_controls(&cx, raw.controls.as_ref().map(Spanned::get_ref))?;
+    let expression = performance::parse_expression(&cx, raw.expression.as_ref())?;
+    let output = performance::parse_output(&cx, raw.output.as_ref())?;
 
     Ok(Score {
         sample_rate_hz,
         duration_s,
         instrument,
         notes,
+        kind,
         controls,
+        expression,
+        output,
     })
 }
 
@@ -813,6 +528,7 @@ fn parse_notes(
     raw: &[Spanned<RawNote>],
     set: &'static StringSet,
     duration_s: f64,
+    kind: ScoreKind,
 ) -> Result<Vec<Note>, ScoreError> {
     // (note, index in the file, span of the note's table) for the overlap check.
     let mut notes: Vec<(Note, usize, Range<usize>)> = Vec::with_capacity(raw.len());
@@ -873,6 +589,48 @@ fn parse_notes(
             )));
         }
         let described = describe_pitch(pitch.get_ref(), pitch_hz);
+        // The nearest key and the offset from it (non-zero only for a pitch in Hz).
+        let exact_key = 69.0 + 12.0 * (pitch_hz / 440.0).log2();
+        let nearest = exact_key.round();
+        let key_of_pitch = (0.0..=127.0).contains(&nearest).then_some(nearest as u8);
+        let tuning_semitones = match pitch.get_ref() {
+            RawPitch::Hz(_) => exact_key - nearest,
+            _ => 0.0,
+        };
+        if kind == ScoreKind::Performed && key_of_pitch.is_none() {
+            return Err(pitch_err(format!(
+                "{described} is outside the MIDI keys (C-1..G9, 8.18 Hz to 12.5 kHz): the notes \
+                 of a performed score (one without [controls]) are played as keys"
+            )));
+        }
+        let velocity = match &n.velocity {
+            None => DEFAULT_VELOCITY,
+            Some(v) => {
+                let x = *v.get_ref();
+                if !(x > 0.0 && x <= 1.0) {
+                    return Err(cx.err(
+                        Some(v.span()),
+                        key("velocity"),
+                        format!("{x} is out of range: a velocity is above 0 and at most 1 (MIDI velocity / 127)"),
+                    ));
+                }
+                x
+            }
+        };
+        let articulation = match &n.articulation {
+            None => Articulation::Arco,
+            Some(a) => ARTICULATIONS
+                .iter()
+                .find(|(name, _)| name.eq_ignore_ascii_case(a.get_ref()))
+                .map(|&(_, art)| art)
+                .ok_or_else(|| {
+                    cx.err(
+                        Some(a.span()),
+                        key("articulation"),
+                        format!("unknown articulation `{}`; valid: arco, pizz", a.get_ref()),
+                    )
+                })?,
+        };
 
         let string_idx = match &n.string {
             Some(s) => {
@@ -915,6 +673,11 @@ fn parse_notes(
                 end_s,
                 pitch_hz,
                 string_idx,
+                string_forced: n.string.is_some(),
+                key: key_of_pitch,
+                tuning_semitones,
+                velocity,
+                articulation,
             },
             i,
             start.span(),
@@ -948,18 +711,18 @@ fn parse_notes(
     Ok(notes.into_iter().map(|(n, _, _)| n).collect())
 }
 
-fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLanes, ScoreError> {
-    let lane = |v: Option<&Spanned<RawLane>>,
-                key: &str,
-                default: f64,
-                range: (f64, f64),
-                hi_exclusive: bool,
-                unit: &str|
-     -> Result<Lane, ScoreError> {
-        let unit = unit_suffix(unit);
-        let Some(v) = v else {
-            return Ok(Lane::constant(default));
-        };
+/// A lane (constant or `[t_s, value]` points) at `key`, its values in `range` (`hi_exclusive`
+/// makes the upper bound strict), in `unit` for messages.
+fn parse_lane(
+    cx: &Ctx<'_>,
+    v: &Spanned<RawLane>,
+    key: &str,
+    range: (f64, f64),
+    hi_exclusive: bool,
+    unit: &str,
+) -> Result<Lane, ScoreError> {
+    let unit = unit_suffix(unit);
+    {
         match v.get_ref() {
             RawLane::Constant(x) => {
                 let x =
@@ -1009,6 +772,21 @@ fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLane
                 Ok(Lane { points: out })
             }
         }
+    }
+}
+
+fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLanes, ScoreError> {
+    let lane = |v: Option<&Spanned<RawLane>>,
+                key: &str,
+                default: f64,
+                range: (f64, f64),
+                hi_exclusive: bool,
+                unit: &str|
+     -> Result<Lane, ScoreError> {
+        match v {
+            None => Ok(Lane::constant(default)),
+            Some(v) => parse_lane(cx, v, key, range, hi_exclusive, unit),
+        }
     };
     Ok(ControlLanes {
         bow_force_n: lane(
@@ -1039,586 +817,4 @@ fn parse_controls(cx: &Ctx<'_>, raw: Option<&RawControls>) -> Result<ControlLane
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const GOOD: &str = r#"
-sample_rate = 44100
-duration_s = 2.0
-
-[instrument]
-strings = "cello"
-body = "rigid"
-friction = "friction-curve"
-friction_curve = "fc-sw"
-stiffness = false
-finger_stopped = true
-
-[[notes]]
-start_s = 1.0
-end_s = 1.5
-pitch = "A3"
-
-[[notes]]
-start_s = 0.0
-end_s = 1.0
-pitch = 50
-string = "d"
-
-[[notes]]
-start_s = 0.5
-end_s = 1.0
-pitch = 330.0
-
-[controls]
-bow_force_n = 0.7
-bow_speed_mps = [[0.0, 0.05], [1.0, -0.2]]
-beta = [
-    [0.0, 0.1],
-    [2.0, 0.2],
-]
-"#;
-
-    fn parse(text: &str) -> Result<Score, ScoreError> {
-        parse_score(text, Path::new("test.toml"))
-    }
-
-    /// Parse `text`, expect an error, and check its line and key.
-    fn expect_err(text: &str, line: usize, key: &str) -> ScoreError {
-        let e = parse(text).expect_err("score should be rejected");
-        assert_eq!(e.path, Path::new("test.toml"));
-        assert_eq!(e.line, Some(line), "{e}");
-        assert_eq!(e.key.as_deref(), Some(key), "{e}");
-        e
-    }
-
-    const MIN: &str = "duration_s = 1.0\n";
-
-    mod parse_score {
-        use super::*;
-
-        #[test]
-        fn good_score() {
-            let s = parse(GOOD).unwrap();
-            assert_eq!(s.sample_rate_hz, 44_100.0);
-            assert_eq!(s.duration_s, 2.0);
-            assert_eq!(s.instrument.strings.name, "cello");
-            assert_eq!(s.instrument.body_name, "rigid");
-            assert!(s.instrument.body_modes.is_empty());
-            assert_eq!(s.instrument.friction.kind, FrictionKind::Curve);
-            assert_eq!(s.instrument.friction.curve, FrictionCurve::FC_SW);
-            assert!(!s.instrument.stiffness);
-            assert!(s.instrument.finger_stopped);
-            // Sorted by start; string choice.
-            let starts: Vec<f64> = s.notes.iter().map(|n| n.start_s).collect();
-            assert_eq!(starts, [0.0, 0.5, 1.0]);
-            let names: Vec<&str> = s
-                .notes
-                .iter()
-                .map(|n| s.instrument.strings.strings[n.string_idx].name)
-                .collect();
-            assert_eq!(names, ["D", "A", "A"]);
-            assert!((s.notes[0].pitch_hz - 146.832).abs() < 1e-3);
-            assert_eq!(s.notes[1].pitch_hz, 330.0);
-            assert!((s.notes[2].pitch_hz - 220.0).abs() < 1e-9);
-            assert_eq!(s.controls.bow_force_n, Lane::constant(0.7));
-            assert_eq!(s.controls.bow_speed_mps.points, [(0.0, 0.05), (1.0, -0.2)]);
-            assert!((s.controls.beta.value_at(1.0) - 0.15).abs() < 1e-12);
-        }
-
-        #[test]
-        fn defaults() {
-            let s = parse(MIN).unwrap();
-            assert_eq!(s.sample_rate_hz, DEFAULT_SAMPLE_RATE_HZ);
-            assert_eq!(s.instrument.strings.name, "cello");
-            assert_eq!(s.instrument.body_name, "cello");
-            assert!(!s.instrument.body_modes.is_empty());
-            assert_eq!(s.instrument.friction, FrictionConfig::default());
-            assert!(s.instrument.stiffness);
-            assert!(!s.instrument.finger_stopped);
-            assert!(s.notes.is_empty());
-            assert_eq!(s.controls.bow_force_n, Lane::constant(0.8));
-            assert_eq!(s.controls.bow_speed_mps, Lane::constant(0.1));
-            assert_eq!(s.controls.beta, Lane::constant(0.1));
-        }
-
-        #[test]
-        fn string_choice_is_highest_at_or_below() {
-            let note = |p: &str| format!("{MIN}[[notes]]\nstart_s = 0\nend_s = 1\npitch = {p}\n");
-            let name = |p: &str| {
-                let s = parse(&note(p)).unwrap();
-                s.instrument.strings.strings[s.notes[0].string_idx].name
-            };
-            assert_eq!(name("\"C2\""), "C");
-            assert_eq!(name("\"F#2\""), "C");
-            assert_eq!(name("\"G2\""), "G");
-            assert_eq!(name("\"D3\""), "D");
-            assert_eq!(name("\"Bb3\""), "A");
-            assert_eq!(name("\"A3\""), "A");
-            // Open D3 is 146.8 Hz in the preset: 146.75 Hz is within 1 cent, so still D.
-            assert_eq!(name("146.75"), "D");
-            assert_eq!(name("146.6"), "G");
-        }
-
-        #[test]
-        fn explicit_string_and_sort_stability() {
-            let text = format!(
-                "{MIN}[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\nstring = \"D\"\n\
-                 [[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\n"
-            );
-            let s = parse(&text).unwrap();
-            assert_eq!(s.notes[0].string_idx, 2);
-            assert_eq!(s.notes[1].string_idx, 3);
-        }
-
-        #[test]
-        fn back_to_back_notes_do_not_overlap() {
-            let text = format!(
-                "{MIN}[[notes]]\nstart_s = 0\nend_s = 0.5\npitch = \"D3\"\n\
-                 [[notes]]\nstart_s = 0.5\nend_s = 1\npitch = \"E3\"\n"
-            );
-            assert_eq!(parse(&text).unwrap().notes.len(), 2);
-        }
-    }
-
-    mod errors {
-        use super::*;
-
-        #[test]
-        fn display_format() {
-            let e = ScoreError {
-                path: "a/b.toml".into(),
-                line: Some(7),
-                key: Some("controls.beta".into()),
-                message: "too big".into(),
-            };
-            assert_eq!(e.to_string(), "a/b.toml:7: key `controls.beta`: too big");
-            let e = ScoreError {
-                line: None,
-                key: None,
-                ..e
-            };
-            assert_eq!(e.to_string(), "a/b.toml: too big");
-        }
-
-        #[test]
-        fn syntax_error() {
-            let e = expect_err(
-                "duration_s = 1.0\nsample_rate = 48000 48000\n",
-                2,
-                "sample_rate",
-            );
-            assert!(!e.message.is_empty());
-        }
-
-        #[test]
-        fn syntax_error_keys_are_guessed_from_the_text() {
-            expect_err("duration_s = 1.0\n[instrument\n", 2, "instrument");
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [\n  [0.0, 0.1],\n  [1.0 0.2],\n]\n",
-                5,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[[notes]]\npitch = 50\n[[notes]]\n# x = 1\npitch = \"D3\n",
-                6,
-                "notes[1].pitch",
-            );
-        }
-
-        #[test]
-        fn unknown_top_level_key() {
-            let e = expect_err("duration_s = 1.0\ntempo = 120\n", 2, "tempo");
-            assert!(e.message.contains("unknown field"), "{e}");
-        }
-
-        #[test]
-        fn unknown_instrument_key() {
-            expect_err(
-                "duration_s = 1.0\n[instrument]\nbody = \"rigid\"\ncolour = \"red\"\n",
-                4,
-                "instrument.colour",
-            );
-        }
-
-        #[test]
-        fn unknown_note_key() {
-            let text = "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\n\
-                        [[notes]]\nstart_s = 0\nend_s = 1\npitch = \"A3\"\nvelocity = 3\n";
-            expect_err(text, 10, "notes[1].velocity");
-        }
-
-        #[test]
-        fn unknown_control_key() {
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbow_pressure = 1\n",
-                3,
-                "controls.bow_pressure",
-            );
-        }
-
-        #[test]
-        fn wrong_type() {
-            let e = expect_err("duration_s = \"long\"\n", 1, "duration_s");
-            assert!(e.message.contains("expected a number"), "{e}");
-            expect_err(
-                "duration_s = 1.0\n[instrument]\nstiffness = \"yes\"\n",
-                3,
-                "instrument.stiffness",
-            );
-            expect_err(
-                "duration_s = 1.0\n[instrument]\nbody = 3\n",
-                3,
-                "instrument.body",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = \"near\"\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [[0, 0.1],\n [1, \"x\"]]\n",
-                4,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = true\n",
-                5,
-                "notes[0].pitch",
-            );
-            expect_err("duration_s = 1.0\ninstrument = 3\n", 2, "instrument");
-        }
-
-        #[test]
-        fn missing_keys() {
-            expect_err("sample_rate = 48000\n", 1, "duration_s");
-            expect_err(
-                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\n",
-                2,
-                "notes[0].pitch",
-            );
-            expect_err(
-                "duration_s = 1.0\n[[notes]]\nend_s = 1\npitch = 50\n",
-                2,
-                "notes[0].start_s",
-            );
-        }
-
-        #[test]
-        fn out_of_range_top_level() {
-            expect_err("duration_s = 1.0\nsample_rate = 4000\n", 2, "sample_rate");
-            expect_err("duration_s = 1.0\nsample_rate = 500000\n", 2, "sample_rate");
-            expect_err(
-                "duration_s = 1.0\nsample_rate = 44100.5\n",
-                2,
-                "sample_rate",
-            );
-            expect_err("duration_s = 0\n", 1, "duration_s");
-            expect_err("duration_s = 601\n", 1, "duration_s");
-            expect_err("duration_s = nan\n", 1, "duration_s");
-            assert!(parse("duration_s = 600\nsample_rate = 8000\n").is_ok());
-            assert!(parse("duration_s = 1\nsample_rate = 384000.0\n").is_ok());
-        }
-
-        #[test]
-        fn thermal_torsion_and_contact() {
-            let s = parse(
-                "duration_s = 1.0\n[instrument]\nfriction = \"Thermal-Enhanced\"\ntorsion = true\n\
-                 [contact]\nlaw = \"hertz\"\narea_scale = 2.0\naspect_ratio = 9\nrosin_thickness_m = 2e-6\n",
-            )
-            .unwrap();
-            assert_eq!(s.instrument.friction.kind, FrictionKind::ThermalEnhanced);
-            assert!(s.instrument.torsion);
-            let c = s.instrument.friction.contact;
-            assert_eq!(c.law, ContactLaw::Hertz);
-            assert_eq!(
-                (c.area_scale, c.aspect_ratio, c.rosin_thickness_m),
-                (2.0, 9.0, 2e-6)
-            );
-            let o =
-                parse("duration_s = 1.0\n[instrument]\nfriction = \"thermal-original\"\n").unwrap();
-            assert_eq!(o.instrument.friction.kind, FrictionKind::ThermalOriginal);
-            assert!(!o.instrument.torsion);
-            assert_eq!(o.instrument.friction.contact, ContactParams::default());
-            // The renderer's engine gets the switches, and its §5.4 rate floors.
-            let cfg = crate::render::engine_config(&s);
-            assert!(cfg.torsion && cfg.oversampling() == 4);
-            assert_eq!(crate::render::engine_config(&o).oversampling(), 2);
-        }
-
-        #[test]
-        fn bad_contact() {
-            let e = expect_err(
-                "duration_s = 1.0\n[contact]\nlaw = \"glue\"\n",
-                3,
-                "contact.law",
-            );
-            assert!(e.message.contains("valid: coulomb, hertz"), "{}", e.message);
-            expect_err(
-                "duration_s = 1.0\n[contact]\narea_scale = 50\n",
-                3,
-                "contact.area_scale",
-            );
-            expect_err(
-                "duration_s = 1.0\n[contact]\naspect_ratio = 0.0\n",
-                3,
-                "contact.aspect_ratio",
-            );
-            expect_err(
-                "duration_s = 1.0\n\n[contact]\nrosin_thickness_m = 1.0\n",
-                4,
-                "contact.rosin_thickness_m",
-            );
-            expect_err(
-                "duration_s = 1.0\n[contact]\nsize = 1.0\n",
-                3,
-                "contact.size",
-            );
-            expect_err(
-                "duration_s = 1.0\n[instrument]\ntorsion = 1\n",
-                3,
-                "instrument.torsion",
-            );
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n",
-                3,
-                "instrument.friction",
-            );
-            assert!(
-                e.message.contains("thermal-original, thermal-enhanced"),
-                "{}",
-                e.message
-            );
-        }
-
-        #[test]
-        fn out_of_range_controls() {
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbow_force_n = -0.1\n",
-                3,
-                "controls.bow_force_n",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbow_force_n = 20.5\n",
-                3,
-                "controls.bow_force_n",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbow_speed_mps = -6\n",
-                3,
-                "controls.bow_speed_mps",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = 0.5\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = 0.004\n",
-                3,
-                "controls.beta",
-            );
-            let e = expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [\n [0, 0.1],\n [1, 0.6],\n]\n",
-                5,
-                "controls.beta",
-            );
-            assert!(e.message.contains("out of range"), "{e}");
-            let ok = "duration_s = 1.0\n[controls]\nbow_force_n = 20\nbow_speed_mps = -5\nbeta = 0.005\n";
-            assert!(parse(ok).is_ok());
-        }
-
-        #[test]
-        fn bad_lanes() {
-            let e = expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [\n [0, 0.1],\n [0, 0.2],\n]\n",
-                5,
-                "controls.beta",
-            );
-            assert!(e.message.contains("increase"), "{e}");
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [[1, 0.1], [0.5, 0.2]]\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = []\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [[0, 0.1, 3]]\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [[-1, 0.1]]\n",
-                3,
-                "controls.beta",
-            );
-            expect_err(
-                "duration_s = 1.0\n[controls]\nbeta = [0.1, 0.2]\n",
-                3,
-                "controls.beta",
-            );
-        }
-
-        #[test]
-        fn unknown_presets() {
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nstrings = \"banjo\"\n",
-                3,
-                "instrument.strings",
-            );
-            assert!(
-                e.message.contains("cello") && e.message.contains("violin"),
-                "{e}"
-            );
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nbody = \"guitar\"\n",
-                3,
-                "instrument.body",
-            );
-            assert!(e.message.contains("wolf-mild"), "{e}");
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nfriction = \"thermal\"\n",
-                3,
-                "instrument.friction",
-            );
-            assert!(
-                e.message.contains("unknown friction model")
-                    && e.message.contains("friction-curve"),
-                "{e}"
-            );
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nfriction_curve = \"fc-x\"\n",
-                3,
-                "instrument.friction_curve",
-            );
-            assert!(e.message.contains("fc-wg"), "{e}");
-            let e = expect_err(
-                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"D3\"\nstring = \"E\"\n",
-                6,
-                "notes[0].string",
-            );
-            assert!(e.message.contains("C, G, D, A"), "{e}");
-        }
-
-        #[test]
-        fn pitch_below_the_string() {
-            let e = expect_err(
-                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"C3\"\nstring = \"D\"\n",
-                5,
-                "notes[0].pitch",
-            );
-            assert!(e.message.contains("below the open D string"), "{e}");
-            let e = expect_err(
-                "duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = \"B1\"\n",
-                5,
-                "notes[0].pitch",
-            );
-            assert!(e.message.contains("below the lowest string"), "{e}");
-            let e = expect_err(
-                "duration_s = 1.0\n[instrument]\nstrings = \"violin\"\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = 40.0\n",
-                7,
-                "notes[0].pitch",
-            );
-            assert!(e.message.contains("violin"), "{e}");
-        }
-
-        #[test]
-        fn bad_pitch_values() {
-            let n = |p: &str| {
-                format!("duration_s = 1.0\n[[notes]]\nstart_s = 0\nend_s = 1\npitch = {p}\n")
-            };
-            expect_err(&n("\"H3\""), 5, "notes[0].pitch");
-            expect_err(&n("\"D\""), 5, "notes[0].pitch");
-            expect_err(&n("128"), 5, "notes[0].pitch");
-            expect_err(&n("-1"), 5, "notes[0].pitch");
-            expect_err(&n("-220.0"), 5, "notes[0].pitch");
-            expect_err(&n("30000.0"), 5, "notes[0].pitch");
-        }
-
-        #[test]
-        fn bad_note_times() {
-            let n = |s: &str, e: &str| {
-                format!("duration_s = 2.0\n[[notes]]\nstart_s = {s}\nend_s = {e}\npitch = 50\n")
-            };
-            expect_err(&n("1.0", "1.0"), 4, "notes[0].end_s");
-            expect_err(&n("1.0", "0.5"), 4, "notes[0].end_s");
-            expect_err(&n("-0.1", "0.5"), 3, "notes[0].start_s");
-            expect_err(&n("2.0", "2.5"), 3, "notes[0].start_s");
-            // A note may run past the end of the score (it is cut off).
-            assert!(parse(&n("1.0", "3.0")).is_ok());
-        }
-
-        #[test]
-        fn overlapping_notes_on_one_string() {
-            let text = "duration_s = 2.0\n\
-                        [[notes]]\nstart_s = 0.5\nend_s = 1.5\npitch = \"E3\"\n\
-                        [[notes]]\nstart_s = 0.0\nend_s = 0.8\npitch = \"D3\"\n";
-            let e = expect_err(text, 3, "notes[0].start_s");
-            assert!(
-                e.message.contains("line 7") && e.message.contains("D string"),
-                "{e}"
-            );
-            // The same times on different strings are a double stop, which is fine.
-            let ok = "duration_s = 2.0\n\
-                      [[notes]]\nstart_s = 0.5\nend_s = 1.5\npitch = \"A3\"\n\
-                      [[notes]]\nstart_s = 0.0\nend_s = 0.8\npitch = \"D3\"\n";
-            assert!(parse(ok).is_ok());
-        }
-
-        #[test]
-        fn load_score_reports_missing_file() {
-            let e = load_score(Path::new("/nonexistent/rosin/score.toml")).unwrap_err();
-            assert_eq!(e.line, None);
-            assert!(
-                e.to_string()
-                    .starts_with("/nonexistent/rosin/score.toml: cannot read"),
-                "{e}"
-            );
-        }
-    }
-
-    mod note_name_to_midi {
-        use super::*;
-
-        #[test]
-        fn naturals_sharps_flats() {
-            assert_eq!(note_name_to_midi("A4"), Some(69));
-            assert_eq!(note_name_to_midi("C4"), Some(60));
-            assert_eq!(note_name_to_midi("C-1"), Some(0));
-            assert_eq!(note_name_to_midi("G9"), Some(127));
-            assert_eq!(note_name_to_midi("D3"), Some(50));
-            assert_eq!(note_name_to_midi("d3"), Some(50));
-            assert_eq!(note_name_to_midi("F#3"), Some(54));
-            assert_eq!(note_name_to_midi("F♯3"), Some(54));
-            assert_eq!(note_name_to_midi("Bb2"), Some(46));
-            assert_eq!(note_name_to_midi("bb2"), Some(46));
-            assert_eq!(note_name_to_midi("B♭2"), Some(46));
-            assert_eq!(note_name_to_midi("Cb3"), Some(47));
-            assert_eq!(note_name_to_midi("B#2"), Some(48));
-            assert_eq!(note_name_to_midi("E##3"), Some(54));
-            assert_eq!(note_name_to_midi(" C2 "), Some(36));
-        }
-
-        #[test]
-        fn rejects_malformed() {
-            for bad in [
-                "", "H3", "D", "D+3", "D 3", "3D", "Dx3", "D3.5", "D123", "#3",
-            ] {
-                assert_eq!(note_name_to_midi(bad), None, "{bad:?}");
-            }
-        }
-
-        #[test]
-        fn equal_temperament_a440() {
-            assert!((note_name_to_hz("A4").unwrap() - 440.0).abs() < 1e-12);
-            assert!((note_name_to_hz("A3").unwrap() - 220.0).abs() < 1e-12);
-            assert!((note_name_to_hz("C2").unwrap() - 65.406_391_3).abs() < 1e-6);
-            assert!((note_name_to_hz("D3").unwrap() - 146.832_383_9).abs() < 1e-6);
-            assert!((midi_to_hz(60.0) - 261.625_565_3).abs() < 1e-6);
-        }
-    }
-}
+mod tests;
