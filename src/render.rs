@@ -203,6 +203,19 @@ impl PerformanceSetup {
             ..EngineConfig::new(self.sample_rate_hz)
         }
     }
+    /// The Player's configuration: [`Self::engine_config`], the performer's default
+    /// mapping, and the output mode and gain on the instrument's body.
+    pub fn player_config(&self) -> crate::player::PlayerConfig {
+        crate::player::PlayerConfig {
+            engine: self.engine_config(),
+            performer: crate::performer::PerformerConfig::default(),
+            output: crate::output::OutputConfig {
+                mode: self.output.mode,
+                gain_db: self.output.gain_db,
+                body_modes: self.instrument.body_modes.clone(),
+            },
+        }
+    }
 }
 
 /// A rendered performance.

@@ -38,7 +38,7 @@ use raw::{RawContact, RawControls, RawInstrument, RawLane, RawNote, RawPitch, Ra
 pub use performance::{
     ARTICULATIONS, Articulation, CC_BREATH, CC_EXPRESSION, CC_MODULATION, CC_PIZZ_SWITCH,
     CC_TIMBRE, CONTROL_RATE_HZ, DEFAULT_VELOCITY, ExpressionLanes, GAIN_RANGE_DB, KEYSWITCH_ARCO,
-    KEYSWITCH_PIZZ, OUTPUT_MODES, OutputModeName, OutputSpec, ScoreKind, performance_events,
+    KEYSWITCH_PIZZ, OutputSpec, ScoreKind, performance_events,
 };
 
 /// A piecewise-linear control lane: (time s, value) points, sorted by time; constant

@@ -10,6 +10,7 @@
 use super::raw::{RawExpression, RawOutput, RawScore};
 use super::{Ctx, Lane, Score, ScoreError, line_of, parse_lane};
 use crate::midi_file::{bend_to_unit, unit_to_7bit, unit_to_bend};
+use crate::output::OutputMode;
 use crate::performer::Event;
 use toml::Spanned;
 
@@ -41,12 +42,8 @@ pub const DEFAULT_VELOCITY: f64 = 0.7;
 /// Rate at which expression lanes are sampled into events, Hz (every 5 ms; only changes
 /// at MIDI resolution are sent).
 pub const CONTROL_RATE_HZ: f64 = 200.0;
-/// Keyswitch note to bowed articulation (C1): the performer's convention.
-pub const KEYSWITCH_ARCO: u8 = 24;
-/// Keyswitch note to plucked articulation (C#1).
-pub const KEYSWITCH_PIZZ: u8 = 25;
-/// Controller switching the articulation: value ≥ 64 (≥ 0.5) pizz, below arco.
-pub const CC_PIZZ_SWITCH: u8 = 20;
+/// The performer's articulation switches (keys 24 = arco, 25 = pizz; CC 20 ≥ 64 = pizz).
+pub use crate::performer::{CC_PIZZ as CC_PIZZ_SWITCH, KEYSWITCH_ARCO, KEYSWITCH_PIZZ};
 /// Controller of the `modulation` lane (bow force).
 pub const CC_MODULATION: u8 = 1;
 /// Controller of the `breath` lane (bow speed).
@@ -76,52 +73,22 @@ pub struct ExpressionLanes {
     pub pitch_bend: Option<Lane>,
 }
 
-/// The audio output a performed score asks for (`[output] mode`). The names are those of
-/// `rosin::output`'s modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OutputModeName {
-    /// The bridge force through the body's radiation response (the musician's default).
-    #[default]
-    Radiated,
-    /// The bridge (body) velocity.
-    BodyVelocity,
-    /// The bridge force itself (research).
-    BridgeForce,
-}
-
-/// The `[output] mode` names.
-pub const OUTPUT_MODES: &[(&str, OutputModeName)] = &[
-    ("radiated", OutputModeName::Radiated),
-    ("body-velocity", OutputModeName::BodyVelocity),
-    ("bridge-force", OutputModeName::BridgeForce),
-];
-
-impl OutputModeName {
-    /// The mode named `name` (case-insensitive).
-    pub fn by_name(name: &str) -> Option<Self> {
-        OUTPUT_MODES
-            .iter()
-            .find(|(n, _)| n.eq_ignore_ascii_case(name))
-            .map(|&(_, m)| m)
-    }
-
-    /// The mode's name.
-    pub fn name(self) -> &'static str {
-        OUTPUT_MODES
-            .iter()
-            .find(|&&(_, m)| m == self)
-            .map(|&(n, _)| n)
-            .expect("every mode is listed")
-    }
-}
-
 /// The `[output]` table: output mode and gain.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputSpec {
-    /// Output mode.
-    pub mode: OutputModeName,
+    /// Output mode (default [`OutputMode::Radiated`], the musician's).
+    pub mode: OutputMode,
     /// Output gain, dB.
     pub gain_db: f64,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self {
+            mode: OutputMode::Radiated,
+            gain_db: 0.0,
+        }
+    }
 }
 
 /// Decide the kind of a score and reject what does not belong to it: with `[controls]`,
@@ -204,8 +171,8 @@ pub(super) fn parse_output(
         return Ok(out);
     };
     if let Some(m) = &raw.mode {
-        out.mode = OutputModeName::by_name(m.get_ref()).ok_or_else(|| {
-            let names: Vec<&str> = OUTPUT_MODES.iter().map(|(n, _)| *n).collect();
+        out.mode = OutputMode::by_name(m.get_ref()).ok_or_else(|| {
+            let names: Vec<&str> = OutputMode::ALL.iter().map(|m| m.name()).collect();
             cx.err(
                 Some(m.span()),
                 "output.mode",

@@ -607,7 +607,7 @@ articulation = "pizz"
     fn fields_and_kind() {
         let s = parse(PERFORMED).unwrap();
         assert_eq!(s.kind, ScoreKind::Performed);
-        assert_eq!(s.output.mode, OutputModeName::BodyVelocity);
+        assert_eq!(s.output.mode, crate::output::OutputMode::BodyVelocity);
         assert_eq!(s.output.gain_db, -6.0);
         assert_eq!(s.expression.modulation, Some(Lane::constant(0.5)));
         assert_eq!(s.expression.breath, None);

@@ -18,8 +18,8 @@ use rosin::bow::FrictionConfig;
 use rosin::performer::Event;
 use rosin::render::{PerformanceSetup, PerformanceSink, Probes, RenderedPerformance};
 use rosin::score::{
-    InstrumentSpec, MAX_DURATION_S, OUTPUT_MODES, OutputModeName, OutputSpec, SAMPLE_RATE_RANGE_HZ,
-    Score, ScoreError, ScoreKind, parse_score,
+    InstrumentSpec, MAX_DURATION_S, OutputSpec, SAMPLE_RATE_RANGE_HZ, Score, ScoreError, ScoreKind,
+    parse_score,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -198,9 +198,12 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
         )
     })?;
     let mode = match &args.output_mode {
-        None => OutputModeName::default(),
-        Some(name) => OutputModeName::by_name(name).ok_or_else(|| {
-            let names: Vec<&str> = OUTPUT_MODES.iter().map(|(n, _)| *n).collect();
+        None => rosin::output::OutputMode::Radiated,
+        Some(name) => rosin::output::OutputMode::by_name(name).ok_or_else(|| {
+            let names: Vec<&str> = rosin::output::OutputMode::ALL
+                .iter()
+                .map(|m| m.name())
+                .collect();
             InputError::option(
                 "--output-mode",
                 format!("unknown output mode `{name}`; valid: {}", names.join(", ")),
@@ -263,21 +266,8 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
 }
 
 /// The Player for `setup`.
-///
-/// NOTE: the Player (`rosin::player`) is not in this branch yet. On merge, replace the
-/// body with:
-/// `Ok(Box::new(rosin::player::Player::new(&player_config(setup))))`, where `player_config`
-/// builds `PlayerConfig { engine: setup.engine_config(), output: OutputConfig { mode, gain_db:
-/// setup.output.gain_db }, ..PlayerConfig::new(setup.sample_rate_hz) }` with `mode` mapped
-/// from `setup.output.mode`, and `impl PerformanceSink for Player` forwards `process`,
-/// `process_with_probes` and `latency_samples`.
 fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
-    let _ = setup;
-    bail!(
-        "performed scores and MIDI files are played by the Player, which this build of \
-         `rosin` does not have yet; give the score a [controls] table to render it as a \
-         research score"
-    )
+    Ok(Box::new(rosin::player::Player::new(&setup.player_config())))
 }
 
 /// Play `events` for `duration_s` and write the stereo WAV (and probes).

@@ -456,7 +456,6 @@ fn check_stereo_wav(path: &Path, rate: u32, len: usize) -> (Vec<f32>, Vec<f32>) 
 }
 
 #[test]
-#[ignore = "needs Player"]
 fn good_midi_renders_a_stereo_wav() {
     // 1.0 s of notes + the default 2 s tail at 48 kHz = 144000 frames.
     let dir = scratch("good-midi");
@@ -492,7 +491,6 @@ fn good_midi_renders_a_stereo_wav() {
 }
 
 #[test]
-#[ignore = "needs Player"]
 fn the_example_phrase_renders_from_toml_and_midi() {
     // 15 s at 48 kHz from the TOML; the MIDI file ends at 15 s too, + 2 s tail.
     for (name, frames) in [("phrase.toml", 720_000), ("phrase.mid", 816_000)] {

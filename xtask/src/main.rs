@@ -38,15 +38,16 @@ const BUNDLE_NAME: &str = "Rosin";
 const DEMO_SCORE: &str = "examples/demo.toml";
 /// The WAV `cargo xtask demo` writes, relative to the workspace root.
 const DEMO_WAV: &str = "demo.wav";
+/// The demo's Guettler diagram, relative to the workspace root.
+const DEMO_GUETTLER_PNG: &str = "demo-guettler.png";
+/// Its cells.
+const DEMO_GUETTLER_CSV: &str = "demo-guettler.csv";
 /// The example phrase (a performed score and its MIDI form) and the WAVs `demo` renders
 /// them to, relative to the workspace root.
 const PHRASE_RENDERS: [(&str, &str); 2] = [
     ("examples/phrase.toml", "phrase.wav"),
     ("examples/phrase.mid", "phrase-mid.wav"),
 ];
-/// Whether `demo` renders the phrase: performed scores and MIDI files need the Player.
-// TODO: set to true when `rosin render` plays them through `rosin::player::Player`.
-const RENDER_PHRASE: bool = false;
 
 const USAGE: &str = "\
 Usage: cargo xtask <command>
@@ -150,24 +151,46 @@ fn demo() -> Result<()> {
             wav.display()
         );
     }
-    if RENDER_PHRASE {
-        for (input, output) in PHRASE_RENDERS {
-            let wav = root.join(output);
-            if wav.exists() {
-                std::fs::remove_file(&wav)
-                    .with_context(|| format!("removing old '{}'", wav.display()))?;
-            }
-            run(Command::new(&binary)
-                .arg("render")
-                .arg(input)
-                .arg("-o")
-                .arg(output))?;
-            println!("demo: wrote {}", wav.display());
-        }
-    }
-    // TODO: also render the demo's Guettler diagram to demo.png (DESIGN.md, "Set-up and
-    // tests") once the standalone has `rosin guettler`.
     println!("demo: wrote {}", wav.display());
+    for (input, output) in PHRASE_RENDERS {
+        let wav = root.join(output);
+        if wav.exists() {
+            std::fs::remove_file(&wav)
+                .with_context(|| format!("removing old '{}'", wav.display()))?;
+        }
+        run(Command::new(&binary)
+            .arg("render")
+            .arg(input)
+            .arg("-o")
+            .arg(output))?;
+        println!("demo: wrote {}", wav.display());
+    }
+    // The demo string's Guettler diagram (DESIGN.md, "Set-up and tests"): the D3 string
+    // on the cello body, friction curve, a 16 × 16 grid of 0.25 s attacks.
+    run(Command::new(&binary).args([
+        "guettler",
+        "--strings",
+        "cello",
+        "--string",
+        "D",
+        "--body",
+        "cello",
+        "--friction",
+        "friction-curve",
+        "--beta",
+        "0.1",
+        "--accel",
+        "0.25:4:16",
+        "--force",
+        "0.1:2:16",
+        "--duration",
+        "0.25",
+        "--csv",
+        DEMO_GUETTLER_CSV,
+        "--png",
+        DEMO_GUETTLER_PNG,
+    ]))?;
+    println!("demo: wrote {DEMO_GUETTLER_PNG}");
     println!("demo: plugins in {}", bundled_dir(&root).display());
     Ok(())
 }
