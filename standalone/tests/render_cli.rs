@@ -501,8 +501,16 @@ fn the_example_phrase_renders_from_toml_and_midi() {
             "{name}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let (left, _) = check_stereo_wav(&dir.join("out.wav"), 48_000, frames);
-        let peak = left.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-        assert!(peak > 1e-3 && peak < 1.0, "{name}: peak {peak}");
+        let (left, right) = check_stereo_wav(&dir.join("out.wav"), 48_000, frames);
+        // Issue 6: the radiated output (the phrase's mode) peaks below 0 dBFS, is clearly
+        // audible, and has no DC: the mean is below 0.1 % of the RMS in each channel.
+        for (side, x) in [("left", &left), ("right", &right)] {
+            let peak = x.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+            let n = x.len() as f64;
+            let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+            let rms = (x.iter().map(|&v| f64::from(v).powi(2)).sum::<f64>() / n).sqrt();
+            assert!(peak > 1e-2 && peak < 1.0, "{name} {side}: peak {peak}");
+            assert!(mean.abs() < 1e-3 * rms, "{name} {side}: mean {mean:e}, rms {rms:e}");
+        }
     }
 }
