@@ -8,7 +8,7 @@
 
 use crate::controls::MAX_STRINGS;
 use crate::engine::{Engine, EngineConfig, Probe};
-use crate::output::{OutputConfig, OutputStage};
+use crate::output::{Convolver, OutputConfig, OutputStage};
 use crate::performer::{Performer, PerformerConfig, TimedEvent};
 
 pub use crate::performer::LiveControls;
@@ -185,6 +185,13 @@ impl Player {
     /// none yet).
     pub fn latency_samples(&self) -> usize {
         self.engine.latency_samples()
+    }
+
+    /// Hand in a user impulse response (built off the audio thread with
+    /// [`crate::output::Convolver::new`]; `None` returns to the built-in response); returns
+    /// the previous one for the caller to drop off the audio thread. Never allocates.
+    pub fn set_impulse_response(&mut self, ir: Option<Convolver>) -> Option<Convolver> {
+        self.output.set_impulse_response(ir)
     }
 
     /// The engine.

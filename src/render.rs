@@ -185,7 +185,7 @@ impl PerformanceSetup {
         Self {
             sample_rate_hz: score.sample_rate_hz,
             instrument: score.instrument.clone(),
-            output: score.output,
+            output: score.output.clone(),
         }
     }
 

@@ -375,7 +375,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     )?;
     let controls = parse_controls(&cx, raw.controls.as_ref().map(Spanned::get_ref))?;
     let expression = performance::parse_expression(&cx, raw.expression.as_ref())?;
-    let output = performance::parse_output(&cx, raw.output.as_ref())?;
+    let output = performance::parse_output(&cx, raw.output.as_ref(), sample_rate_hz)?;
 
     Ok(Score {
         sample_rate_hz,

@@ -74,12 +74,15 @@ pub struct ExpressionLanes {
 }
 
 /// The `[output]` table: output mode and gain.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct OutputSpec {
     /// Output mode (default [`OutputMode::Radiated`], the musician's).
     pub mode: OutputMode,
     /// Output gain, dB.
     pub gain_db: f64,
+    /// A user impulse response (WAV) that replaces the built-in radiation response,
+    /// resolved against the score's directory; checked to load when the score is parsed.
+    pub impulse_response: Option<std::path::PathBuf>,
 }
 
 impl Default for OutputSpec {
@@ -87,6 +90,7 @@ impl Default for OutputSpec {
         Self {
             mode: OutputMode::Radiated,
             gain_db: 0.0,
+            impulse_response: None,
         }
     }
 }
@@ -165,6 +169,7 @@ pub(super) fn parse_expression(
 pub(super) fn parse_output(
     cx: &Ctx<'_>,
     raw: Option<&Spanned<RawOutput>>,
+    sample_rate_hz: f64,
 ) -> Result<OutputSpec, ScoreError> {
     let mut out = OutputSpec::default();
     let Some(raw) = raw.map(Spanned::get_ref) else {
@@ -186,6 +191,15 @@ pub(super) fn parse_output(
     }
     if let Some(g) = &raw.gain_db {
         out.gain_db = cx.number_in(g, "output.gain_db", GAIN_RANGE_DB, false, " dB")?;
+    }
+    if let Some(ir) = &raw.impulse_response {
+        let dir = cx.path.parent().unwrap_or(std::path::Path::new(""));
+        let path = dir.join(ir.get_ref());
+        // Load it once now so a bad file is reported at its line (the render loads it
+        // again at the output rate).
+        crate::output::ImpulseResponse::from_wav(&path, sample_rate_hz)
+            .map_err(|e| cx.err(Some(ir.span()), "output.impulse_response", e.to_string()))?;
+        out.impulse_response = Some(path);
     }
     Ok(out)
 }

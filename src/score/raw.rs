@@ -78,6 +78,7 @@ pub(super) struct RawExpression {
 pub(super) struct RawOutput {
     pub(super) mode: Option<Spanned<String>>,
     pub(super) gain_db: Option<Spanned<f64>>,
+    pub(super) impulse_response: Option<Spanned<String>>,
 }
 
 /// A pitch as written: note name, MIDI number or Hz.

@@ -15,6 +15,7 @@ use crate::output::PendingFile;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use rosin::bow::FrictionConfig;
+use rosin::output::{Convolver, ImpulseResponse};
 use rosin::performer::Event;
 use rosin::render::{PerformanceSetup, PerformanceSink, Probes, RenderedPerformance};
 use rosin::score::{
@@ -68,6 +69,10 @@ pub struct RenderArgs {
     /// MIDI files only: output sample rate, Hz [default: 48000].
     #[arg(long, value_name = "HZ")]
     pub sample_rate: Option<f64>,
+    /// MIDI files only: a WAV impulse response replacing the built-in radiation response
+    /// (a score gives it as `[output] impulse_response`).
+    #[arg(long, value_name = "IR.wav")]
+    pub impulse_response: Option<PathBuf>,
     /// MIDI files only: seconds rendered after the file's last event [default: 2].
     #[arg(long, value_name = "S")]
     pub tail_s: Option<f64>,
@@ -165,6 +170,7 @@ fn midi_only_flag(args: &RenderArgs) -> Option<&'static str> {
         (args.output_mode.is_some(), "--output-mode"),
         (args.sample_rate.is_some(), "--sample-rate"),
         (args.tail_s.is_some(), "--tail-s"),
+        (args.impulse_response.is_some(), "--impulse-response"),
     ]
     .into_iter()
     .find(|&(given, _)| given)
@@ -219,6 +225,19 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
         "--sample-rate",
         || format!("must be a whole number of Hz in {lo}..={hi}, got {rate}"),
     )?;
+    let musician = rosin::player::PlayerConfig::new(rate).engine;
+    let impulse_response = match &args.impulse_response {
+        Some(path) => {
+            ImpulseResponse::from_wav(path, rate).map_err(|e| InputError {
+                path: Some(path.clone()),
+                line: None,
+                key: None,
+                message: e.to_string(),
+            })?;
+            Some(path.clone())
+        }
+        None => None,
+    };
     Ok(PerformanceSetup {
         sample_rate_hz: rate,
         instrument: InstrumentSpec {
@@ -229,11 +248,16 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
                 kind,
                 ..FrictionConfig::default()
             },
-            stiffness: true,
-            finger_stopped: false,
-            torsion: false,
+            // The Player's musician defaults.
+            stiffness: musician.stiffness,
+            finger_stopped: musician.finger_stopped,
+            torsion: musician.torsion,
         },
-        output: OutputSpec { mode, gain_db: 0.0 },
+        output: OutputSpec {
+            mode,
+            gain_db: 0.0,
+            impulse_response,
+        },
     })
 }
 
@@ -265,9 +289,23 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
     run_performance(args, &setup, &midi.events, duration_s)
 }
 
-/// The Player for `setup`.
+/// The Player for `setup`, with its impulse response loaded (before anything plays, as a
+/// plugin would off the audio thread).
 fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
-    Ok(Box::new(rosin::player::Player::new(&setup.player_config())))
+    let mut player = rosin::player::Player::new(&setup.player_config());
+    if let Some(path) = &setup.output.impulse_response {
+        let mut ir =
+            ImpulseResponse::from_wav(path, setup.sample_rate_hz).map_err(|e| InputError {
+                path: Some(path.clone()),
+                line: None,
+                key: None,
+                message: e.to_string(),
+            })?;
+        ir.normalize_loudness();
+        let convolver = Convolver::new(&ir, rosin::render::PERFORMANCE_BLOCK);
+        drop(player.set_impulse_response(Some(convolver)));
+    }
+    Ok(Box::new(player))
 }
 
 /// Play `events` for `duration_s` and write the stereo WAV (and probes).

@@ -510,7 +510,108 @@ fn the_example_phrase_renders_from_toml_and_midi() {
             let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
             let rms = (x.iter().map(|&v| f64::from(v).powi(2)).sum::<f64>() / n).sqrt();
             assert!(peak > 1e-2 && peak < 1.0, "{name} {side}: peak {peak}");
-            assert!(mean.abs() < 1e-3 * rms, "{name} {side}: mean {mean:e}, rms {rms:e}");
+            assert!(
+                mean.abs() < 1e-3 * rms,
+                "{name} {side}: mean {mean:e}, rms {rms:e}"
+            );
         }
     }
+}
+
+/// A mono WAV impulse response at `rate` Hz: a delta after `delay` samples, then a
+/// decaying tail.
+fn write_ir(path: &Path, rate: u32, delay: usize) {
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: rate,
+        bits_per_sample: 32,
+        sample_format: hound::SampleFormat::Float,
+    };
+    let mut w = hound::WavWriter::create(path, spec).unwrap();
+    for i in 0..4_000 {
+        let x = if i == delay {
+            1.0
+        } else if i > delay {
+            0.3 * (-((i - delay) as f32) / 150.0).exp() * if i % 2 == 0 { 1.0 } else { -0.7 }
+        } else {
+            0.0
+        };
+        w.write_sample(x).unwrap();
+    }
+    w.finalize().unwrap();
+}
+
+/// Issue 6 item 3: a user impulse response from a WAV (another rate, resampled) replaces
+/// the built-in radiation response, for a performed score (`[output] impulse_response`,
+/// relative to the score) and for a MIDI file (`--impulse-response`); a missing or broken
+/// file is exit 2 naming the file (and the score line), with nothing written.
+#[test]
+fn impulse_response_from_wav() {
+    let dir = scratch("ir");
+    write_ir(&dir.join("near.wav"), 48_000, 100);
+    write_ir(&dir.join("far.wav"), 48_000, 300);
+    write_ir(&dir.join("room.wav"), 44_100, 100);
+    let score = |ir: Option<&str>| {
+        format!(
+            "duration_s = 0.6\n[[notes]]\nstart_s = 0.0\nend_s = 0.4\npitch = \"D3\"\nvelocity = 0.7\n[output]\nmode = \"radiated\"\n{}",
+            ir.map(|f| format!("impulse_response = \"{f}\"\n"))
+                .unwrap_or_default()
+        )
+    };
+    let read = |name: &str, ir: Option<&str>| {
+        let file = dir.join(name);
+        fs::write(&file, score(ir)).unwrap();
+        let out = render(&dir, &file, &[]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        check_stereo_wav(&dir.join("out.wav"), 48_000, 28_800)
+    };
+    let (plain, _) = read("plain.toml", None);
+    let (near, near_r) = read("near.toml", Some("near.wav"));
+    let (far, _) = read("far.toml", Some("far.wav"));
+    // The same IR 200 samples later gives the same output 200 samples later (the IR
+    // replaces the built-in response, so the result is a plain convolution).
+    let peak = near.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    assert!(peak > 1e-2 && peak < 1.0, "peak {peak}");
+    let err = (0..near.len() - 200)
+        .map(|i| (far[i + 200] - near[i]).abs())
+        .fold(0.0f32, f32::max);
+    assert!(err < 1e-5 * peak, "shifted IR: error {err}, peak {peak}");
+    assert!(far[..200].iter().all(|v| v.abs() < 1e-6 * peak));
+    assert!(near != plain, "the IR replaced nothing");
+    assert!(near_r.iter().all(|v| v.abs() < 1.0));
+    // A missing IR: exit 2, the score's line and key, no output.
+    let missing = dir.join("missing.toml");
+    fs::write(&missing, score(Some("nowhere.wav"))).unwrap();
+    let _ = fs::remove_file(dir.join("out.wav"));
+    let out = render(&dir, &missing, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("missing.toml:9:") && err.contains("output.impulse_response"),
+        "{err}"
+    );
+    assert!(err.contains("nowhere.wav"), "{err}");
+    assert!(!dir.join("out.wav").exists());
+    // MIDI: --impulse-response, and a file that is not a WAV.
+    let mid = dir.join("two.mid");
+    fs::write(&mid, good_midi()).unwrap();
+    let ir = dir.join("room.wav");
+    let out = render(&dir, &mid, &["--impulse-response", ir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bad = dir.join("bad.wav");
+    fs::write(&bad, b"not a wav").unwrap();
+    let _ = fs::remove_file(dir.join("out.wav"));
+    let out = render(&dir, &mid, &["--impulse-response", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.wav"), "{err}");
+    assert!(!dir.join("out.wav").exists());
 }
