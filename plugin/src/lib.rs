@@ -1,8 +1,9 @@
 //! Rosin as a CLAP/VST3 instrument (issue 7). Host parameters ([`params`]) become
 //! [`voice::LiveControls`] once per (sample-accurately split) block; notes, MIDI and CLAP
 //! note expressions become core performance events ([`events`]); one adapter
-//! ([`voice::Voice`], the shape of `rosin::player::Player`) renders them; structural
-//! changes switch voices with a cross-fade prepared off the audio thread ([`switch`]).
+//! ([`voice::Voice`]: `rosin::player::Player` behind the MIDI mapping choices) renders them;
+//! structural changes switch voices with a cross-fade prepared off the audio thread
+//! ([`switch`]).
 //!
 //! See `docs/plugin.md` for the parameters, MIDI controls, presets and the real-time design.
 
