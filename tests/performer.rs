@@ -143,16 +143,30 @@ fn render_scale() -> Vec<NoteResult> {
 /// Issue 6 item 6: every note of the scale is in Helmholtz motion on its settled half and
 /// within 5 cents of equal temperament (A4 = 440 Hz).
 ///
-/// NOTE: fails with the present engine and performer defaults (measured when written:
-/// base 0.8 N / 0.1 m/s / β 0.1, stiffness, finger-stopped damping and the cello body on):
-/// no note is Helmholtz on its settled half (raucous or multiple slip: the A string shows
-/// a steady secondary slip ≈ βT_1 after each main slip, even on a rigid bridge without
-/// stiffness), and the spectral pitch is 3–8 cents sharp (bending stiffness, §6.6). With a
-/// 1.6 N base, C3, D3 and C4 are Helmholtz at +3.4…+8.6 cents. A re-attack on a string
-/// still ringing from the opposite stroke needs ≈ 0.3 s to settle. Kept as specified (not
-/// widened) until the attack and the pitch are fixed; see the performer report.
+/// NOTE: fails with the present engine and performer defaults. Measured (performer
+/// branch, bridge-force probes, this analysis; "H" = Helmholtz on the settled half):
+/// - Defaults (0.8 N base, 0.1 m/s, β 0.1, 0.4 s, bow change per note): 0/8 H; the
+///   failing windows show 2–3 reversing slips per period.
+/// - The motion class is not a smooth function of the bowing: sweeping the base force
+///   0.3–2.4 N, the speed 0.1–0.3 m/s, β 0.07–0.13, the attack acceleration 0.5–100
+///   m/s², a force-first attack (speed delayed 10–30 ms), legato slurs per string and
+///   0.5–0.6 s notes gives at best 5–6/8 H, and neighbouring settings drop to 0–1/8:
+///   coexisting multiple-slip attractors, not a narrow Schelleng window. The open D3
+///   alone (1 s, rigid bridge, no stiffness, no sympathetic strings) is double slip
+///   (intervals 0.14/0.86 T_1) at the 0.8 N datum after the Guettler attack.
+/// - Mechanism seen in the probes: during sticking the friction force carries ripples of
+///   period ≈ βT_1 (the bridge-side segment ringing) reaching ~0.9 μ_s F, which break the
+///   stick into secondary slips (patterns 0.09/0.05/0.85 T_1 and 0.14/0.86 T_1).
+/// - With torsion on (`EngineConfig::torsion`, 192 kHz) the ripples are damped and the
+///   motion is robust: 7/8 H at 1.6 N and at 2.4 N with re-attacks (0.4 s), 8/8 H with
+///   legato slurs per string at 1.6 N, 0.1 m/s, 0.5 s notes — but then 6.3–11.0 cents
+///   sharp (onset and spectral pitch agree to < 0.2 c, so the measurement is sound).
+/// - Without torsion the Helmholtz notes are +3…+10 c at ≤ 1.6 N and −4.5…+0.8 c at
+///   2.4 N, 0.1 m/s: the bow-force flattening competes with the stiffness sharpening
+///   (§6.6), so a finger correction has to be calibrated at the working point.
+/// Kept as specified (not widened) until the ripple damping and the pitch are fixed.
 #[test]
-#[ignore = "fails: notes not Helmholtz and 3-8 cents sharp with the current defaults"]
+#[ignore = "fails: secondary slips without torsion; 6-11 cents sharp with it (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
     let bad: Vec<&NoteResult> = results
