@@ -158,9 +158,12 @@ fn render_scale() -> Vec<NoteResult> {
 ///   period ≈ βT_1 (the bridge-side segment ringing) reaching ~0.9 μ_s F, which break the
 ///   stick into secondary slips (patterns 0.09/0.05/0.85 T_1 and 0.14/0.86 T_1).
 /// - With torsion on (`EngineConfig::torsion`, 192 kHz) the ripples are damped and the
-///   motion is robust: 7/8 H at 1.6 N and at 2.4 N with re-attacks (0.4 s), 8/8 H with
-///   legato slurs per string at 1.6 N, 0.1 m/s, 0.5 s notes — but then 6.3–11.0 cents
-///   sharp (onset and spectral pitch agree to < 0.2 c, so the measurement is sound).
+///   motion is robust: 7/8 H at 1.6 N and at 2.4 N with re-attacks (0.4 s); with legato
+///   slurs per string (0.1 m/s) 8/8 H at 1.2 N and 1.6 N (0.4 and 0.5 s notes), 7/8 at
+///   2.0 N — but 6.0–11.0 cents sharp (C3 +8.8, D3 +6.7, E3 +8.7, F3 +9.7, G3 +10.7,
+///   A3 +6.4, B3 +6.7, C4 +6.8 at 1.6 N, 0.4 s), within ~1 c over 1.2–2.0 N, so a
+///   calibrated per-note finger offset would be stable there. Onset and spectral pitch
+///   agree to < 0.2 c, so the measurement is sound.
 /// - Without torsion the Helmholtz notes are +3…+10 c at ≤ 1.6 N and −4.5…+0.8 c at
 ///   2.4 N, 0.1 m/s: the bow-force flattening competes with the stiffness sharpening
 ///   (§6.6), so a finger correction has to be calibrated at the working point.
