@@ -7,6 +7,8 @@
 //! cargo xtask setup                          install missing Debian/Ubuntu build packages
 //! cargo xtask bundle rosin-plugin --release  build target/bundled/Rosin.{clap,vst3}
 //! cargo xtask demo                           setup, build, bundle, render examples/demo.toml
+//!                                            (and the phrase, once the Player is in)
+//! cargo xtask phrase-midi                    regenerate examples/phrase.mid from phrase.toml
 //! cargo xtask test [ARGS]                    setup, bundle, cargo test --workspace [ARGS]
 //! cargo xtask install [--clap-dir D] [--vst3-dir D]
 //!                                            bundle and copy into the user's plugin folders
@@ -36,6 +38,16 @@ const BUNDLE_NAME: &str = "Rosin";
 const DEMO_SCORE: &str = "examples/demo.toml";
 /// The WAV `cargo xtask demo` writes, relative to the workspace root.
 const DEMO_WAV: &str = "demo.wav";
+/// The demo's Guettler diagram, relative to the workspace root.
+const DEMO_GUETTLER_PNG: &str = "demo-guettler.png";
+/// Its cells.
+const DEMO_GUETTLER_CSV: &str = "demo-guettler.csv";
+/// The example phrase (a performed score and its MIDI form) and the WAVs `demo` renders
+/// them to, relative to the workspace root.
+const PHRASE_RENDERS: [(&str, &str); 2] = [
+    ("examples/phrase.toml", "phrase.wav"),
+    ("examples/phrase.mid", "phrase-mid.wav"),
+];
 
 const USAGE: &str = "\
 Usage: cargo xtask <command>
@@ -48,7 +60,8 @@ Commands:
   demo                           setup, release build, bundle CLAP + VST3 into target/bundled/,
                                  render examples/demo.toml to demo.wav
   figures                        regenerate examples/figures/ (PNG + CSV of the seed figures)
-  test [ARGS]                    setup, bundle, then cargo test --workspace [ARGS]
+  phrase-midi                    regenerate examples/phrase.mid from examples/phrase.toml
+  test [ARGS]                    setup, bundle (debug), then cargo test --workspace [ARGS]
                                  (e.g. cargo xtask test -- --nocapture)
   install [--clap-dir DIR] [--vst3-dir DIR]
                                  bundle (release) and copy Rosin.clap and Rosin.vst3 into the
@@ -80,6 +93,7 @@ fn dispatch() -> Result<()> {
         }
         Some("demo") => demo(),
         Some("figures") => figures(),
+        Some("phrase-midi") => phrase_midi(),
         Some("test") => test(args.collect()),
         Some("install") => install(args.collect()),
         Some("help" | "-h" | "--help") | None => {
@@ -137,9 +151,46 @@ fn demo() -> Result<()> {
             wav.display()
         );
     }
-    // TODO: also render the demo's Guettler diagram to demo.png (DESIGN.md, "Set-up and
-    // tests") once the standalone has `rosin guettler`.
     println!("demo: wrote {}", wav.display());
+    for (input, output) in PHRASE_RENDERS {
+        let wav = root.join(output);
+        if wav.exists() {
+            std::fs::remove_file(&wav)
+                .with_context(|| format!("removing old '{}'", wav.display()))?;
+        }
+        run(Command::new(&binary)
+            .arg("render")
+            .arg(input)
+            .arg("-o")
+            .arg(output))?;
+        println!("demo: wrote {}", wav.display());
+    }
+    // The demo string's Guettler diagram (DESIGN.md, "Set-up and tests"): the D3 string
+    // on the cello body, friction curve, a 16 × 16 grid of 0.25 s attacks.
+    run(Command::new(&binary).args([
+        "guettler",
+        "--strings",
+        "cello",
+        "--string",
+        "D",
+        "--body",
+        "cello",
+        "--friction",
+        "friction-curve",
+        "--beta",
+        "0.1",
+        "--accel",
+        "0.25:4:16",
+        "--force",
+        "0.1:2:16",
+        "--duration",
+        "0.25",
+        "--csv",
+        DEMO_GUETTLER_CSV,
+        "--png",
+        DEMO_GUETTLER_PNG,
+    ]))?;
+    println!("demo: wrote {DEMO_GUETTLER_PNG}");
     println!("demo: plugins in {}", bundled_dir(&root).display());
     Ok(())
 }
@@ -162,12 +213,31 @@ fn figures() -> Result<()> {
     Ok(())
 }
 
-/// `cargo xtask test`: set up, bundle the release plugin (the host tests load it from
-/// `target/bundled/`), then run the whole test suite with `extra_args` appended.
+/// `cargo xtask phrase-midi`: rewrite `examples/phrase.mid` from `examples/phrase.toml`
+/// (the test that checks they match writes it when `ROSIN_WRITE_PHRASE_MID` is set).
+fn phrase_midi() -> Result<()> {
+    let _root = enter_workspace_root()?;
+    run(Command::new(cargo())
+        .env("ROSIN_WRITE_PHRASE_MID", "1")
+        .args([
+            "test",
+            "-p",
+            "rosin",
+            "--test",
+            "midi",
+            "phrase_mid_is_generated",
+        ]))?;
+    println!("phrase-midi: wrote examples/phrase.mid");
+    Ok(())
+}
+
+/// `cargo xtask test`: set up, bundle the plugin in debug (the host tests load it from
+/// `target/bundled/`; debug keeps nice-plug's `assert_process_allocs` armed inside the
+/// host), then run the whole test suite with `extra_args` appended.
 fn test(extra_args: Vec<String>) -> Result<()> {
     let root = enter_workspace_root()?;
     setup::run()?;
-    bundle_plugin(&root, &[String::from("--release")])?;
+    bundle_plugin(&root, &[])?;
     run(Command::new(cargo())
         .args(["test", "--workspace"])
         .args(&extra_args))
