@@ -9,6 +9,7 @@
 use crate::controls::MAX_STRINGS;
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::output::{OutputConfig, OutputStage};
+use crate::performer::tuning::{CalibrationBowing, calibrate};
 use crate::performer::{Performer, PerformerConfig, TimedEvent};
 
 pub use crate::performer::LiveControls;
@@ -30,12 +31,17 @@ pub struct PlayerConfig {
 
 impl PlayerConfig {
     /// Musician defaults at `output_rate_hz`: the cello strings on the generic cello body,
-    /// friction curve FC-H, stiffness on, finger-stopped damping on, default mappings and
-    /// output.
+    /// friction curve FC-H, stiffness on, finger-stopped damping on, torsion on, default
+    /// mappings and output.
     pub fn new(output_rate_hz: f64) -> Self {
         Self {
+            // Torsion on: the torsional waves absorb the ringing of the bow–bridge segment
+            // that otherwise breaks Helmholtz motion into multiple slips ([S0]/[S1],
+            // PHYSICS.md §1.2, §3.1; measured in `tests/performer.rs`). Costs the 192 kHz
+            // internal rate (§5.4).
             engine: EngineConfig {
                 finger_stopped: true,
+                torsion: true,
                 ..EngineConfig::new(output_rate_hz)
             },
             performer: PerformerConfig::default(),
@@ -63,13 +69,28 @@ pub struct Player {
 }
 
 impl Player {
-    /// Prepare a player. Allocates everything `process` needs.
+    /// Prepare a player with the default live controls. Allocates everything `process`
+    /// needs, and calibrates the finger correction (`performer::tuning`) at the default
+    /// bowing.
     pub fn new(config: &PlayerConfig) -> Self {
+        Self::with_live(config, &LiveControls::default())
+    }
+
+    /// As [`Self::new`], starting from (and calibrating the finger correction at) `live`.
+    /// [ENG] The calibration costs a few short engine runs (see `docs/performer.md`).
+    pub fn with_live(config: &PlayerConfig, live: &LiveControls) -> Self {
         let rate_hz = config.engine.output_rate_hz;
-        let engine = Engine::new(&config.engine);
-        let performer = Performer::new(&config.performer, config.engine.string_set);
+        let mut engine = Engine::new(&config.engine);
+        let mut performer = Performer::new(&config.performer, config.engine.string_set);
+        performer.set_live(live);
+        // The player listens, as a cellist does: the finger correction at the default
+        // bowing (`performer::tuning`).
+        let tuning = calibrate(&mut engine, &default_bowing(&performer));
+        performer.set_finger_tuning(&tuning);
         let output = OutputStage::new(&config.output, rate_hz, SUB_BLOCK);
-        let live = LiveControls::default();
+        let live = *live;
+        let mut output = output;
+        output.set_gain_db(config.output.gain_db + live.gain_db);
         Self {
             performer,
             engine,
@@ -195,6 +216,20 @@ impl Player {
     /// The performer.
     pub fn performer(&self) -> &Performer {
         &self.performer
+    }
+}
+
+/// The bowing the performer gives a note at key velocity 0.5 with no controllers.
+fn default_bowing(performer: &Performer) -> CalibrationBowing {
+    let live = performer.live();
+    let mut force_n = [0.0; MAX_STRINGS];
+    for (i, f) in force_n.iter_mut().enumerate() {
+        *f = (live.bow_force_n * performer.force_scale(i)).min(performer.config().max_force_n);
+    }
+    CalibrationBowing {
+        force_n,
+        speed_mps: live.bow_speed_mps,
+        beta: live.beta,
     }
 }
 

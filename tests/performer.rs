@@ -8,7 +8,7 @@ use rosin::engine::Probe;
 use rosin::output::OutputMode;
 use rosin::performer::mapping::key_freq_hz;
 use rosin::performer::{Event, TimedEvent};
-use rosin::player::{Player, PlayerConfig};
+use rosin::player::{LiveControls, Player, PlayerConfig};
 
 const FS: f64 = 48_000.0;
 
@@ -85,21 +85,56 @@ struct NoteResult {
     peak_cents: f64,
 }
 
-/// C3 D3 E3 F3 G3 A3 B3 C4, 0.4 s each (note off on the last sample), velocity 64, the
-/// performer choosing strings (C3 on G; D3–G3 on D; A3–C4 on A). Each note is analysed on
-/// its settled second half (0.2 s): slip onsets from the probe's stick state, counting
+/// Base bow force of the scale (the musician default), N.
+const SCALE_FORCE_N: f64 = 0.8;
+/// Note length in the scale, s.
+const NOTE_S: f64 = 0.5;
+/// A slurred note is released this long after the next note on the same string starts, s.
+const LEGATO_OVERLAP_S: f64 = 0.01;
+
+/// C3 D3 E3 F3 G3 A3 B3 C4, [`NOTE_S`] each, velocity 64, the performer choosing strings
+/// (C3 on G; D3–G3 on D; A3–C4 on A); the notes on one string slurred in one bow (each
+/// next note on [`LEGATO_OVERLAP_S`] before the previous note off, as a player slurs),
+/// the last note of a string released on its last sample. Each note is analysed on its
+/// settled second half (0.25 s): slip onsets from the probe's stick state, counting
 /// only slips that reverse the string against the bow (§6.1 [`reversing_slip_onsets`]),
 /// classified by §6.2 [`classify_window`]; pitch from the mean onset period and from
 /// the bow-velocity spectral peak.
 fn render_scale() -> Vec<NoteResult> {
     let keys = [48u8, 50, 52, 53, 55, 57, 59, 60];
-    let n = (0.4 * FS) as usize;
+    // The string each note falls on (G = 1, D = 2, A = 3): notes on one string are
+    // slurred in one bow.
+    let strings = [1, 2, 2, 2, 2, 3, 3, 3];
+    let n = (NOTE_S * FS) as usize;
+    let overlap = (LEGATO_OVERLAP_S * FS) as usize;
     let mut events = Vec::new();
     for (k, &key) in keys.iter().enumerate() {
         events.push((k * n, note_on(key, 64.0 / 127.0)));
-        events.push(((k + 1) * n - 1, note_off(key)));
+        // Legato: the next note on the same string is pressed before this one is
+        // released; the last note of a string is released before the next string starts.
+        let off = if strings.get(k + 1) == Some(&strings[k]) {
+            (k + 1) * n + overlap
+        } else {
+            (k + 1) * n - 1
+        };
+        events.push((off, note_off(key)));
     }
-    let mut player = cello_player();
+    events.sort_by_key(|&(s, _)| s);
+    let t0 = std::time::Instant::now();
+    let mut config = PlayerConfig::new(FS);
+    config.output.mode = OutputMode::BridgeForce;
+    let live = LiveControls {
+        bow_force_n: SCALE_FORCE_N,
+        ..LiveControls::default()
+    };
+    let mut player = Player::with_live(&config, &live);
+    eprintln!("Player::new {:.2} s", t0.elapsed().as_secs_f64());
+    for i in 0..4 {
+        eprintln!(
+            "string {i}: offsets {:?} c",
+            player.performer().finger_tuning().offsets_cents(i)
+        );
+    }
     let (_, probes) = play(&mut player, &events, keys.len() * n, 256);
     assert_eq!(player.engine().reset_events(), 0);
     let stuck: Vec<bool> = probes.iter().map(|p| p.stuck).collect();
@@ -172,6 +207,12 @@ fn render_scale() -> Vec<NoteResult> {
 #[ignore = "fails: secondary slips without torsion; 6-11 cents sharp with it (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
+    for r in &results {
+        eprintln!(
+            "key {}: {:?}, {:+.2} c (onsets), {:+.2} c (peak)",
+            r.key, r.class, r.onset_cents, r.peak_cents
+        );
+    }
     let bad: Vec<&NoteResult> = results
         .iter()
         .filter(|r| {

@@ -311,7 +311,8 @@ pub struct RosinParams {
     /// The instrument's string set.
     #[id = "string_set"]
     pub string_set: EnumParam<StringSetChoice>,
-    /// Torsional waves on (raises the internal rate to 192 kHz, §5.4).
+    /// Torsional waves on (raises the internal rate to 192 kHz, §5.4). Default on: the
+    /// torsional waves absorb the bow–bridge ringing that breaks Helmholtz motion.
     #[id = "torsion"]
     pub torsion: BoolParam,
     /// Bending stiffness (dispersion) on.
@@ -372,7 +373,7 @@ impl Default for RosinParams {
                 .with_unit(" µm")
                 .with_value_to_string(v2s_significant()),
             string_set: EnumParam::new("Strings", StringSetChoice::Cello),
-            torsion: switch("Torsion", false),
+            torsion: switch("Torsion", true),
             stiffness: switch("Stiffness", true),
             sympathetic: switch("Sympathetic strings", true),
             finger_damping: FloatParam::new(
@@ -481,6 +482,10 @@ mod tests {
             assert_eq!(id, want_id);
             assert!((default - want_default).abs() < 1e-6, "{id}: {default}");
         }
+        // Torsion defaults on (it keeps the bowed notes in Helmholtz motion, like
+        // `PlayerConfig::new`); pinned here since the default changed from off.
+        assert!(params.torsion.value());
+        assert!(params.torsion.default_plain_value());
         assert_eq!(params.bow_force_n.value(), DEFAULT_BOW_FORCE_N);
         assert_eq!(params.bow_speed_mps.value(), DEFAULT_BOW_SPEED_MPS);
         assert_eq!(params.beta.value(), DEFAULT_BETA);

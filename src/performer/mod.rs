@@ -9,6 +9,7 @@
 
 pub mod event;
 pub mod mapping;
+pub mod tuning;
 pub mod voice;
 
 pub use event::{Event, TimedEvent};
@@ -20,6 +21,7 @@ use mapping::{
     pressure_force_factor, string_force_scale, timbre_beta, velocity_force_factor,
     velocity_speed_factor,
 };
+use tuning::FingerTuning;
 use voice::{HeldKey, NoteExpression, Stroke, Voice};
 
 /// Keyswitch key selecting bowed (arco) notes: C1.
@@ -201,6 +203,8 @@ pub struct Performer {
     plucks: [Option<Pluck>; MAX_STRINGS],
     sound_off: bool,
     last_t_s: f64,
+    /// The finger correction (none until [`Self::set_finger_tuning`]).
+    tuning: FingerTuning,
 }
 
 impl Performer {
@@ -227,6 +231,7 @@ impl Performer {
             plucks: [None; MAX_STRINGS],
             sound_off: false,
             last_t_s: 0.0,
+            tuning: FingerTuning::none(),
         };
         p.reset();
         p
@@ -253,6 +258,27 @@ impl Performer {
     /// Set the live controls (targets; smoothed over [`PerformerConfig::smoothing_s`]).
     pub fn set_live(&mut self, live: &LiveControls) {
         self.live = *live;
+    }
+
+    /// Set the finger correction: stopped notes are sent lowered by
+    /// [`FingerTuning::offset_cents`] at their position (the player calibrates it).
+    pub fn set_finger_tuning(&mut self, tuning: &FingerTuning) {
+        self.tuning = *tuning;
+    }
+
+    /// The finger correction in use.
+    pub fn finger_tuning(&self) -> &FingerTuning {
+        &self.tuning
+    }
+
+    /// The bow-force scale of string `i` ([`mapping::string_force_scale`]; 0 past the
+    /// last string).
+    pub fn force_scale(&self, i: usize) -> f64 {
+        if i < self.num_strings {
+            self.strings[i].force_scale
+        } else {
+            0.0
+        }
     }
 
     /// The live controls last set.
@@ -656,7 +682,9 @@ impl Performer {
             let finger = v.finger.pitch_at(t_s, open);
             let pitch_hz = if finger > 0.0 || bend != 0.0 {
                 let base = if finger > 0.0 { finger } else { open };
-                base * (bend / 12.0).exp2()
+                let semitones = 12.0 * (base / open).log2() + bend;
+                let correction = self.tuning.offset_cents(i, semitones) / 100.0;
+                base * ((bend - correction) / 12.0).exp2()
             } else {
                 0.0
             };

@@ -1,0 +1,227 @@
+//! The finger correction: the player listens, as a cellist does ([ENG]).
+//!
+//! A bowed stiff string sounds sharp of the pitch its length gives (PHYSICS.md §6.6): with
+//! torsion on, the cello's Helmholtz notes measured 6–11 cents sharp at the default
+//! bowing, almost independent of force. A cellist corrects this by ear, placing the
+//! finger a little lower. [`calibrate`] does the same when the player is built: for each
+//! string a short engine run at [`CALIBRATION_POINTS`] (open and stopped positions),
+//! started in ideal Helmholtz motion ([`crate::string::waveguide::Waveguide::set_helmholtz_state`])
+//! and then bowed normally at the default bowing; the period is the mean interval between
+//! reversing slip onsets of the bow-point velocity (§6.1) on the run's second half. The
+//! offsets, in cents, are interpolated linearly over the stopped position and the
+//! performer lowers `pitch_hz` by them ([`FingerTuning::offset_cents`]).
+//!
+//! The engine clamps the finger at or above the open pitch, so the open-string offset
+//! is measured (and stored) but can only act where the finger is down; an open string
+//! needs the string itself retuned (not possible from here; see `docs/performer.md`).
+
+use crate::analysis::motion::reversing_slip_onsets;
+use crate::analysis::pitch::cents;
+use crate::controls::{BowControls, MAX_STRINGS, StringControls};
+use crate::engine::{Engine, Probe};
+
+/// Stopped positions calibrated, semitones above the open string.
+pub const CALIBRATION_POINTS: [f64; 3] = [0.0, 5.0, 10.0];
+/// Length of one calibration run, s.
+pub const CALIBRATION_RUN_S: f64 = 0.15;
+/// Output samples per engine call during calibration.
+const CALIBRATION_BLOCK: usize = 64;
+/// Largest correction accepted, cents (a run that is not in Helmholtz motion gives none).
+const MAX_OFFSET_CENTS: f64 = 50.0;
+
+/// The measured sharpening per string and stopped position, cents (positive = sharp, so
+/// the performer lowers the finger by it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FingerTuning {
+    offsets_cents: [[f64; CALIBRATION_POINTS.len()]; MAX_STRINGS],
+}
+
+impl FingerTuning {
+    /// No correction.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// From measured offsets (cents at each of [`CALIBRATION_POINTS`], per string).
+    pub fn from_offsets(offsets_cents: [[f64; CALIBRATION_POINTS.len()]; MAX_STRINGS]) -> Self {
+        Self { offsets_cents }
+    }
+
+    /// The offsets at [`CALIBRATION_POINTS`] of string `i`, cents.
+    pub fn offsets_cents(&self, string: usize) -> [f64; CALIBRATION_POINTS.len()] {
+        self.offsets_cents[string.min(MAX_STRINGS - 1)]
+    }
+
+    /// The sharpening at `semitones` above the open `string`, cents: linear between the
+    /// calibration points, held beyond the last. Real-time safe.
+    pub fn offset_cents(&self, string: usize, semitones: f64) -> f64 {
+        let o = &self.offsets_cents[string.min(MAX_STRINGS - 1)];
+        let p = &CALIBRATION_POINTS;
+        if !semitones.is_finite() || semitones <= p[0] {
+            return o[0];
+        }
+        for k in 1..p.len() {
+            if semitones <= p[k] {
+                let t = (semitones - p[k - 1]) / (p[k] - p[k - 1]);
+                return o[k - 1] + t * (o[k] - o[k - 1]);
+            }
+        }
+        o[p.len() - 1]
+    }
+}
+
+/// The default bowing of one string: force, speed and β the performer sends for a note
+/// at key velocity 0.5 with no controllers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationBowing {
+    /// Bow force on each string, N.
+    pub force_n: [f64; MAX_STRINGS],
+    /// Bow speed, m/s.
+    pub speed_mps: f64,
+    /// Bow position β.
+    pub beta: f64,
+}
+
+/// Measure the bowed pitch of `string` stopped at `pitch_hz` (0 = open) with `bowing` on
+/// `engine` (reset before and after): cents from `pitch_hz` (or the open pitch), or
+/// `None` if fewer than 3 reversing slips are found. Allocates (the probe buffer).
+pub fn measure_bowed_cents(
+    engine: &mut Engine,
+    string: usize,
+    pitch_hz: f64,
+    bowing: &CalibrationBowing,
+    run_s: f64,
+) -> Option<f64> {
+    let fs = engine.config().output_rate_hz;
+    let open = engine.instrument().strings()[string].params().open_freq_hz;
+    let target = if pitch_hz > 0.0 {
+        pitch_hz.max(open)
+    } else {
+        open
+    };
+    let mut controls = BowControls::default();
+    controls.strings[string] = StringControls {
+        pitch_hz,
+        bow_force_n: bowing.force_n[string],
+        bow_speed_mps: bowing.speed_mps,
+        beta: bowing.beta,
+        damping_per_s: 0.0,
+    };
+    engine.reset();
+    let mut force = [0.0f64; CALIBRATION_BLOCK];
+    let mut probe = [Probe::default(); CALIBRATION_BLOCK];
+    // One sample to stop the string and set the bow (the first block applies the controls
+    // at once), then the ideal Helmholtz state at the bow speed.
+    engine.process_force_with_probes(&controls, &mut force[..1], &mut probe[..1]);
+    engine.instrument_mut().strings_mut()[string].set_helmholtz_state(bowing.speed_mps);
+    let n = (run_s * fs).round() as usize;
+    let mut stuck = Vec::with_capacity(n);
+    let mut vel = Vec::with_capacity(n);
+    let mut done = 0;
+    while done < n {
+        let len = CALIBRATION_BLOCK.min(n - done);
+        engine.process_force_with_probes(&controls, &mut force[..len], &mut probe[..len]);
+        for p in &probe[..len] {
+            stuck.push(p.stuck);
+            vel.push(p.bow_velocity_mps);
+        }
+        done += len;
+    }
+    engine.reset();
+    // The settled second half. The period is the mean of the intervals between
+    // reversing slip onsets that are within 10 % of the nominal period: an occasional
+    // secondary slip splits one period into two short intervals, which are left out.
+    let a = n / 2;
+    let onsets = reversing_slip_onsets(&stuck[a..], &vel[a..], &vec![bowing.speed_mps; n - a]);
+    let period = fs / target;
+    let good: Vec<f64> = onsets
+        .windows(2)
+        .map(|w| (w[1] - w[0]) as f64)
+        .filter(|&iv| (iv / period - 1.0).abs() < 0.1)
+        .collect();
+    // Fewer than half the periods clean: not Helmholtz motion, no calibration from it.
+    let expected = (n - a) as f64 / period;
+    if good.len() < 3 || (good.len() as f64) < 0.5 * expected - 1.0 {
+        return None;
+    }
+    let mean = good.iter().sum::<f64>() / good.len() as f64;
+    let c = cents(fs / mean, target);
+    (c.abs() <= MAX_OFFSET_CENTS).then_some(c)
+}
+
+/// Calibrate every string of `engine` at [`CALIBRATION_POINTS`] with `bowing`
+/// ([`CALIBRATION_RUN_S`] each). A point that gives no measurement takes its neighbour's
+/// offset (0 if none). Leaves the engine reset. Allocates.
+pub fn calibrate(engine: &mut Engine, bowing: &CalibrationBowing) -> FingerTuning {
+    let mut offsets = [[0.0; CALIBRATION_POINTS.len()]; MAX_STRINGS];
+    let n = engine.instrument().num_strings().min(MAX_STRINGS);
+    for (i, row) in offsets.iter_mut().enumerate().take(n) {
+        let open = engine.instrument().strings()[i].params().open_freq_hz;
+        let mut got = [None; CALIBRATION_POINTS.len()];
+        for (k, &st) in CALIBRATION_POINTS.iter().enumerate() {
+            let pitch = if st == 0.0 {
+                0.0
+            } else {
+                open * (st / 12.0).exp2()
+            };
+            got[k] = measure_bowed_cents(engine, i, pitch, bowing, CALIBRATION_RUN_S);
+        }
+        for k in 0..row.len() {
+            row[k] = got[k]
+                .or_else(|| (1..row.len()).find_map(|d| got.get(k + d).copied().flatten()))
+                .or_else(|| (1..=k).find_map(|d| got[k - d]))
+                .unwrap_or(0.0);
+        }
+    }
+    FingerTuning::from_offsets(offsets)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::EngineConfig;
+
+    #[test]
+    fn interpolation_is_linear_and_held() {
+        let mut o = [[0.0; 3]; MAX_STRINGS];
+        o[1] = [6.0, 8.0, 12.0];
+        let t = FingerTuning::from_offsets(o);
+        assert_eq!(t.offset_cents(1, 0.0), 6.0);
+        assert!((t.offset_cents(1, 2.5) - 7.0).abs() < 1e-12);
+        assert!((t.offset_cents(1, 7.5) - 10.0).abs() < 1e-12);
+        assert_eq!(t.offset_cents(1, 20.0), 12.0);
+        assert_eq!(t.offset_cents(0, 3.0), 0.0);
+    }
+
+    /// The corrected bowed pitch is within 2 cents of the intended one. The engine will
+    /// not lower an open string (the finger cannot go below the nut), so the correction
+    /// is checked where it can act: the D string stopped a fourth up (G3), lowered by the
+    /// calibrated offset, measured again the same way.
+    #[test]
+    fn corrected_stopped_pitch_within_two_cents() {
+        let config = EngineConfig {
+            torsion: true,
+            finger_stopped: true,
+            ..EngineConfig::new(48_000.0)
+        };
+        let mut engine = Engine::new(&config);
+        let bowing = CalibrationBowing {
+            force_n: [0.8 * 1.0; MAX_STRINGS],
+            speed_mps: 0.1,
+            beta: 0.1,
+        };
+        let d = 2;
+        let g3 = 146.8 * (5.0f64 / 12.0).exp2();
+        let raw =
+            measure_bowed_cents(&mut engine, d, g3, &bowing, CALIBRATION_RUN_S).expect("Helmholtz");
+        let corrected = g3 * (-raw / 1200.0).exp2();
+        let after = measure_bowed_cents(&mut engine, d, corrected, &bowing, CALIBRATION_RUN_S)
+            .expect("Helmholtz");
+        // `after` is relative to the corrected finger; the sounding pitch vs G3:
+        let sounding = after + cents(corrected, g3);
+        assert!(
+            sounding.abs() < 2.0,
+            "raw {raw:+.2} c, corrected {sounding:+.2} c"
+        );
+    }
+}
