@@ -9,7 +9,7 @@
 use crate::controls::MAX_STRINGS;
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::output::{OutputConfig, OutputStage};
-use crate::performer::tuning::{CalibrationBowing, calibrate};
+use crate::performer::tuning::{CalibrationBowing, FingerTuning, calibrate};
 use crate::performer::{Performer, PerformerConfig, TimedEvent};
 
 pub use crate::performer::LiveControls;
@@ -78,14 +78,33 @@ impl Player {
 
     /// As [`Self::new`], starting from (and calibrating the finger correction at) `live`.
     /// [ENG] The calibration costs a few short engine runs (see `docs/performer.md`).
+    /// [ENG] The calibration is 12 engine runs of 0.15 s (4 strings × open, +5, +10
+    /// semitones) at the engine's internal rate: about 0.85 s on top of the engine's 0.1 s
+    /// in the test profile (opt-level 3, shared 2-core machine, torsion at 192 kHz). A
+    /// player rebuilt with the same strings, engine options and bowing can reuse the
+    /// tuning with [`Self::with_tuning`].
     pub fn with_live(config: &PlayerConfig, live: &LiveControls) -> Self {
+        Self::build(config, live, None)
+    }
+
+    /// As [`Self::with_live`] with a finger correction measured before
+    /// ([`Self::finger_tuning`] of a player with the same engine configuration and
+    /// bowing): no calibration runs.
+    pub fn with_tuning(config: &PlayerConfig, live: &LiveControls, tuning: &FingerTuning) -> Self {
+        Self::build(config, live, Some(tuning))
+    }
+
+    fn build(config: &PlayerConfig, live: &LiveControls, tuning: Option<&FingerTuning>) -> Self {
         let rate_hz = config.engine.output_rate_hz;
         let mut engine = Engine::new(&config.engine);
         let mut performer = Performer::new(&config.performer, config.engine.string_set);
         performer.set_live(live);
-        // The player listens, as a cellist does: the finger correction at the default
-        // bowing (`performer::tuning`).
-        let tuning = calibrate(&mut engine, &default_bowing(&performer));
+        // The player listens, as a cellist does: the finger correction at the bowing it
+        // starts with (`performer::tuning`).
+        let tuning = match tuning {
+            Some(t) => *t,
+            None => calibrate(&mut engine, &default_bowing(&performer)),
+        };
         performer.set_finger_tuning(&tuning);
         let output = OutputStage::new(&config.output, rate_hz, SUB_BLOCK);
         let live = *live;
@@ -211,6 +230,11 @@ impl Player {
     /// The engine.
     pub fn engine(&self) -> &Engine {
         &self.engine
+    }
+
+    /// The finger correction in use (measured at `new` / `with_live`).
+    pub fn finger_tuning(&self) -> &FingerTuning {
+        self.performer.finger_tuning()
     }
 
     /// The performer.

@@ -85,8 +85,9 @@ struct NoteResult {
     peak_cents: f64,
 }
 
-/// Base bow force of the scale (the musician default), N.
-const SCALE_FORCE_N: f64 = 0.8;
+/// Base bow force of the scale, N: the working point of the torsion + legato
+/// measurements (the musician default 0.8 N gives 3/8 Helmholtz, see the test's doc).
+const SCALE_FORCE_N: f64 = 1.6;
 /// Note length in the scale, s.
 const NOTE_S: f64 = 0.5;
 /// A slurred note is released this long after the next note on the same string starts, s.
@@ -178,33 +179,29 @@ fn render_scale() -> Vec<NoteResult> {
 /// Issue 6 item 6: every note of the scale is in Helmholtz motion on its settled half and
 /// within 5 cents of equal temperament (A4 = 440 Hz).
 ///
-/// NOTE: fails with the present engine and performer defaults. Measured (performer
-/// branch, bridge-force probes, this analysis; "H" = Helmholtz on the settled half):
-/// - Defaults (0.8 N base, 0.1 m/s, β 0.1, 0.4 s, bow change per note): 0/8 H; the
-///   failing windows show 2–3 reversing slips per period.
-/// - The motion class is not a smooth function of the bowing: sweeping the base force
-///   0.3–2.4 N, the speed 0.1–0.3 m/s, β 0.07–0.13, the attack acceleration 0.5–100
-///   m/s², a force-first attack (speed delayed 10–30 ms), legato slurs per string and
-///   0.5–0.6 s notes gives at best 5–6/8 H, and neighbouring settings drop to 0–1/8:
-///   coexisting multiple-slip attractors, not a narrow Schelleng window. The open D3
-///   alone (1 s, rigid bridge, no stiffness, no sympathetic strings) is double slip
-///   (intervals 0.14/0.86 T_1) at the 0.8 N datum after the Guettler attack.
-/// - Mechanism seen in the probes: during sticking the friction force carries ripples of
-///   period ≈ βT_1 (the bridge-side segment ringing) reaching ~0.9 μ_s F, which break the
-///   stick into secondary slips (patterns 0.09/0.05/0.85 T_1 and 0.14/0.86 T_1).
-/// - With torsion on (`EngineConfig::torsion`, 192 kHz) the ripples are damped and the
-///   motion is robust: 7/8 H at 1.6 N and at 2.4 N with re-attacks (0.4 s); with legato
-///   slurs per string (0.1 m/s) 8/8 H at 1.2 N and 1.6 N (0.4 and 0.5 s notes), 7/8 at
-///   2.0 N — but 6.0–11.0 cents sharp (C3 +8.8, D3 +6.7, E3 +8.7, F3 +9.7, G3 +10.7,
-///   A3 +6.4, B3 +6.7, C4 +6.8 at 1.6 N, 0.4 s), within ~1 c over 1.2–2.0 N, so a
-///   calibrated per-note finger offset would be stable there. Onset and spectral pitch
-///   agree to < 0.2 c, so the measurement is sound.
-/// - Without torsion the Helmholtz notes are +3…+10 c at ≤ 1.6 N and −4.5…+0.8 c at
-///   2.4 N, 0.1 m/s: the bow-force flattening competes with the stiffness sharpening
-///   (§6.6), so a finger correction has to be calibrated at the working point.
-/// Kept as specified (not widened) until the ripple damping and the pitch are fixed.
+/// NOTE: still fails. Measured (performer branch, bridge-force probes, this analysis;
+/// "H" = Helmholtz on the settled half; the player with torsion on and the finger
+/// correction of `performer::tuning` calibrated at the scale's bowing; legato per string,
+/// 0.5 s notes):
+/// - 1.6 N base ([`SCALE_FORCE_N`]): 7/8 H; C3 +1.3, E3 +2.3, F3 +1.8, G3 −0.1, B3 +0.4,
+///   C4 +0.3 c (stopped: corrected, in tune); D3 +6.9 c (open D, H but sharp); A3 open
+///   not H (raucous, spectral peak +6.3 c).
+/// - 0.8 N (the musician default): 3/8 H (E3 −0.1, F3 +0.2, G3 +0.2 c: the D-string
+///   stopped notes); C3, D3, A3 raucous, B3, C4 multiple slip.
+/// - Remaining: (1) the open strings cannot be corrected by the finger — the engine
+///   clamps `pitch_hz` at or above the open pitch (`Engine::begin_block`,
+///   `Waveguide::clamp_pitch`), so open D3/A3 keep the stiff-string sharpening (+6 to
+///   +7 c); it needs an engine-side open-string tuning (the cellist's pegs). (2) The
+///   first note on the A string at 1.6 N, and most G/A-string notes at 0.8 N, do not
+///   settle into Helmholtz motion.
+/// - Before (no torsion, re-attacks, 0.4 s): 0/8 H at the defaults, secondary slips from
+///   the bow–bridge segment ringing (friction ripples of period ≈ βT_1 reaching
+///   ~0.9 μ_s F); torsion damps them. Without the correction the torsion + legato notes
+///   were 6–11 c sharp (C3 +8.8, D3 +6.7, E3 +8.7, F3 +9.7, G3 +10.7, A3 +6.4, B3 +6.7,
+///   C4 +6.8 at 1.6 N). Onset and spectral pitch agree to < 0.2 c.
+/// Kept as specified (not widened).
 #[test]
-#[ignore = "fails: secondary slips without torsion; 6-11 cents sharp with it (see doc)"]
+#[ignore = "fails: open D3 +6.9 c (engine clamps the finger at the nut), open A3 not Helmholtz (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
     for r in &results {

@@ -26,6 +26,11 @@ pub const CALIBRATION_POINTS: [f64; 3] = [0.0, 5.0, 10.0];
 pub const CALIBRATION_RUN_S: f64 = 0.15;
 /// Output samples per engine call during calibration.
 const CALIBRATION_BLOCK: usize = 64;
+/// Slip-onset intervals within this fraction of the nominal period count as periods.
+const INTERVAL_TOLERANCE: f64 = 0.03;
+/// Largest standard deviation of the periods accepted, fraction of the period (plus one
+/// sample of quantisation).
+const MAX_PERIOD_SPREAD: f64 = 0.005;
 /// Largest correction accepted, cents (a run that is not in Helmholtz motion gives none).
 const MAX_OFFSET_CENTS: f64 = 50.0;
 
@@ -129,15 +134,16 @@ pub fn measure_bowed_cents(
     }
     engine.reset();
     // The settled second half. The period is the mean of the intervals between
-    // reversing slip onsets that are within 10 % of the nominal period: an occasional
-    // secondary slip splits one period into two short intervals, which are left out.
+    // reversing slip onsets within 3 % (≈ 50 cents) of the nominal period: an occasional
+    // secondary slip splits one period into a short and a long interval (seen: 29 + 295
+    // samples for a 327-sample period), both left out.
     let a = n / 2;
     let onsets = reversing_slip_onsets(&stuck[a..], &vel[a..], &vec![bowing.speed_mps; n - a]);
     let period = fs / target;
     let good: Vec<f64> = onsets
         .windows(2)
         .map(|w| (w[1] - w[0]) as f64)
-        .filter(|&iv| (iv / period - 1.0).abs() < 0.1)
+        .filter(|&iv| (iv / period - 1.0).abs() < INTERVAL_TOLERANCE)
         .collect();
     // Fewer than half the periods clean: not Helmholtz motion, no calibration from it.
     let expected = (n - a) as f64 / period;
@@ -145,6 +151,12 @@ pub fn measure_bowed_cents(
         return None;
     }
     let mean = good.iter().sum::<f64>() / good.len() as f64;
+    // The periods must agree: a wandering period (seen on the C string stopped high: 409
+    // to 420 samples for 412) is not a steady pitch to calibrate on.
+    let var = good.iter().map(|iv| (iv - mean).powi(2)).sum::<f64>() / good.len() as f64;
+    if var.sqrt() > MAX_PERIOD_SPREAD * period + 1.0 {
+        return None;
+    }
     let c = cents(fs / mean, target);
     (c.abs() <= MAX_OFFSET_CENTS).then_some(c)
 }
