@@ -499,3 +499,30 @@ mod articulation {
         );
     }
 }
+
+mod finger_tuning {
+    use super::*;
+    use crate::performer::tuning::FingerTuning;
+
+    /// A stopped note is sent lowered by the calibrated offset at its position
+    /// (interpolated); an open note keeps the finger off.
+    #[test]
+    fn stopped_notes_lowered_by_the_offset() {
+        let mut p = cello();
+        let mut o = [[0.0; 3]; MAX_STRINGS];
+        o[2] = [4.0, 8.0, 6.0];
+        p.set_finger_tuning(&FingerTuning::from_offsets(o));
+        // E3 on the D string: ≈ +2 semitones (open D = 146.8 Hz), offset ≈ 4 + 0.4 × 4 = 5.6 c.
+        p.handle(&on(52, 0.5), 0.0);
+        let c = p.controls_at(0.1).strings[2];
+        let e3 = mapping::key_freq_hz(52.0);
+        let semis = 12.0 * (e3 / 146.8).log2();
+        let offset = 4.0 + (semis / 5.0) * 4.0;
+        let got = cents(c.pitch_hz, e3);
+        assert!((got + offset).abs() < 1e-6, "{got} c, want −{offset} c");
+        p.handle(&off(52), 0.2);
+        // Open D3: finger off.
+        p.handle(&on(50, 0.5), 1.0);
+        assert_eq!(p.controls_at(1.1).strings[2].pitch_hz, 0.0);
+    }
+}
