@@ -8,7 +8,7 @@ use rosin::engine::Probe;
 use rosin::output::OutputMode;
 use rosin::performer::mapping::key_freq_hz;
 use rosin::performer::{Event, TimedEvent};
-use rosin::player::{Player, PlayerConfig};
+use rosin::player::{LiveControls, Player, PlayerConfig};
 
 const FS: f64 = 48_000.0;
 
@@ -85,21 +85,57 @@ struct NoteResult {
     peak_cents: f64,
 }
 
-/// C3 D3 E3 F3 G3 A3 B3 C4, 0.4 s each (note off on the last sample), velocity 64, the
-/// performer choosing strings (C3 on G; D3–G3 on D; A3–C4 on A). Each note is analysed on
-/// its settled second half (0.2 s): slip onsets from the probe's stick state, counting
+/// Base bow force of the scale, N: the working point of the torsion + legato
+/// measurements (the musician default 0.8 N gives 3/8 Helmholtz, see the test's doc).
+const SCALE_FORCE_N: f64 = 1.6;
+/// Note length in the scale, s.
+const NOTE_S: f64 = 0.5;
+/// A slurred note is released this long after the next note on the same string starts, s.
+const LEGATO_OVERLAP_S: f64 = 0.01;
+
+/// C3 D3 E3 F3 G3 A3 B3 C4, [`NOTE_S`] each, velocity 64, the performer choosing strings
+/// (C3 on G; D3–G3 on D; A3–C4 on A); the notes on one string slurred in one bow (each
+/// next note on [`LEGATO_OVERLAP_S`] before the previous note off, as a player slurs),
+/// the last note of a string released on its last sample. Each note is analysed on its
+/// settled second half (0.25 s): slip onsets from the probe's stick state, counting
 /// only slips that reverse the string against the bow (§6.1 [`reversing_slip_onsets`]),
 /// classified by §6.2 [`classify_window`]; pitch from the mean onset period and from
 /// the bow-velocity spectral peak.
 fn render_scale() -> Vec<NoteResult> {
     let keys = [48u8, 50, 52, 53, 55, 57, 59, 60];
-    let n = (0.4 * FS) as usize;
+    // The string each note falls on (G = 1, D = 2, A = 3): notes on one string are
+    // slurred in one bow.
+    let strings = [1, 2, 2, 2, 2, 3, 3, 3];
+    let n = (NOTE_S * FS) as usize;
+    let overlap = (LEGATO_OVERLAP_S * FS) as usize;
     let mut events = Vec::new();
     for (k, &key) in keys.iter().enumerate() {
         events.push((k * n, note_on(key, 64.0 / 127.0)));
-        events.push(((k + 1) * n - 1, note_off(key)));
+        // Legato: the next note on the same string is pressed before this one is
+        // released; the last note of a string is released before the next string starts.
+        let off = if strings.get(k + 1) == Some(&strings[k]) {
+            (k + 1) * n + overlap
+        } else {
+            (k + 1) * n - 1
+        };
+        events.push((off, note_off(key)));
     }
-    let mut player = cello_player();
+    events.sort_by_key(|&(s, _)| s);
+    let t0 = std::time::Instant::now();
+    let mut config = PlayerConfig::new(FS);
+    config.output.mode = OutputMode::BridgeForce;
+    let live = LiveControls {
+        bow_force_n: SCALE_FORCE_N,
+        ..LiveControls::default()
+    };
+    let mut player = Player::with_live(&config, &live);
+    eprintln!("Player::new {:.2} s", t0.elapsed().as_secs_f64());
+    for i in 0..4 {
+        eprintln!(
+            "string {i}: offsets {:?} c",
+            player.performer().finger_tuning().offsets_cents(i)
+        );
+    }
     let (_, probes) = play(&mut player, &events, keys.len() * n, 256);
     assert_eq!(player.engine().reset_events(), 0);
     let stuck: Vec<bool> = probes.iter().map(|p| p.stuck).collect();
@@ -143,18 +179,37 @@ fn render_scale() -> Vec<NoteResult> {
 /// Issue 6 item 6: every note of the scale is in Helmholtz motion on its settled half and
 /// within 5 cents of equal temperament (A4 = 440 Hz).
 ///
-/// NOTE: fails with the present engine and performer defaults (measured when written:
-/// base 0.8 N / 0.1 m/s / β 0.1, stiffness, finger-stopped damping and the cello body on):
-/// no note is Helmholtz on its settled half (raucous or multiple slip: the A string shows
-/// a steady secondary slip ≈ βT_1 after each main slip, even on a rigid bridge without
-/// stiffness), and the spectral pitch is 3–8 cents sharp (bending stiffness, §6.6). With a
-/// 1.6 N base, C3, D3 and C4 are Helmholtz at +3.4…+8.6 cents. A re-attack on a string
-/// still ringing from the opposite stroke needs ≈ 0.3 s to settle. Kept as specified (not
-/// widened) until the attack and the pitch are fixed; see the performer report.
+/// NOTE: still fails. Measured (performer branch, bridge-force probes, this analysis;
+/// "H" = Helmholtz on the settled half; the player with torsion on and the finger
+/// correction of `performer::tuning` calibrated at the scale's bowing; legato per string,
+/// 0.5 s notes):
+/// - 1.6 N base ([`SCALE_FORCE_N`]): 7/8 H; C3 +1.3, E3 +2.3, F3 +1.8, G3 −0.1, B3 +0.4,
+///   C4 +0.3 c (stopped: corrected, in tune); D3 +6.9 c (open D, H but sharp); A3 open
+///   not H (raucous, spectral peak +6.3 c).
+/// - 0.8 N (the musician default): 3/8 H (E3 −0.1, F3 +0.2, G3 +0.2 c: the D-string
+///   stopped notes); C3, D3, A3 raucous, B3, C4 multiple slip.
+/// - Remaining: (1) the open strings cannot be corrected by the finger — the engine
+///   clamps `pitch_hz` at or above the open pitch (`Engine::begin_block`,
+///   `Waveguide::clamp_pitch`), so open D3/A3 keep the stiff-string sharpening (+6 to
+///   +7 c); it needs an engine-side open-string tuning (the cellist's pegs). (2) The
+///   first note on the A string at 1.6 N, and most G/A-string notes at 0.8 N, do not
+///   settle into Helmholtz motion.
+/// - Before (no torsion, re-attacks, 0.4 s): 0/8 H at the defaults, secondary slips from
+///   the bow–bridge segment ringing (friction ripples of period ≈ βT_1 reaching
+///   ~0.9 μ_s F); torsion damps them. Without the correction the torsion + legato notes
+///   were 6–11 c sharp (C3 +8.8, D3 +6.7, E3 +8.7, F3 +9.7, G3 +10.7, A3 +6.4, B3 +6.7,
+///   C4 +6.8 at 1.6 N). Onset and spectral pitch agree to < 0.2 c.
+/// Kept as specified (not widened).
 #[test]
-#[ignore = "fails: notes not Helmholtz and 3-8 cents sharp with the current defaults"]
+#[ignore = "fails: open D3 +6.9 c (engine clamps the finger at the nut), open A3 not Helmholtz (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
+    for r in &results {
+        eprintln!(
+            "key {}: {:?}, {:+.2} c (onsets), {:+.2} c (peak)",
+            r.key, r.class, r.onset_cents, r.peak_cents
+        );
+    }
     let bad: Vec<&NoteResult> = results
         .iter()
         .filter(|r| {

@@ -30,7 +30,7 @@ use PresetValue::{Bool, Enum, Float};
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "Cello",
-        description: "cello strings on the generic cello body, friction curve, 0.8 N, 0.15 m/s",
+        description: "cello strings on the generic cello body, friction curve, torsion on, 0.8 N, 0.15 m/s",
         values: &[
             ("string_set", Enum("cello")),
             ("body", Enum("cello")),
@@ -39,7 +39,7 @@ pub const PRESETS: &[Preset] = &[
             ("bow_speed", Float(0.15)),
             ("beta", Float(0.1)),
             ("stiffness", Bool(true)),
-            ("torsion", Bool(false)),
+            ("torsion", Bool(true)),
         ],
     },
     Preset {
