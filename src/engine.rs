@@ -301,13 +301,15 @@ impl Engine {
             if !c.beta.is_finite() {
                 c.beta = self.smoothed[i].to.beta;
             }
-            // The stopped pitch: 0 is open, never below open; not finite keeps the last.
+            // The stopped pitch: 0 is open, never below the pegs' range; not finite keeps
+            // the last.
             let w = &mut self.instrument.strings_mut()[i];
             let open = w.params().open_freq_hz;
+            let lowest = w.lowest_pitch_hz();
             c.pitch_hz = if !c.pitch_hz.is_finite() {
-                self.smoothed[i].to.pitch_hz.max(open)
+                self.smoothed[i].to.pitch_hz.max(lowest)
             } else if c.pitch_hz > 0.0 {
-                c.pitch_hz.max(open)
+                c.pitch_hz.max(lowest)
             } else {
                 open
             };

@@ -179,7 +179,14 @@ fn render_scale() -> Vec<NoteResult> {
 /// Issue 6 item 6: every note of the scale is in Helmholtz motion on its settled half and
 /// within 5 cents of equal temperament (A4 = 440 Hz).
 ///
-/// NOTE: still fails. Measured (performer branch, bridge-force probes, this analysis;
+/// NOTE: still fails, on one note. With the open strings tuned by their pegs to the pitch
+/// they bow at (`PEG_RANGE_CENTS`, the correction at 0 semitones): C3 +1.5, D3 +3.8, E3
+/// +2.5, F3 +1.8, G3 −0.1, B3 +0.4, C4 +0.4 c, all Helmholtz; A3 (open A, the first note
+/// on the A string) raucous (spectral peak +2.1 c). The motion is sensitive: with the
+/// string-force exponent 2 instead of 3/2, A3 is Helmholtz at +1.0 c but D3 turns
+/// raucous; with 3, C3 and A3 are raucous — competing multiple-slip states, not a
+/// force window to aim into, so no setting is tuned to pass this test.
+/// Earlier measurements (performer branch, bridge-force probes, this analysis;
 /// "H" = Helmholtz on the settled half; the player with torsion on and the finger
 /// correction of `performer::tuning` calibrated at the scale's bowing; legato per string,
 /// 0.5 s notes):
@@ -201,7 +208,7 @@ fn render_scale() -> Vec<NoteResult> {
 ///   C4 +6.8 at 1.6 N). Onset and spectral pitch agree to < 0.2 c.
 /// Kept as specified (not widened).
 #[test]
-#[ignore = "fails: open D3 +6.9 c (engine clamps the finger at the nut), open A3 not Helmholtz (see doc)"]
+#[ignore = "fails: open A3 (first note on the A string) not Helmholtz (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
     for r in &results {

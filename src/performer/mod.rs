@@ -680,13 +680,16 @@ impl Performer {
                 damping = damping.max(self.config.sympathetic_off_damping_per_s);
             }
             let finger = v.finger.pitch_at(t_s, open);
-            let pitch_hz = if finger > 0.0 || bend != 0.0 {
-                let base = if finger > 0.0 { finger } else { open };
-                let semitones = 12.0 * (base / open).log2() + bend;
-                let correction = self.tuning.offset_cents(i, semitones) / 100.0;
+            // The finger (or the open string, tuned by its pegs) lowered by the bowed
+            // sharpening measured at that position (`tuning`); exactly the open pitch
+            // without a correction or bend.
+            let base = if finger > 0.0 { finger } else { open };
+            let semitones = 12.0 * (base / open).log2() + bend;
+            let correction = self.tuning.offset_cents(i, semitones) / 100.0;
+            let pitch_hz = if finger > 0.0 || bend != 0.0 || correction != 0.0 {
                 base * ((bend - correction) / 12.0).exp2()
             } else {
-                0.0
+                0.0 // open, finger off
             };
             c.strings[i] = crate::controls::StringControls {
                 pitch_hz,

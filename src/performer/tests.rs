@@ -521,8 +521,9 @@ mod finger_tuning {
         let got = cents(c.pitch_hz, e3);
         assert!((got + offset).abs() < 1e-6, "{got} c, want −{offset} c");
         p.handle(&off(52), 0.2);
-        // Open D3: finger off.
+        // Open D3: the finger is off, the pegs tune the string down by the open offset.
         p.handle(&on(50, 0.5), 1.0);
-        assert_eq!(p.controls_at(1.1).strings[2].pitch_hz, 0.0);
+        let open = cents(p.controls_at(1.1).strings[2].pitch_hz, 146.8);
+        assert!((open + 4.0).abs() < 1e-3, "open D3 {open} c, want −4 c");
     }
 }

@@ -11,9 +11,8 @@
 //! offsets, in cents, are interpolated linearly over the stopped position and the
 //! performer lowers `pitch_hz` by them ([`FingerTuning::offset_cents`]).
 //!
-//! The engine clamps the finger at or above the open pitch, so the open-string offset
-//! is measured (and stored) but can only act where the finger is down; an open string
-//! needs the string itself retuned (not possible from here; see `docs/performer.md`).
+//! The open-string offset tunes the open string down by its pegs (the engine allows
+//! [`crate::string::waveguide::PEG_RANGE_CENTS`] below the nominal open pitch).
 
 use crate::analysis::motion::reversing_slip_onsets;
 use crate::analysis::pitch::cents;
@@ -205,10 +204,9 @@ mod tests {
         assert_eq!(t.offset_cents(0, 3.0), 0.0);
     }
 
-    /// The corrected bowed pitch is within 2 cents of the intended one. The engine will
-    /// not lower an open string (the finger cannot go below the nut), so the correction
-    /// is checked where it can act: the D string stopped a fourth up (G3), lowered by the
-    /// calibrated offset, measured again the same way.
+    /// The corrected bowed pitch is within 2 cents of the intended one: the D string
+    /// stopped a fourth up (G3), lowered by the calibrated offset, measured again the same
+    /// way.
     #[test]
     fn corrected_stopped_pitch_within_two_cents() {
         let config = EngineConfig {

@@ -664,7 +664,7 @@ articulation = "pizz"
         let out = |l: &str| format!("duration_s = 1.0\n[output]\n{l}\n");
         let e = expect_err(&out("mode = \"loud\""), 3, "output.mode");
         assert!(
-            e.message.contains("radiated, body-velocity, bridge-force"),
+            e.message.contains("bridge-force, body-velocity, radiated"),
             "{e}"
         );
         expect_err(&out("gain_db = 30"), 3, "output.gain_db");

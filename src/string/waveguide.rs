@@ -71,6 +71,17 @@ impl Default for WaveguideOptions {
 /// and at most 0.5 of low-pass delay. The torsional bridge side limits β from below:
 /// β ≥ [`MIN_TORSION_ROUND_TRIP`] c_R/(2 L f_s) (D3 open: 0.0079 at 192 kHz, 0.016 at
 /// 96 kHz).
+/// How far an open string may be tuned below its nominal pitch, cents (its pegs): the
+/// performer tunes open strings to the pitch they bow at. [ENG] A longer sounding length
+/// stands in for the lower tension (the impedance and the partials' stiffness change by
+/// < 3 %, below the model's other uncertainties).
+pub const PEG_RANGE_CENTS: f64 = 50.0;
+
+/// Length factor of [`PEG_RANGE_CENTS`].
+fn peg_factor() -> f64 {
+    (PEG_RANGE_CENTS / 1200.0).exp2()
+}
+
 pub const MIN_TORSION_ROUND_TRIP: f64 = 2.0;
 
 /// One torsional round-trip line (§5.1, §5.2): bow → rigid end (−1) → bow, with a Thiran
@@ -324,7 +335,9 @@ impl Waveguide {
         options: WaveguideOptions,
         friction: &FrictionConfig,
     ) -> Self {
-        let round_trip = 2.0 * params.open_length_m() / params.wave_speed_mps() * sample_rate_hz;
+        // Room for an open string tuned down by the pegs (PEG_RANGE_CENTS).
+        let round_trip =
+            2.0 * params.open_length_m() / params.wave_speed_mps() * sample_rate_hz * peg_factor();
         let max = round_trip.ceil() as usize + 4;
         let dummy = design::design_loop(&LoopSpec {
             params,
@@ -337,8 +350,10 @@ impl Waveguide {
         });
         // Torsional lines: allocated only when torsion is on (round trip 2L/c_R at most).
         let torsion_max = if options.torsion {
-            (2.0 * params.open_length_m() / params.torsion_speed_mps() * sample_rate_hz).ceil()
-                as usize
+            (2.0 * params.open_length_m() / params.torsion_speed_mps()
+                * sample_rate_hz
+                * peg_factor())
+            .ceil() as usize
                 + 4
         } else {
             0
@@ -479,12 +494,17 @@ impl Waveguide {
     }
 
     fn clamp_pitch(&self, pitch_hz: f64) -> f64 {
-        let open = self.params.open_freq_hz;
         if pitch_hz.is_finite() {
-            pitch_hz.max(open)
+            pitch_hz.max(self.lowest_pitch_hz())
         } else {
-            open
+            self.params.open_freq_hz
         }
+    }
+
+    /// The lowest pitch the string sounds: the open pitch tuned down by
+    /// [`PEG_RANGE_CENTS`], Hz.
+    pub fn lowest_pitch_hz(&self) -> f64 {
+        self.params.open_freq_hz / peg_factor()
     }
 
     /// Set the pitch and the length that sounds it (no retuning).
