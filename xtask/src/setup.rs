@@ -1,5 +1,8 @@
 //! `cargo xtask setup`: check for and install the system packages the build links against.
 //!
+//! Besides the build's libraries this covers the programs the tests start: `jackd` (the
+//! JACK test of `rosin play`) and `Xvfb`.
+//!
 //! Debian/Ubuntu only: packages are checked with `dpkg-query` and installed with
 //! `apt-get install -y` when running as root; otherwise the exact `sudo apt-get install`
 //! command is printed and setup fails. On other systems the list is printed as a hint and
@@ -17,8 +20,8 @@ struct Requirement {
     why: &'static str,
 }
 
-/// Everything the workspace needs from the system besides the Rust toolchain and a C
-/// linker (`cc`, which the toolchain itself needs to link this program).
+/// Everything the workspace and its tests need from the system besides the Rust toolchain
+/// and a C linker (`cc`, which the toolchain itself needs to link this program).
 ///
 /// NOTE: the plugin alone (nice-plug's default features: `vst3`, `editor` without a GUI
 /// toolkit, `tracing-subscriber`) needs no system library at all. ALSA and JACK are for
@@ -38,6 +41,15 @@ const REQUIREMENTS: &[Requirement] = &[
         // jack1's headers (libjack-dev) work as well and conflict with jackd2's.
         packages: &["libjack-jackd2-dev", "libjack-dev"],
         why: "JACK: jack-sys, the standalone's JACK backend",
+    },
+    Requirement {
+        // jack1's server (jackd1) provides `jackd` as well; it goes with libjack-dev.
+        packages: &["jackd2", "jackd1"],
+        why: "jackd: the JACK server standalone/tests/play_jack.rs starts (`-d dummy`)",
+    },
+    Requirement {
+        packages: &["xvfb"],
+        why: "Xvfb: a virtual X display for headless runs that need one (CI, editor)",
     },
 ];
 
