@@ -11,7 +11,6 @@ use std::sync::Arc;
 
 use nice_plug::prelude::*;
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionKind};
-use rosin::engine::EngineConfig;
 use rosin::output::{OutputConfig, OutputMode};
 use rosin::performer::{Event, TimedEvent};
 
@@ -61,7 +60,8 @@ impl Default for Rosin {
 
 /// The voice configuration for `structure` at `rate_hz` (the params → core mapping).
 pub fn voice_config(structure: &Structure, rate_hz: f64) -> VoiceConfig {
-    let mut engine = EngineConfig::new(rate_hz);
+    // The Player's musician defaults (finger-stopped damping on), then the parameters.
+    let mut engine = rosin::player::PlayerConfig::new(rate_hz).engine;
     engine.string_set =
         rosin::string::string_set(structure.string_set.set_name()).expect("built-in string set");
     engine.body_modes = rosin::body::body_preset(structure.body.preset_name())
@@ -358,8 +358,9 @@ mod tests {
     fn default_structure_maps_to_the_default_engine() {
         let params = RosinParams::default();
         let config = voice_config(&params.structure(), 48_000.0);
-        let reference = EngineConfig::new(48_000.0);
+        let reference = rosin::player::PlayerConfig::new(48_000.0).engine;
         assert_eq!(config.engine.string_set.name, "cello");
+        assert_eq!(config.engine.finger_stopped, reference.finger_stopped);
         assert_eq!(config.engine.body_modes, reference.body_modes);
         assert_eq!(config.engine.friction, reference.friction);
         assert_eq!(config.engine.stiffness, reference.stiffness);
