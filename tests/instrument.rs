@@ -560,3 +560,26 @@ fn chord_of_four_bowed_strings() {
         }
     }
 }
+
+/// A string stopped absurdly high (every MIDI key reaches some string in a note storm)
+/// with torsion on, where even β = 0.499 is below the lines' minimum: jumps and glides
+/// there never panic and the output stays finite.
+#[test]
+fn extreme_stopped_pitches_stay_finite() {
+    let mut engine = Engine::new(&EngineConfig {
+        torsion: true,
+        ..EngineConfig::new(48_000.0)
+    });
+    let mut out = [0.0f32; BLOCK];
+    for pitch_hz in [12_543.9, 8_000.0, 12_543.9, 440.0, 20_000.0] {
+        let mut c = BowControls::default();
+        c.strings[A].pitch_hz = pitch_hz;
+        c.strings[A].bow_force_n = 1.0;
+        c.strings[A].bow_speed_mps = 0.2;
+        c.strings[A].beta = 0.45;
+        for _ in 0..20 {
+            engine.process(&c, &mut out);
+            assert!(out.iter().all(|y| y.is_finite()), "{pitch_hz} Hz");
+        }
+    }
+}

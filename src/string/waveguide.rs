@@ -455,7 +455,7 @@ impl Waveguide {
         }
         let x_b = self.beta * self.length_m;
         self.set_length(pitch);
-        self.beta = (x_b / self.length_m).clamp(self.min_beta(), 0.499);
+        self.beta = self.clamp_beta(x_b / self.length_m);
         self.redesign();
         self.retune(true);
     }
@@ -482,7 +482,7 @@ impl Waveguide {
             self.w1 = self.current_w1();
         }
         let beta = if beta.is_finite() {
-            beta.clamp(self.min_beta(), 0.499)
+            self.clamp_beta(beta)
         } else {
             self.beta
         };
@@ -491,6 +491,12 @@ impl Waveguide {
         }
         self.beta = beta;
         self.retune(false);
+    }
+
+    /// β clamped to [min β, 0.499]; a string stopped so short that even β = 0.499 is below
+    /// the minimum gets 0.499 (never a panic).
+    fn clamp_beta(&self, beta: f64) -> f64 {
+        beta.max(self.min_beta()).min(0.499)
     }
 
     fn clamp_pitch(&self, pitch_hz: f64) -> f64 {
@@ -608,7 +614,7 @@ impl Waveguide {
     /// [`Self::glide`].
     pub fn set_beta(&mut self, beta: f64) {
         let beta = if beta.is_finite() {
-            beta.clamp(self.min_beta(), 0.499)
+            self.clamp_beta(beta)
         } else {
             0.1
         };
