@@ -26,6 +26,40 @@ pub struct ModeBank {
     y0: f64,
 }
 
+/// The pre-warped bilinear transform of one mode's resonator (§2.3): the constant k that
+/// maps ω_k exactly, the common denominator d0 and the normalised feedback coefficients.
+/// The body's bank and the output stage's radiation filters share it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BilinearMode {
+    /// Pre-warped bilinear constant, 1/s.
+    pub(crate) k: f64,
+    /// Denominator k² + (ω_k/Q) k + ω_k².
+    pub(crate) d0: f64,
+    /// Feedback coefficients a1, a2 (over d0).
+    pub(crate) a1: f64,
+    pub(crate) a2: f64,
+}
+
+impl BilinearMode {
+    /// Design mode `m` at the sample interval `dt` (s). Panics on a non-positive f, Q or M.
+    pub(crate) fn design(m: &Mode, dt: f64) -> Self {
+        assert!(
+            m.q > 0.0 && m.mass_kg > 0.0 && m.freq_hz > 0.0,
+            "invalid mode {m:?}"
+        );
+        let wk = 2.0 * PI * m.freq_hz;
+        let k = wk / (wk * dt / 2.0).tan();
+        let g = wk / m.q;
+        let d0 = k * k + g * k + wk * wk;
+        Self {
+            k,
+            d0,
+            a1: (2.0 * wk * wk - 2.0 * k * k) / d0,
+            a2: (k * k - g * k + wk * wk) / d0,
+        }
+    }
+}
+
 impl ModeBank {
     /// Design the bank for `modes` at sample rate `sample_rate_hz`.
     ///
@@ -36,18 +70,10 @@ impl ModeBank {
         let dt = 1.0 / sample_rate_hz;
         let mut bank = Self::default();
         for m in modes.iter().filter(|m| m.freq_hz < 0.45 * sample_rate_hz) {
-            assert!(
-                m.q > 0.0 && m.mass_kg > 0.0 && m.freq_hz > 0.0,
-                "invalid mode {m:?}"
-            );
-            let wk = 2.0 * PI * m.freq_hz;
-            // Pre-warped bilinear constant: maps ω_k exactly (§2.3).
-            let k = wk / (wk * dt / 2.0).tan();
-            let g = wk / m.q;
-            let d0 = k * k + g * k + wk * wk;
-            bank.b0.push(k / (m.mass_kg * d0));
-            bank.a1.push((2.0 * wk * wk - 2.0 * k * k) / d0);
-            bank.a2.push((k * k - g * k + wk * wk) / d0);
+            let c = BilinearMode::design(m, dt);
+            bank.b0.push(c.k / (m.mass_kg * c.d0));
+            bank.a1.push(c.a1);
+            bank.a2.push(c.a2);
         }
         bank.y0 = bank.b0.iter().sum();
         bank.s1 = vec![0.0; bank.b0.len()];

@@ -157,18 +157,11 @@ impl Radiation {
             .enumerate()
             .filter(|(_, m)| m.freq_hz < 0.45 * rate_hz)
         {
-            assert!(
-                m.q > 0.0 && m.mass_kg > 0.0 && m.freq_hz > 0.0,
-                "invalid mode {m:?}"
-            );
-            let wk = 2.0 * PI * m.freq_hz;
-            // Pre-warped bilinear constant, as the body's own bank (§2.3).
-            let kk = wk / (wk * dt / 2.0).tan();
-            let g = wk / m.q;
-            let d0 = kk * kk + g * kk + wk * wk;
-            r.c.push(kk * kk / (m.mass_kg * d0));
-            r.a1.push((2.0 * wk * wk - 2.0 * kk * kk) / d0);
-            r.a2.push((kk * kk - g * kk + wk * wk) / d0);
+            // The body bank's pre-warped bilinear resonator (§2.3), acceleration out.
+            let b = crate::body::mode_bank::BilinearMode::design(m, dt);
+            r.c.push(b.k * b.k / (m.mass_kg * b.d0));
+            r.a1.push(b.a1);
+            r.a2.push(b.a2);
             for c in 0..2 {
                 r.w[c].push(weight(k, c, m.freq_hz));
             }
