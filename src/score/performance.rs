@@ -80,9 +80,10 @@ pub struct OutputSpec {
     pub mode: OutputMode,
     /// Output gain, dB.
     pub gain_db: f64,
-    /// A user impulse response (WAV) that replaces the built-in radiation response,
-    /// resolved against the score's directory; checked to load when the score is parsed.
-    pub impulse_response: Option<std::path::PathBuf>,
+    /// A user impulse response (WAV, resolved against the score's directory) that replaces
+    /// the built-in radiation response, loaded and resampled to the score's rate when the
+    /// score is parsed (so a bad file is reported at its line).
+    pub impulse_response: Option<crate::output::ImpulseResponse>,
 }
 
 impl Default for OutputSpec {
@@ -194,12 +195,10 @@ pub(super) fn parse_output(
     }
     if let Some(ir) = &raw.impulse_response {
         let dir = cx.path.parent().unwrap_or(std::path::Path::new(""));
-        let path = dir.join(ir.get_ref());
-        // Load it once now so a bad file is reported at its line (the render loads it
-        // again at the output rate).
-        crate::output::ImpulseResponse::from_wav(&path, sample_rate_hz)
-            .map_err(|e| cx.err(Some(ir.span()), "output.impulse_response", e.to_string()))?;
-        out.impulse_response = Some(path);
+        let loaded =
+            crate::output::ImpulseResponse::from_wav(dir.join(ir.get_ref()), sample_rate_hz)
+                .map_err(|e| cx.err(Some(ir.span()), "output.impulse_response", e.to_string()))?;
+        out.impulse_response = Some(loaded);
     }
     Ok(out)
 }

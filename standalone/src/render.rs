@@ -227,15 +227,14 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
     )?;
     let musician = rosin::player::PlayerConfig::new(rate).engine;
     let impulse_response = match &args.impulse_response {
-        Some(path) => {
+        Some(path) => Some(
             ImpulseResponse::from_wav(path, rate).map_err(|e| InputError {
                 path: Some(path.clone()),
                 line: None,
                 key: None,
                 message: e.to_string(),
-            })?;
-            Some(path.clone())
-        }
+            })?,
+        ),
         None => None,
     };
     Ok(PerformanceSetup {
@@ -289,18 +288,12 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
     run_performance(args, &setup, &midi.events, duration_s)
 }
 
-/// The Player for `setup`, with its impulse response loaded (before anything plays, as a
-/// plugin would off the audio thread).
+/// The Player for `setup`, with its impulse response handed in before anything plays (as
+/// a plugin would, off the audio thread).
 fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
     let mut player = rosin::player::Player::new(&setup.player_config());
-    if let Some(path) = &setup.output.impulse_response {
-        let mut ir =
-            ImpulseResponse::from_wav(path, setup.sample_rate_hz).map_err(|e| InputError {
-                path: Some(path.clone()),
-                line: None,
-                key: None,
-                message: e.to_string(),
-            })?;
+    if let Some(ir) = &setup.output.impulse_response {
+        let mut ir = ir.clone();
         ir.normalize_loudness();
         let convolver = Convolver::new(&ir, rosin::render::PERFORMANCE_BLOCK);
         drop(player.set_impulse_response(Some(convolver)));
