@@ -2,34 +2,16 @@
 //! the `cello` body, for the friction curve and the enhanced thermal model (issue 5).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rosin::analysis::guettler::{
-    DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy,
-};
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
-use rosin::body::body_preset;
-use rosin::bow::{FrictionConfig, FrictionKind};
-use rosin::string::presets::CELLO_D3;
+use rosin::analysis::guettler::{GuettlerCell, GuettlerConfig, GuettlerStudy};
+use rosin::analysis::sweep::{linspace, run_cells};
+use rosin::bow::FrictionKind;
 use std::hint::black_box;
 
+/// The datum study (`GuettlerConfig::datum`) with 0.1 s cells.
 fn study(kind: FrictionKind) -> GuettlerStudy {
     let config = GuettlerConfig {
-        instrument: StudyInstrument {
-            string: CELLO_D3,
-            body_modes: body_preset("cello").unwrap().modes.to_vec(),
-            friction: FrictionConfig {
-                kind,
-                ..FrictionConfig::default()
-            },
-            stiffness: true,
-            finger_stopped: false,
-            torsion: false,
-            sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
-        },
-        pitch_hz: CELLO_D3.open_freq_hz,
-        beta: 0.0899,
         duration_s: 0.1,
-        gesture: Gesture::Guettler,
-        settle_periods: DEFAULT_SETTLE_PERIODS,
+        ..GuettlerConfig::datum(kind)
     };
     GuettlerStudy::new(config).unwrap()
 }

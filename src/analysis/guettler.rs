@@ -282,28 +282,25 @@ impl GuettlerStudy {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ;
-    use crate::body::body_preset;
-    use crate::bow::{FrictionConfig, FrictionKind};
-    use crate::string::presets::CELLO_D3;
-
+impl GuettlerConfig {
     /// The datum study of [S0] §B: D3 open, `cello` body, β = 0.0899, 0.25 s.
-    pub(crate) fn datum(kind: FrictionKind) -> GuettlerConfig {
+    pub fn datum(kind: crate::bow::FrictionKind) -> GuettlerConfig {
+        use crate::string::presets::CELLO_D3;
         GuettlerConfig {
             instrument: StudyInstrument {
                 string: CELLO_D3,
-                body_modes: body_preset("cello").unwrap().modes.to_vec(),
-                friction: FrictionConfig {
+                body_modes: crate::body::body_preset("cello")
+                    .expect("built-in body")
+                    .modes
+                    .to_vec(),
+                friction: crate::bow::FrictionConfig {
                     kind,
-                    ..FrictionConfig::default()
+                    ..crate::bow::FrictionConfig::default()
                 },
                 stiffness: true,
                 finger_stopped: false,
                 torsion: false,
-                sample_rate_hz: DEFAULT_SAMPLE_RATE_HZ,
+                sample_rate_hz: crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ,
             },
             pitch_hz: CELLO_D3.open_freq_hz,
             beta: 0.0899,
@@ -312,6 +309,12 @@ mod tests {
             settle_periods: DEFAULT_SETTLE_PERIODS,
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bow::FrictionKind;
 
     /// A cell is deterministic: the same outcome twice, and the same through the parallel
     /// runner as sequentially.
@@ -320,7 +323,7 @@ mod tests {
         use crate::analysis::sweep::{linspace, run_cells};
         let s = GuettlerStudy::new(GuettlerConfig {
             duration_s: 0.08,
-            ..datum(FrictionKind::ThermalEnhanced)
+            ..GuettlerConfig::datum(FrictionKind::ThermalEnhanced)
         })
         .unwrap();
         let cells = GuettlerStudy::grid(&linspace(1.0, 3.0, 3), &linspace(0.5, 1.5, 2));
@@ -336,7 +339,7 @@ mod tests {
     /// Torsion needs the 192 kHz internal rate (§5.4): rejected below, accepted at it.
     #[test]
     fn torsion_needs_192_khz() {
-        let mut c = datum(FrictionKind::Curve);
+        let mut c = GuettlerConfig::datum(FrictionKind::Curve);
         c.instrument.torsion = true;
         c.instrument.sample_rate_hz = 96_000.0;
         assert!(matches!(
