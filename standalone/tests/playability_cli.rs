@@ -4,32 +4,16 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use rosin::body::{Mode, admittance, body_preset};
 
-const ROSIN: &str = env!("CARGO_BIN_EXE_rosin");
+mod support;
+use support::{files_in, rosin};
 
 /// A fresh, empty directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("playability_cli-{name}"));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The names of the files in `dir`, sorted.
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-fn rosin(args: &[&str]) -> Output {
-    Command::new(ROSIN).args(args).output().expect("run rosin")
+    support::scratch("playability_cli", name)
 }
 
 fn ok(out: &Output) {

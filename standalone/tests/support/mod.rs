@@ -1,0 +1,34 @@
+//! Helpers shared by the `rosin` CLI tests.
+
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::ffi::OsStr;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `rosin` binary under test.
+pub const ROSIN: &str = env!("CARGO_BIN_EXE_rosin");
+
+/// A fresh, empty directory `{suite}-{name}` for one test.
+pub fn scratch(suite: &str, name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{suite}-{name}"));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The names of the files in `dir`, sorted.
+pub fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Run `rosin` with `args` and collect its output.
+pub fn rosin<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    Command::new(ROSIN).args(args).output().expect("run rosin")
+}
