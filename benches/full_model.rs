@@ -1,9 +1,13 @@
 //! Benchmark of the full model (issue 3): output samples per second of the cello D3
 //! string with torsion, stiffness and the enhanced thermal model (Tier B, §4.7) on the
-//! generic `cello` body, at 48 kHz output (internal 192 kHz, the torsion floor of §5.4,
-//! decimated by 4). One iteration renders 1 s of audio (48 000 samples) in 64-sample
-//! blocks through `Engine::process`, the call the plugin makes. Results go to
-//! `BENCHMARKS.md` ("Full model (issue 3)"); the real-time factor is samples/s ÷ 48 000.
+//! generic `cello` body, at 48 kHz output, bowed at β = 0.09. With that β known
+//! (`EngineConfig::lowest_beta`) the model needs 96 kHz internally (§5.4: the torsional
+//! bridge-side round trip holds 11 samples; the thermal floor rules), decimated by 2; the
+//! `_192k` case is the same string with β unbounded (live play), at the fixed 192 kHz
+//! torsion rate, decimated by 4 — the baseline of the same run. One iteration renders 1 s
+//! of audio (48 000 samples) in 64-sample blocks through `Engine::process`, the call the
+//! plugin makes. Results go to `BENCHMARKS.md` ("Full model (issue 3)"); the real-time
+//! factor is samples/s ÷ 48 000.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rosin::bow::{FrictionConfig, FrictionKind};
@@ -24,7 +28,10 @@ static D3_ALONE: StringSet = StringSet {
     strings: &[CELLO_D3],
 };
 
-fn config(strings: &'static StringSet) -> EngineConfig {
+/// The bow position of every case.
+const BETA: f64 = 0.09;
+
+fn config(strings: &'static StringSet, lowest_beta: Option<f64>) -> EngineConfig {
     EngineConfig {
         string_set: strings,
         friction: FrictionConfig {
@@ -33,6 +40,7 @@ fn config(strings: &'static StringSet) -> EngineConfig {
         },
         stiffness: true,
         torsion: true,
+        lowest_beta,
         max_block: BLOCK,
         ..EngineConfig::new(OUTPUT_RATE_HZ)
     }
@@ -45,7 +53,7 @@ fn controls(d_idx: usize) -> BowControls {
     s.pitch_hz = 146.8;
     s.bow_force_n = 0.7;
     s.bow_speed_mps = 0.1;
-    s.beta = 0.09;
+    s.beta = BETA;
     c
 }
 
@@ -60,13 +68,14 @@ fn bench(crit: &mut Criterion) {
     group.throughput(Throughput::Elements(OUTPUT_RATE_HZ as u64));
     group.sample_size(20);
     let cello = rosin::string::string_set("cello").unwrap();
-    for (name, set, d_idx) in [
-        ("d3_torsion_stiff_enhanced_cello_body", &D3_ALONE, 0),
-        ("cello_4_strings_d3_bowed", cello, 2),
+    for (name, set, d_idx, lowest_beta, factor) in [
+        ("d3_torsion_stiff_enhanced_cello_body", &D3_ALONE, 0, Some(BETA), 2),
+        ("d3_torsion_stiff_enhanced_cello_body_192k", &D3_ALONE, 0, None, 4),
+        ("cello_4_strings_d3_bowed", cello, 2, Some(BETA), 2),
     ] {
-        let cfg = config(set);
+        let cfg = config(set, lowest_beta);
         let mut engine = Engine::new(&cfg);
-        assert_eq!(engine.oversampling(), 4);
+        assert_eq!(engine.oversampling(), factor);
         let c = controls(d_idx);
         let mut out = vec![0.0f32; OUTPUT_RATE_HZ as usize];
         // Warm up into Helmholtz motion first (the steady state is what plays).

@@ -3,9 +3,10 @@
 //!
 //! The engine runs the [`Instrument`] at an internal rate of an integer multiple of the
 //! output rate (at least [`EngineConfig::internal_rate_floor_hz`]: the configured
-//! [`EngineConfig::min_internal_rate_hz`], raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with
-//! torsion and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model, §5.4), ramps and smooths
-//! the controls per internal sample, and decimates the bridge force to the output rate.
+//! [`EngineConfig::min_internal_rate_hz`], raised with torsion to what the torsional lines
+//! need at the lowest β ([`torsion_rate_floor_hz`], [`TORSION_MIN_INTERNAL_RATE_HZ`] when
+//! β is not bounded) and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction
+//! model, §5.4), ramps and smooths the controls per internal sample, and decimates the bridge force to the output rate.
 //! `process` never allocates, locks or logs; a non-finite state is detected per block, the
 //! instrument is reset and the event counted, and the output stays finite.
 
@@ -14,7 +15,7 @@ use crate::bow::{ContactSolution, FrictionConfig, FrictionKind};
 use crate::controls::{BowControls, MAX_STRINGS, Pluck, StringControls};
 use crate::instrument::{BowState, Instrument};
 use crate::string::waveguide::WaveguideOptions;
-use crate::string::{StringSet, string_set};
+use crate::string::{StringParams, StringSet, string_set};
 use crate::util::decimator::Decimator;
 
 /// Gain from bridge force (N) to the audio sample value: full scale at 4 N.
@@ -27,11 +28,25 @@ pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 /// Least time between two β-driven loop redesigns of one string, s.
 pub const REDESIGN_INTERVAL_S: f64 = 0.05;
 
-/// Lowest internal rate with torsion, Hz (§5.4: 192 kHz gives the torsional bridge-side
-/// line ≥ 5 samples for β ≥ 0.02 on the cello D3; the waveguide clamps β so that it
-/// always holds [`crate::string::waveguide::MIN_TORSION_ROUND_TRIP`] samples, β ≥ 0.0079
-/// for the open D3 at 192 kHz).
+/// Lowest internal rate with torsion when the lowest β is not known, Hz (§5.4: 192 kHz
+/// gives the torsional bridge-side line ≥ 5 samples for β ≥ 0.02 on the cello D3; the
+/// waveguide clamps β so that it always holds
+/// [`crate::string::waveguide::MIN_TORSION_ROUND_TRIP`] samples, β ≥ 0.0079 for the open
+/// D3 at 192 kHz). With [`EngineConfig::lowest_beta`] the rate follows that β instead
+/// ([`torsion_rate_floor_hz`]).
 pub const TORSION_MIN_INTERNAL_RATE_HZ: f64 = 192_000.0;
+
+/// Samples the torsional bridge-side round trip 2βL/c_R should hold (§5.4: "≥ 5 samples",
+/// what 192 kHz gives the D3 string at β = 0.02).
+pub const TORSION_ROUND_TRIP_SAMPLES: f64 = 5.0;
+
+/// The internal rate at which `string`, stopped to sound `pitch_hz` and bowed at β =
+/// `beta`, holds [`TORSION_ROUND_TRIP_SAMPLES`] samples in its torsional bridge-side round
+/// trip 2βL/c_R (§5.4; L the sounding length), Hz.
+pub fn torsion_rate_floor_hz(string: &StringParams, beta: f64, pitch_hz: f64) -> f64 {
+    let sounding_length_m = string.open_length_m() * string.open_freq_hz / pitch_hz;
+    TORSION_ROUND_TRIP_SAMPLES * string.torsion_speed_mps() / (2.0 * beta * sounding_length_m)
+}
 
 /// Lowest internal rate with a thermal friction model, Hz (§5.4: transit times of
 /// 0.2–2 ms and the stiff absorption term of the heat balance, §4.7).
@@ -52,9 +67,17 @@ pub struct EngineConfig {
     pub stiffness: bool,
     /// Finger-stopped damping (η_F × 3) on stopped notes.
     pub finger_stopped: bool,
-    /// Torsional waves on (§1.2, §3.1); raises the internal rate to
-    /// [`TORSION_MIN_INTERNAL_RATE_HZ`] or more.
+    /// Torsional waves on (§1.2, §3.1); raises the internal rate to what the torsional
+    /// bridge-side lines need ([`Self::internal_rate_floor_hz`]).
     pub torsion: bool,
+    /// The lowest β the strings will be bowed at, when the caller knows it (a study, a
+    /// benchmark, a score without β lanes). With torsion the internal rate is then the
+    /// lowest that gives every open string's torsional bridge-side round trip at this β
+    /// [`TORSION_ROUND_TRIP_SAMPLES`] samples ([`torsion_rate_floor_hz`]; at β = 0.09 the
+    /// cello needs 65 kHz, so the thermal floor of 96 kHz rules). `None` (live play: β is
+    /// automated over its whole range and stopped notes shorten the string) keeps the
+    /// fixed §5.4 recommendation [`TORSION_MIN_INTERNAL_RATE_HZ`].
+    pub lowest_beta: Option<f64>,
     /// Control smoothing time constant, ms (0 = only the per-block linear ramps).
     pub smoothing_ms: f64,
     /// Largest block `process` is called with.
@@ -80,6 +103,7 @@ impl EngineConfig {
             stiffness: true,
             finger_stopped: false,
             torsion: false,
+            lowest_beta: None,
             smoothing_ms: 5.0,
             max_block: 4096,
             min_internal_rate_hz: DEFAULT_MIN_INTERNAL_RATE_HZ,
@@ -87,12 +111,23 @@ impl EngineConfig {
     }
 
     /// The lowest internal rate this configuration accepts, Hz: [`Self::min_internal_rate_hz`]
-    /// raised to [`TORSION_MIN_INTERNAL_RATE_HZ`] with torsion and to
-    /// [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction model (§5.4).
+    /// raised, with torsion, to what the torsional lines need at [`Self::lowest_beta`]
+    /// ([`torsion_rate_floor_hz`] over the open strings, or [`TORSION_MIN_INTERNAL_RATE_HZ`]
+    /// when β is not bounded) and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal
+    /// friction model (§5.4).
     pub fn internal_rate_floor_hz(&self) -> f64 {
         let mut rate = self.min_internal_rate_hz;
         if self.torsion {
-            rate = rate.max(TORSION_MIN_INTERNAL_RATE_HZ);
+            let torsion = match self.lowest_beta {
+                Some(beta) if beta > 0.0 => self
+                    .string_set
+                    .strings
+                    .iter()
+                    .map(|s| torsion_rate_floor_hz(s, beta, s.open_freq_hz))
+                    .fold(0.0, f64::max),
+                _ => TORSION_MIN_INTERNAL_RATE_HZ,
+            };
+            rate = rate.max(torsion);
         }
         if self.friction.kind != FrictionKind::Curve {
             rate = rate.max(THERMAL_MIN_INTERNAL_RATE_HZ);
@@ -480,6 +515,25 @@ mod tests {
         assert_eq!(cfg(44_100.0, true, thermal, 96_000.0).oversampling(), 5);
         assert_eq!(cfg(96_000.0, true, thermal, 96_000.0).oversampling(), 2);
         assert_eq!(cfg(192_000.0, true, thermal, 384_000.0).oversampling(), 2);
+        // A known lowest β sets the torsion floor (§5.4, TORSION_ROUND_TRIP_SAMPLES): the
+        // open A3 is the fastest torsional line of the cello set (c_R ≈ 1610 m/s).
+        let with_beta = |out: f64, beta: f64| EngineConfig {
+            lowest_beta: Some(beta),
+            ..cfg(out, true, thermal, 96_000.0)
+        };
+        let a3 = crate::string::presets::CELLO_A3;
+        let a3_floor = torsion_rate_floor_hz(&a3, 0.09, a3.open_freq_hz);
+        assert!((60e3..70e3).contains(&a3_floor), "{a3_floor}");
+        assert_eq!(with_beta(48_000.0, 0.09).oversampling(), 2); // the thermal floor
+        assert_eq!(with_beta(48_000.0, 0.02).oversampling(), 7); // A3: 291 kHz
+        let round_trip =
+            |rate: f64| 2.0 * 0.02 * a3.open_length_m() / a3.torsion_speed_mps() * rate;
+        let e = Engine::new(&with_beta(48_000.0, 0.02));
+        assert!(round_trip(e.internal_rate_hz()) >= TORSION_ROUND_TRIP_SAMPLES);
+        assert!(round_trip(e.internal_rate_hz() - 48_000.0) < TORSION_ROUND_TRIP_SAMPLES);
+        // A stopped note shortens the line: an octave up needs twice the rate.
+        let up = torsion_rate_floor_hz(&a3, 0.09, 2.0 * a3.open_freq_hz);
+        assert!((up / a3_floor - 2.0).abs() < 1e-12);
         // The engine runs at that rate, and β is clamped to what the torsional
         // bridge-side line holds.
         let e = Engine::new(&cfg(48_000.0, true, curve, 0.0));

@@ -327,3 +327,76 @@ fn torsion_keeps_pitch_and_weakens_schelleng_ripples() {
         );
     }
 }
+
+/// The internal rate follows the lowest β (§5.4, `EngineConfig::lowest_beta`): with torsion
+/// at β = 0.09 the torsional bridge-side round trip of the D3 string holds 11 samples at
+/// 96 kHz, so the engine runs there instead of 192 kHz, and the motion is the same: the
+/// enhanced model at 0.7 N is Helmholtz at both rates (every slip interval within 5 % of
+/// T_1 after 0.4 s), the mean periods agree within 0.05 % (0.9 cent) and the bridge-force
+/// RMS over the last 0.5 s within 3 %.
+#[test]
+fn torsion_rate_follows_lowest_beta() {
+    use rosin::bow::{FrictionConfig, FrictionKind};
+    use rosin::controls::BowControls;
+    use rosin::engine::{Engine, EngineConfig, Probe};
+    use rosin::string::StringSet;
+    static D3_ALONE: StringSet = StringSet {
+        name: "d3",
+        strings: &[CELLO_D3],
+    };
+    const FS: f64 = 48_000.0;
+    let run = |lowest_beta: Option<f64>| {
+        let config = EngineConfig {
+            string_set: &D3_ALONE,
+            friction: FrictionConfig {
+                kind: FrictionKind::ThermalEnhanced,
+                ..FrictionConfig::default()
+            },
+            torsion: true,
+            lowest_beta,
+            ..EngineConfig::new(FS)
+        };
+        let mut engine = Engine::new(&config);
+        let mut c = BowControls::default();
+        let s = &mut c.strings[0];
+        s.pitch_hz = CELLO_D3.open_freq_hz;
+        s.bow_force_n = 0.7;
+        s.bow_speed_mps = 0.1;
+        s.beta = 0.09;
+        let n = FS as usize;
+        let mut force = vec![0.0; n];
+        let mut probes = vec![Probe::default(); n];
+        for (f, p) in force.chunks_mut(64).zip(probes.chunks_mut(64)) {
+            engine.process_force_with_probes(&c, f, p);
+        }
+        let stuck: Vec<bool> = probes.iter().map(|p| p.stuck).collect();
+        let onsets = slip_onsets(&stuck[(0.4 * FS) as usize..]);
+        let t1 = string_period(FS);
+        let helmholtz = onsets.len() >= 25
+            && onsets
+                .windows(2)
+                .all(|w| ((w[1] - w[0]) as f64 / t1 - 1.0).abs() < 0.05);
+        let mean = (onsets[onsets.len() - 1] - onsets[0]) as f64 / (onsets.len() - 1) as f64;
+        let tail = &force[n / 2..];
+        let dc = tail.iter().sum::<f64>() / tail.len() as f64;
+        let rms = (tail.iter().map(|x| (x - dc).powi(2)).sum::<f64>() / tail.len() as f64).sqrt();
+        (engine.internal_rate_hz(), helmholtz, mean, rms)
+    };
+    let (rate_fixed, h_fixed, p_fixed, rms_fixed) = run(None);
+    let (rate_beta, h_beta, p_beta, rms_beta) = run(Some(0.09));
+    println!(
+        "192 kHz: Helmholtz {h_fixed}, period {p_fixed:.3}, RMS {rms_fixed:.4} N; \
+         {rate_beta} Hz: Helmholtz {h_beta}, period {p_beta:.3}, RMS {rms_beta:.4} N"
+    );
+    assert_eq!(rate_fixed, 192_000.0);
+    assert_eq!(rate_beta, 96_000.0);
+    assert!(h_fixed && h_beta);
+    assert!(
+        (p_beta / p_fixed - 1.0).abs() < 5e-4,
+        "{p_beta} vs {p_fixed}"
+    );
+    assert!(
+        (rms_beta / rms_fixed - 1.0).abs() < 0.03,
+        "{rms_beta} vs {rms_fixed}"
+    );
+}

@@ -336,18 +336,31 @@ mod tests {
         assert_eq!(s.run_cell(&cells[0]), seq[0]);
     }
 
-    /// Torsion needs the 192 kHz internal rate (§5.4): rejected below, accepted at it.
+    /// Torsion needs an internal rate that gives the torsional bridge-side round trip
+    /// `TORSION_ROUND_TRIP_SAMPLES` samples at the study's β (§5.4): the datum β = 0.0899
+    /// runs at 96 kHz (11 samples), β = 0.02 is rejected there (2.5 samples) and accepted
+    /// at 192 kHz (5.07); `default_rate_hz` picks those rates.
     #[test]
-    fn torsion_needs_192_khz() {
+    fn torsion_rate_follows_beta() {
         let mut c = GuettlerConfig::datum(FrictionKind::Curve);
         c.instrument.torsion = true;
         c.instrument.sample_rate_hz = 96_000.0;
+        assert!(GuettlerStudy::new(c.clone()).is_ok());
+        c.beta = 0.02;
         assert!(matches!(
             GuettlerStudy::new(c.clone()).unwrap_err(),
             SweepError::BadParameter(_)
         ));
         c.instrument.sample_rate_hz = 192_000.0;
-        assert!(GuettlerStudy::new(c).is_ok());
+        assert!(GuettlerStudy::new(c.clone()).is_ok());
+        let d3 = c.instrument.string;
+        let rate = |beta| StudyInstrument::default_rate_hz(&d3, true, beta, d3.open_freq_hz);
+        assert_eq!(rate(0.0899), 96_000.0);
+        assert_eq!(rate(0.02), 192_000.0);
+        assert_eq!(
+            StudyInstrument::default_rate_hz(&d3, false, 0.001, 1e3),
+            96_000.0
+        );
     }
 
     /// Gestures (§5.5): the modified Guettler starts at slope a and tends to v_0; the force

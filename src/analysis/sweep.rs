@@ -18,9 +18,6 @@ use rayon::prelude::*;
 /// and is the least the thermal models need).
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 96_000.0;
 
-/// Internal rate recommended with torsion, Hz (§5.4).
-pub const TORSION_SAMPLE_RATE_HZ: f64 = 192_000.0;
-
 /// Errors of a study setup.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepError {
@@ -228,24 +225,37 @@ pub struct StudyInstrument {
     pub stiffness: bool,
     /// Finger-stopped damping η_F × 3 on stopped notes (§1.4).
     pub finger_stopped: bool,
-    /// Torsional waves (§1.2); needs an internal rate ≥ 192 kHz (§5.4).
+    /// Torsional waves (§1.2); the internal rate must give the torsional bridge-side round
+    /// trip [`crate::engine::TORSION_ROUND_TRIP_SAMPLES`] samples at every cell's β and
+    /// pitch (§5.4; [`Self::default_rate_hz`] picks one).
     pub torsion: bool,
     /// Internal sample rate, Hz.
     pub sample_rate_hz: f64,
 }
 
 impl StudyInstrument {
+    /// The internal rate a study of `string` needs (§5.4): [`DEFAULT_SAMPLE_RATE_HZ`], or
+    /// with torsion what the torsional bridge-side line needs at the study's lowest β and
+    /// highest pitch ([`crate::engine::torsion_rate_floor_hz`]) rounded up to a multiple
+    /// of 48 kHz, if that is more. Hz.
+    pub fn default_rate_hz(
+        string: &StringParams,
+        torsion: bool,
+        lowest_beta: f64,
+        highest_pitch_hz: f64,
+    ) -> f64 {
+        if !torsion {
+            return DEFAULT_SAMPLE_RATE_HZ;
+        }
+        let floor = crate::engine::torsion_rate_floor_hz(string, lowest_beta, highest_pitch_hz);
+        let step = 48_000.0;
+        DEFAULT_SAMPLE_RATE_HZ.max((floor / step).ceil() * step)
+    }
+
     /// The instrument ready to be bowed at β = `beta`, stopped to sound `pitch_hz`.
     ///
     /// - Allocates: the instrument (delay lines, body, friction tables).
     pub fn build(&self, pitch_hz: f64, beta: f64) -> Result<Instrument, SweepError> {
-        if self.torsion && self.sample_rate_hz < crate::engine::TORSION_MIN_INTERNAL_RATE_HZ {
-            return Err(SweepError::BadParameter(format!(
-                "torsion needs an internal rate of at least {} Hz (§5.4), not {} Hz",
-                crate::engine::TORSION_MIN_INTERNAL_RATE_HZ,
-                self.sample_rate_hz
-            )));
-        }
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz >= 8_000.0) {
             return Err(SweepError::BadParameter(format!(
                 "sample rate {} Hz: need ≥ 8000 Hz",
@@ -262,6 +272,18 @@ impl StudyInstrument {
                 "pitch {pitch_hz} Hz is below the open {} string ({} Hz)",
                 self.string.name, self.string.open_freq_hz
             )));
+        }
+        if self.torsion {
+            let need = crate::engine::torsion_rate_floor_hz(&self.string, beta, pitch_hz);
+            if self.sample_rate_hz < need * (1.0 - 1e-9) {
+                return Err(SweepError::BadParameter(format!(
+                    "torsion at beta {beta} and {pitch_hz} Hz needs an internal rate of at \
+                     least {need:.0} Hz ({} samples in the torsional bridge-side round trip, \
+                     §5.4), not {} Hz",
+                    crate::engine::TORSION_ROUND_TRIP_SAMPLES,
+                    self.sample_rate_hz
+                )));
+            }
         }
         let options = WaveguideOptions {
             stiffness: self.stiffness,

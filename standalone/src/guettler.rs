@@ -85,7 +85,7 @@ impl GuettlerArgs {
 
     /// Check everything and build the study (no simulation yet).
     pub fn prepare(&self) -> Result<Prepared> {
-        let instrument = self.instrument.instrument()?;
+        let instrument = self.instrument.instrument(self.beta, self.pitch_hz)?;
         let gesture = self.gesture()?;
         let xs = RangeSpec::parse(&self.accel).map_err(usage)?;
         let fs = RangeSpec::parse(&self.force).map_err(usage)?;
@@ -113,7 +113,7 @@ impl GuettlerArgs {
         };
         let study = GuettlerStudy::new(config).map_err(usage)?;
         let cells = GuettlerStudy::grid(&xs, &fs);
-        let mut params = self.instrument.params();
+        let mut params = self.instrument.params(&study.config().instrument);
         params.extend([
             ("beta".to_owned(), key_value(self.beta)),
             ("pitch-hz".to_owned(), key_value(pitch_hz)),
@@ -290,12 +290,12 @@ mod tests {
         assert_eq!(std::fs::read(&full).unwrap(), reference);
     }
 
-    /// Bad values are usage errors; torsion below 192 kHz too.
+    /// Bad values are usage errors; torsion at a rate too low for its β too (§5.4).
     #[test]
     fn bad_arguments() {
         let csv = tmp("bad.csv");
         for extra in [
-            &["--torsion", "--rate", "96000"][..],
+            &["--torsion", "--beta", "0.02", "--rate", "96000"][..],
             &["--beta", "0.7"],
             &["--gesture", "wiggle"],
             &["--contact-law", "glue"],
@@ -307,5 +307,16 @@ mod tests {
             );
         }
         assert!(args(&["--torsion"], &csv).prepare().is_ok());
+        // Without --rate the rate follows β: 96 kHz at the default β, 192 kHz at 0.02.
+        for (beta, rate) in [("0.0899", 96_000.0), ("0.02", 192_000.0)] {
+            let p = args(&["--torsion", "--beta", beta], &csv)
+                .prepare()
+                .unwrap();
+            assert_eq!(
+                p.study.config().instrument.sample_rate_hz,
+                rate,
+                "beta {beta}"
+            );
+        }
     }
 }

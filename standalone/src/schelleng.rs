@@ -55,7 +55,6 @@ pub struct Prepared {
 impl SchellengArgs {
     /// Check everything and build the study (no simulation yet).
     pub fn prepare(&self) -> Result<Prepared> {
-        let instrument = self.instrument.instrument()?;
         let betas = RangeSpec::parse(&self.beta)
             .map_err(usage)?
             .log()
@@ -64,11 +63,17 @@ impl SchellengArgs {
             .map_err(usage)?
             .log()
             .map_err(usage)?;
-        let open = instrument.string.open_freq_hz;
-        let notes = match &self.notes {
-            Some(n) => parse_notes(n).map_err(usage)?,
-            None => vec![open],
+        let given_notes = match &self.notes {
+            Some(n) => Some(parse_notes(n).map_err(usage)?),
+            None => None,
         };
+        let lowest_beta = betas.iter().copied().fold(f64::INFINITY, f64::min);
+        let highest_pitch = given_notes
+            .as_ref()
+            .map(|n| n.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let instrument = self.instrument.instrument(lowest_beta, highest_pitch)?;
+        let open = instrument.string.open_freq_hz;
+        let notes = given_notes.unwrap_or_else(|| vec![open]);
         require(
             self.bow_speed > 0.0 && self.bow_speed.is_finite(),
             "--bow-speed: must be > 0",
@@ -83,7 +88,7 @@ impl SchellengArgs {
         let study = SchellengStudy::new(config).map_err(usage)?;
         study.check(&notes, &betas).map_err(usage)?;
         let cells = SchellengStudy::grid(&notes, &betas, &forces);
-        let mut params = self.instrument.params();
+        let mut params = self.instrument.params(&study.config().instrument);
         params.extend([
             ("bow-speed".to_owned(), key_value(self.bow_speed)),
             ("beta".to_owned(), self.beta.clone()),

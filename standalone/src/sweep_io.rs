@@ -99,17 +99,24 @@ pub struct InstrumentArgs {
     /// Bending stiffness (dispersion): true or false.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub stiffness: bool,
-    /// Torsional waves (not yet available: rejected with an error).
+    /// Torsional waves (§1.2).
     #[arg(long)]
     pub torsion: bool,
-    /// Internal sample rate, Hz (default 96000; 192000 with torsion).
+    /// Internal sample rate, Hz (default 96000; with torsion what the torsional lines need
+    /// at the study's lowest beta and highest pitch, PHYSICS.md §5.4, in steps of 48 kHz).
     #[arg(long)]
     pub rate: Option<f64>,
 }
 
 impl InstrumentArgs {
-    /// The study instrument, or a usage error naming the bad option.
-    pub fn instrument(&self) -> Result<StudyInstrument> {
+    /// The study instrument for bow positions down to `lowest_beta` and notes up to
+    /// `highest_pitch_hz` (the open string when `None`), or a usage error naming the bad
+    /// option.
+    pub fn instrument(
+        &self,
+        lowest_beta: f64,
+        highest_pitch_hz: Option<f64>,
+    ) -> Result<StudyInstrument> {
         let Some(set) = string_set(&self.strings) else {
             usage_bail!(
                 "--strings `{}`: unknown; valid: {}",
@@ -163,13 +170,18 @@ impl InstrumentArgs {
                 usage_bail!("{name} {v}: must be a number > 0");
             }
         }
-        let rate = self.rate.unwrap_or(if self.torsion {
-            rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ
-        } else {
-            DEFAULT_SAMPLE_RATE_HZ
+        let pitch_hz = highest_pitch_hz.unwrap_or(string.open_freq_hz);
+        let rate = self.rate.unwrap_or_else(|| {
+            StudyInstrument::default_rate_hz(string, self.torsion, lowest_beta, pitch_hz)
         });
-        if self.torsion && rate < rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ {
-            usage_bail!("--rate {rate}: torsion needs at least 192000 Hz (PHYSICS.md §5.4)");
+        if self.torsion && lowest_beta > 0.0 {
+            let need = rosin::engine::torsion_rate_floor_hz(string, lowest_beta, pitch_hz);
+            if rate < need * (1.0 - 1e-9) {
+                usage_bail!(
+                    "--rate {rate}: torsion at beta {lowest_beta} and {pitch_hz} Hz needs at \
+                     least {need:.0} Hz (PHYSICS.md §5.4); leave --rate out to get it"
+                );
+            }
         }
         if !(rate.is_finite() && rate >= 8_000.0) {
             usage_bail!("--rate {rate}: must be at least 8000 Hz");
@@ -199,8 +211,9 @@ impl InstrumentArgs {
         })
     }
 
-    /// The options as parameter-line pairs (long name, value).
-    pub fn params(&self) -> Vec<(String, String)> {
+    /// The options as parameter-line pairs (long name, value), with the internal rate
+    /// `instrument` resolved.
+    pub fn params(&self, instrument: &StudyInstrument) -> Vec<(String, String)> {
         let mut p = vec![
             ("strings".into(), self.strings.to_ascii_lowercase()),
             ("string".into(), self.string.to_ascii_uppercase()),
@@ -222,16 +235,7 @@ impl InstrumentArgs {
             ),
             ("finger-stopped".into(), self.finger_stopped.to_string()),
             ("stiffness".into(), self.stiffness.to_string()),
-            (
-                "rate".into(),
-                self.rate
-                    .unwrap_or(if self.torsion {
-                        rosin::engine::TORSION_MIN_INTERNAL_RATE_HZ
-                    } else {
-                        DEFAULT_SAMPLE_RATE_HZ
-                    })
-                    .to_string(),
-            ),
+            ("rate".into(), instrument.sample_rate_hz.to_string()),
         ];
         if self.torsion {
             p.push(("torsion".into(), "true".into()));
