@@ -175,6 +175,8 @@ struct Smoothed {
     to_log2_pitch: f64,
     /// Smoothed log₂ pitch, log₂ Hz.
     log2_pitch: f64,
+    /// The (log₂ pitch, β) last handed to `Waveguide::glide` (NaN: none yet).
+    glided: (f64, f64),
 }
 
 /// The engine.
@@ -366,6 +368,7 @@ impl Engine {
                 s.log2_pitch = s.to_log2_pitch;
                 // The first block: stop the string at once (a loop design).
                 w.set_pitch(c.pitch_hz);
+                s.glided = (f64::NAN, f64::NAN);
             }
             // The pitch glided, or β moved, far from the loop's design: redesign (keeping
             // the pitch), at most every REDESIGN_INTERVAL_S per string (bounded cost per
@@ -427,9 +430,12 @@ impl Engine {
             // β and the finger move at most once per output sample (the cheap path, §5.3;
             // nothing to do while both hold still).
             for i in 0..n_strings {
-                let s = &self.smoothed[i];
-                let (pitch, beta) = (s.log2_pitch.exp2(), s.beta);
-                self.instrument.strings_mut()[i].glide(pitch, beta);
+                let s = &mut self.smoothed[i];
+                if s.glided != (s.log2_pitch, s.beta) {
+                    s.glided = (s.log2_pitch, s.beta);
+                    let (pitch, beta) = (s.log2_pitch.exp2(), s.beta);
+                    self.instrument.strings_mut()[i].glide(pitch, beta);
+                }
             }
             finite &= y.is_finite();
             write(j, y);

@@ -239,8 +239,13 @@ fn c_major_scale_in_tune_and_helmholtz() {
 
 /// Note off lifts the bow and the open string rings: the bridge-force energy in 20 ms
 /// frames falls from the held level over more than 100 ms: no 20 ms frame falls more than
-/// 6 dB below the previous one (the bow lifts over 30 ms), and 130 ms after the note off
-/// the level is still above −40 dB of the held level but below −1 dB.
+/// 6 dB below the previous one (the bow lifts over 30 ms), 130 ms after the note off the
+/// level is still above −40 dB of the held level, and 450 ms after it below −1 dB (it
+/// decays: a bowed-on string would stay near 0 dB). The held open D3 is in Helmholtz
+/// motion and rings down at about 3.5 dB/s (−1.8 dB at 460 ms, the Valette and body
+/// damping of its partials; the fundamental alone, Q_1 ≈ 2800, would lose 0.6 dB); a
+/// multiple-slip held state (65 slips in 0.25 s instead of 37) loses its extra
+/// high-frequency energy within 100 ms.
 #[test]
 fn note_off_decays_not_cut() {
     let n_on = (0.5 * FS) as usize;
@@ -276,7 +281,11 @@ fn note_off_decays_not_cut() {
         after > -40.0,
         "130 ms after note off: {after:.1} dB ({levels:?})"
     );
-    assert!(after < -1.0, "it does decay: {after:.1} dB");
+    let later = db(energy(n_on + (0.45 * FS) as usize));
+    assert!(
+        later < -1.0,
+        "it does decay: {later:.1} dB 450 ms after note off"
+    );
 }
 
 /// The player splits at event times: a note on at sample 100 of a 512-sample host block

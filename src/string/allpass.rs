@@ -94,35 +94,44 @@ impl Allpass1 {
     }
 }
 
-/// Run `x` through a cascade of sections that all share one coefficient (the dispersion
-/// cascade of §5.2), returning the output: the same filter as ticking each section in
-/// turn, with a shorter critical path. Two sections at a time: with y₀ the input of the
-/// pair, y₂ = c s₂ + a c s₁ + a² y₀ depends on y₀ through one multiply-add instead of two,
-/// and y₁ = c s₁ + a y₀ (needed only for the second section's new state) is off the
-/// critical path. Exact arithmetic is unchanged; rounding differs in the last bits.
-#[inline]
-pub fn tick_cascade(sections: &mut [Allpass1], x: f64) -> f64 {
+/// Run every sample of `buf` (oldest first) through the cascade `sections`, in place: the
+/// same filter as ticking each section in turn (all sections share one coefficient),
+/// evaluated section-major, [`PASS`] sections per pass over the block. The recursions of
+/// those sections are independent chains within a pass, so the processor overlaps them
+/// instead of waiting on one long sample-by-sample chain (the finger loop filters a block of waves that the bow reads
+/// only a round trip later, §5.2). Exact arithmetic is unchanged; rounding differs.
+pub fn process_block(sections: &mut [Allpass1], buf: &mut [f64]) {
     let Some(first) = sections.first() else {
-        return x;
+        return;
     };
     let (a, c) = (first.a, first.c);
     debug_assert!(sections.iter().all(|s| s.a == a));
-    let (a2, ac) = (a * a, a * c);
-    let mut y = x;
-    let mut pairs = sections.chunks_exact_mut(2);
-    for pair in &mut pairs {
-        let (s1, s2) = (pair[0].s, pair[1].s);
-        let y1 = c * s1 + a * y;
-        let y2 = (c * s2 + ac * s1) + a2 * y;
-        pair[0].s = -a * s1 + c * y;
-        pair[1].s = -a * s2 + c * y1;
-        y = y2;
+    let mut octets = sections.chunks_exact_mut(PASS);
+    for group in &mut octets {
+        let mut s: [f64; PASS] = std::array::from_fn(|k| group[k].s);
+        for x in buf.iter_mut() {
+            let mut y = *x;
+            for sk in s.iter_mut() {
+                let out = c * *sk + a * y;
+                *sk = c * y - a * *sk;
+                y = out;
+            }
+            *x = y;
+        }
+        for (sec, s) in group.iter_mut().zip(s) {
+            sec.s = s;
+        }
     }
-    for sec in pairs.into_remainder() {
-        y = sec.tick(y);
+    for sec in octets.into_remainder() {
+        for x in buf.iter_mut() {
+            *x = sec.tick(*x);
+        }
     }
-    y
 }
+
+/// Sections per pass of [`process_block`]: independent recursions the processor can
+/// overlap (one shared coefficient keeps them all in registers).
+const PASS: usize = 8;
 
 /// First-order Thiran coefficient for a delay of `delay` samples.
 pub fn thiran_coefficient(delay: f64) -> f64 {
@@ -179,24 +188,32 @@ mod tests {
         }
     }
 
-    /// The two-at-a-time cascade equals section-by-section ticking (to rounding).
+    /// The block cascade equals section-by-section ticking (to rounding), for every
+    /// section count and block split, and keeps the state between blocks.
     #[test]
-    fn cascade_matches_sections() {
-        for n in [0usize, 1, 2, 5, 24] {
+    fn block_matches_sections() {
+        for n in [0usize, 1, 3, 8, 11, 24] {
             let mut a: Vec<Allpass1> = vec![Allpass1::new(-0.6); n];
             let mut b = a.clone();
-            for i in 0..2000 {
-                let x = if i < 50 {
-                    ((i * 7919) % 13) as f64 - 6.0
-                } else {
-                    0.0
-                };
-                let mut ya = x;
-                for sec in &mut a {
-                    ya = sec.tick(ya);
-                }
-                let yb = tick_cascade(&mut b, x);
-                assert!((ya - yb).abs() < 1e-12, "n {n} i {i}: {ya} vs {yb}");
+            let x: Vec<f64> = (0..2000)
+                .map(|i| {
+                    if i < 50 {
+                        ((i * 7919) % 13) as f64 - 6.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let ya: Vec<f64> = x
+                .iter()
+                .map(|&v| a.iter_mut().fold(v, |y, sec| sec.tick(y)))
+                .collect();
+            let mut yb = x.clone();
+            for block in yb.chunks_mut(37) {
+                process_block(&mut b, block);
+            }
+            for (i, (p, q)) in ya.iter().zip(&yb).enumerate() {
+                assert!((p - q).abs() < 1e-12, "n {n} i {i}: {p} vs {q}");
             }
         }
     }

@@ -89,6 +89,32 @@ impl DelayLine {
         finite
     }
 
+    /// [`Self::flush_denormals_and_check`] over the `n` most recent samples only (all of
+    /// them when `n` ≥ the buffer): what the per-block housekeeping needs when only those
+    /// were written since the last check.
+    pub fn flush_denormals_and_check_recent(&mut self, n: usize) -> bool {
+        let len = self.buf.len();
+        if n >= len {
+            return self.flush_denormals_and_check();
+        }
+        // The newest n samples are buf[head + 1 − n ..= head], wrapping at the start.
+        let end = self.head + 1;
+        let (wrapped, direct) = if n <= end {
+            (0..0, end - n..end)
+        } else {
+            (len - (n - end)..len, 0..end)
+        };
+        let mut finite = true;
+        for range in [wrapped, direct] {
+            for x in &mut self.buf[range] {
+                let v = *x;
+                finite &= v.is_finite();
+                *x = if v.abs() < 1e-30 { 0.0 } else { v };
+            }
+        }
+        finite
+    }
+
     /// True when every stored sample is finite.
     pub fn is_finite(&self) -> bool {
         self.buf.iter().all(|x| x.is_finite())
@@ -98,6 +124,25 @@ impl DelayLine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recent-window check sees exactly the newest n samples, across the wrap.
+    #[test]
+    fn recent_check_window() {
+        let mut d = DelayLine::new(13); // 16 samples
+        for i in 0..40 {
+            d.push(i as f64);
+        }
+        d.set(5, f64::NAN);
+        assert!(d.flush_denormals_and_check_recent(5));
+        assert!(!d.flush_denormals_and_check_recent(6));
+        d.set(5, 1e-40);
+        assert!(d.flush_denormals_and_check_recent(6));
+        assert_eq!(d.read(5), 0.0);
+        d.set(15, f64::INFINITY);
+        assert!(d.flush_denormals_and_check_recent(15));
+        assert!(!d.flush_denormals_and_check_recent(16));
+        assert!(!d.flush_denormals_and_check_recent(100));
+    }
 
     #[test]
     fn delays_by_index() {

@@ -3,7 +3,8 @@
 //! ```text
 //!  finger (x = L)                 bow (x = βL)                    bridge (x = 0)
 //!    |<-------- finger loop -------->|<------- bridge side -------->|
-//!    −1 · loss · dispersion          |  to_bridge  (D_b1, integer)  |  junction
+//!    −1 · loss · dispersion (on      |  to_bridge  (D_b1, integer)  |  junction
+//!    leaving the bow), then the line |                              |
 //!    (round trip, fractional)        |  from_bridge (D_b2, + Thiran)|  (body, §2.4)
 //! ```
 //!
@@ -167,9 +168,10 @@ impl TorsionLine {
         self.state = 0.0;
     }
 
-    /// Flush denormals; true when all state is finite.
-    fn flush_denormals_and_check(&mut self) -> bool {
-        let ok = self.line.flush_denormals_and_check();
+    /// Flush denormals; true when all state is finite (the line: its `recent` newest
+    /// samples, see [`Waveguide::housekeeping`]).
+    fn flush_denormals_and_check(&mut self, recent: usize) -> bool {
+        let ok = self.line.flush_denormals_and_check_recent(recent);
         self.frac.flush_denormals();
         if self.state.abs() < 1e-30 {
             self.state = 0.0;
@@ -197,6 +199,9 @@ const BRIDGE_LOSS_RETUNE_TOLERANCE: f64 = 1e-3;
 /// directions only shifts the bridge force by a fraction of a sample).
 const MAX_BRIDGE_SPLIT_DRIFT: f64 = 1.5;
 
+/// Most finger-loop samples filtered in one block ([`Waveguide::filter_finger_block`]).
+const FINGER_BLOCK: usize = 64;
+
 /// Smallest bridge-side round trip, samples: D_b1 ≥ 1 plus a Thiran section ≥ 0.5.
 const MIN_BRIDGE_ROUND_TRIP: f64 = 2.0;
 
@@ -218,16 +223,39 @@ impl LossFilter {
         }
     }
 
-    #[inline]
-    fn tick(&mut self, x: f64) -> f64 {
-        let mut v = self.gain * x;
-        for ((g, q, p), (x1, y1)) in self.coefficients.iter().zip(self.state.iter_mut()) {
-            let y = g * (v - q * *x1) + p * *y1;
-            *x1 = v;
-            *y1 = y;
-            v = y;
+    /// The gain and the shelves y = g (x − q x₁) + p y₁ over a block (oldest first, in
+    /// place), shelf-major, four shelves per
+    /// pass: their recursions are independent chains within a pass (as
+    /// [`allpass::process_block`]). Exact arithmetic is unchanged; rounding differs.
+    fn process_block(&mut self, buf: &mut [f64]) {
+        const { assert!(NUM_SHELVES % 4 == 0) };
+        for x in buf.iter_mut() {
+            *x *= self.gain;
         }
-        v
+        for (coef, state) in self
+            .coefficients
+            .chunks_exact(4)
+            .zip(self.state.chunks_exact_mut(4))
+        {
+            let g: [f64; 4] = std::array::from_fn(|k| coef[k].0);
+            let q: [f64; 4] = std::array::from_fn(|k| coef[k].1);
+            let p: [f64; 4] = std::array::from_fn(|k| coef[k].2);
+            let mut x1: [f64; 4] = std::array::from_fn(|k| state[k].0);
+            let mut y1: [f64; 4] = std::array::from_fn(|k| state[k].1);
+            for v in buf.iter_mut() {
+                let mut u = *v;
+                for k in 0..4 {
+                    let y = g[k] * (u - q[k] * x1[k]) + p[k] * y1[k];
+                    x1[k] = u;
+                    y1[k] = y;
+                    u = y;
+                }
+                *v = u;
+            }
+            for (k, st) in state.iter_mut().enumerate() {
+                *st = (x1[k], y1[k]);
+            }
+        }
     }
 
     fn reset(&mut self) {
@@ -241,9 +269,9 @@ impl LossFilter {
 enum PluckPoint {
     /// At the bow point: the newest outgoing samples of both sides.
     Bow,
-    /// On the finger side of the bow: the wave toward the bridge leaves the bow now, the
-    /// one toward the finger is at this finger-loop index (see [`Waveguide::pluck`]).
-    Finger { toward_finger: usize },
+    /// On the finger side of the bow: the wave toward the finger leaves the bow now, the
+    /// one toward the bow is at this finger-loop index (see [`Waveguide::pluck`]).
+    Finger { toward_bow: usize },
     /// Between bow and bridge: the `to_bridge` and `from_bridge` samples at x_p.
     Bridge {
         toward_bridge: usize,
@@ -273,8 +301,15 @@ pub struct Waveguide {
     to_bridge: DelayLine,
     /// Waves travelling bridge → bow, m/s.
     from_bridge: DelayLine,
-    /// Waves travelling bow → finger → bow, m/s.
+    /// Waves travelling bow → finger → bow, m/s: the newest [`Self::finger_raw`] as they
+    /// left the bow, the older ones as they will return to it (after the loop's filters
+    /// and the −1 at the finger, [`Self::filter_finger_block`]).
     finger: DelayLine,
+    /// How many of the newest `finger` samples are still to be filtered.
+    finger_raw: usize,
+    /// Samples pushed since the last [`Self::housekeeping`] (usize::MAX / 2 when older
+    /// samples were written too: check everything).
+    unchecked: usize,
     /// Bow's read of `from_bridge` (after this sample's push, so the reflection of this
     /// sample is index 0): integer part D_b2 − frac, plus the bridge side's Thiran.
     from_bridge_tap: FracTap,
@@ -377,6 +412,8 @@ impl Waveguide {
             to_bridge: DelayLine::new(max / 2 + 2),
             from_bridge: DelayLine::new(max / 2 + 2),
             finger: DelayLine::new(max),
+            finger_raw: 0,
+            unchecked: usize::MAX / 2,
             from_bridge_tap: FracTap::new(),
             finger_tap: FracTap::new(),
             bridge_loss: BridgeLoss::NONE,
@@ -824,9 +861,8 @@ impl Waveguide {
         let v = impulse_ns * self.sample_rate_hz / (2.0 * self.z0);
         // Add to the newest outgoing samples (they have not been read yet).
         let tb = self.to_bridge.read(0) + v;
-        let tf = self.finger.read(0) + v;
         self.to_bridge.pop_replace(tb);
-        self.finger.pop_replace(tf);
+        self.add_to_finger(0, v);
         if self.options.torsion {
             let r = impulse_ns * self.sample_rate_hz * self.y_torsion;
             for t in [&mut self.torsion_bridge, &mut self.torsion_finger] {
@@ -879,17 +915,20 @@ impl Waveguide {
             return PluckPoint::Bow;
         }
         if xp > xb {
-            // The wave toward the bridge reaches the bow after (x_p − x_b)/c, but the
-            // last stretch of the finger loop is inside its filters (the dispersion
-            // cascade holds ~100 samples), where no sample can be added. So the whole
-            // pluck is moved (x_p − x_b)/c earlier (≤ 0.4 ms; only the two waves'
-            // relative timing shapes the spectrum): that wave leaves the bow toward the
-            // bridge now, and the one toward the finger is (x_p − x_b)/c further on, at
-            // age 2(x_p − x_b)/c in the finger loop (stored before the −1, so with the
-            // same sign whether or not it has reflected). [ENG] With the bow resting on
-            // the string the first wave thereby skips the bow junction.
+            // The wave toward the finger reaches the bow after (2L − x_p − x_b)/c, the
+            // one toward the bow after (x_p − x_b)/c. The first stretch of the finger
+            // loop is inside its filters (the dispersion cascade holds ~100 samples,
+            // `Self::filter_finger_block`), where no sample can be added. So the whole pluck
+            // is moved (x_p − x_b)/c later (≤ 0.4 ms; only the two waves' relative
+            // timing shapes the spectrum): the wave toward the finger leaves the bow
+            // now, into the filters, and the one toward the bow reaches the bow
+            // 2(x_p − x_b)/c from now, the time the loop's delay line still holds a
+            // sample for (its read index less that, plus the Thiran section's delay).
+            let to_bow = 2.0 * (xp - xb) / dx;
+            let tau = allpass::phase_delay(self.finger_tap.allpass().coefficient(), self.w1);
+            let idx = self.finger_tap.idx();
             PluckPoint::Finger {
-                toward_finger: index(2.0 * (xp - xb) / dx, self.finger_tap.idx()),
+                toward_bow: index(idx as f64 + 1.0 + tau - to_bow, idx),
             }
         } else {
             let d_b2_idx = self.from_bridge_tap.idx();
@@ -907,26 +946,21 @@ impl Waveguide {
         }
     }
 
-    /// One sample of the pluck pulse (after this sample's outgoing waves are pushed).
+    /// The part of one sample's pluck wave `v` (m/s) that does not leave the bow now,
+    /// added to the delay-line samples standing for it (after this sample's pushes).
     #[inline(never)]
-    fn pluck_step(&mut self) {
-        let v = self.pluck.next_impulse_ns() * self.sample_rate_hz / (2.0 * self.z0);
+    fn pluck_place(&mut self, v: f64) {
+        self.unchecked = usize::MAX / 2;
         let add = |line: &mut DelayLine, idx: usize, v: f64| {
             let x = line.read(idx) + v;
             line.set(idx, x);
         };
         match self.pluck_point {
-            PluckPoint::Bow => {
-                add(&mut self.to_bridge, 0, v);
-                add(&mut self.finger, 0, v);
-            }
-            PluckPoint::Finger { toward_finger } => {
-                add(&mut self.to_bridge, 0, v);
-                add(
-                    &mut self.finger,
-                    toward_finger.min(self.finger_tap.idx()),
-                    v,
-                );
+            PluckPoint::Bow => {}
+            PluckPoint::Finger { toward_bow } => {
+                // Stored as it will reach the bow (after the finger loop's filters).
+                let idx = toward_bow.min(self.finger_tap.idx()).max(self.finger_raw);
+                add(&mut self.finger, idx, v);
             }
             PluckPoint::Bridge {
                 toward_bridge,
@@ -939,18 +973,6 @@ impl Waveguide {
         }
     }
 
-    /// Phase delay of the finger loop's Thiran and filters at the current fundamental,
-    /// samples.
-    fn finger_filter_delay(&self) -> f64 {
-        let w1 = self.w1;
-        let filters = if w1 == self.design.w1 {
-            self.design.filter_delay_fundamental
-        } else {
-            self.design.loss_phase_delay(w1) + self.design.dispersion_phase_delay(w1)
-        };
-        allpass::phase_delay(self.finger_tap.allpass().coefficient(), w1) + filters
-    }
-
     /// Put the string into ideal Helmholtz motion at bow speed `bow_speed_mps` (§1.1), the
     /// bow just captured (stuck), with the corner leaving the bow toward the finger: the
     /// starting state of a Schelleng run (§5.5). [ENG] This replaces the prescribed-velocity
@@ -959,11 +981,13 @@ impl Waveguide {
     ///
     /// With k = v_b/(βL), the velocity field is v = kx behind the corner and −k(L − x) beyond
     /// it; as travelling waves, v⁻(x) = kx/2 and v⁺(x) = kx/2 − kL [x > βL]. Each delay-line
-    /// sample is set to the wave at the position it stands for (the samples still to be read
-    /// through a filter are placed by the filter's delay at the fundamental); filter and
-    /// torsion states start at zero, the body at rest, so a short transient remains.
+    /// sample is set to the wave at the position it stands for; the finger loop's filters
+    /// get the state the waves that left the bow before would have left in them; the
+    /// other filter and torsion states start at zero, the body at rest, so a short
+    /// transient remains.
     pub fn set_helmholtz_state(&mut self, bow_speed_mps: f64) {
         self.reset();
+        self.unchecked = usize::MAX / 2;
         let l = self.length_m;
         let xb = self.beta * l;
         let k = bow_speed_mps / xb;
@@ -985,19 +1009,42 @@ impl Waveguide {
             let x = (xb - ((d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
             self.from_bridge.set(i, v_plus(x));
         }
-        // Finger loop (out along v⁺, back along v⁻, stored before the −1 reflection).
-        let tau_f = self.finger_filter_delay();
+        let tau_f = allpass::phase_delay(self.finger_tap.allpass().coefficient(), w1);
         let d_f_idx = self.finger_tap.idx();
         let leg = l - xb;
         for m in 0..=d_f_idx {
             let remaining = ((d_f_idx - m + 1) as f64 + tau_f) * dx;
             let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
             let stored = if s < leg {
-                v_plus(xb + s)
+                -v_plus(xb + s)
             } else {
-                -v_minus(2.0 * l - xb - s)
+                v_minus(2.0 * l - xb - s)
             };
             self.finger.set(m, stored);
+        }
+        // The filters' state: as if the waves that left the bow over the last two loop
+        // trips, g(x_b + j dx) for the j-th sample back (g the 2L-periodic travelling wave
+        // v⁺, its reflection −v⁻(2L − x) beyond L), had passed them (outputs discarded:
+        // the samples above stand for them), so the waves leaving from now on do not
+        // start a filter transient.
+        let g = |x: f64| {
+            let y = x.rem_euclid(2.0 * l);
+            if y <= l {
+                v_plus(y)
+            } else {
+                -v_minus(2.0 * l - y)
+            }
+        };
+        let mut buf = [0.0; FINGER_BLOCK];
+        let mut j_end = 2 * (d_f_idx + 1);
+        while j_end > 0 {
+            let n = j_end.min(FINGER_BLOCK);
+            for (i, x) in buf[..n].iter_mut().enumerate() {
+                *x = g(xb + (j_end - 1 - i) as f64 * dx);
+            }
+            self.loss.process_block(&mut buf[..n]);
+            allpass::process_block(&mut self.dispersion[..self.num_dispersion], &mut buf[..n]);
+            j_end -= n;
         }
         self.last = ContactSolution {
             force_n: 0.0,
@@ -1018,11 +1065,49 @@ impl Waveguide {
         self.bridge_loss_state = (reflected, y);
         self.from_bridge.push(y);
         let a_b = self.from_bridge_tap.tick(&self.from_bridge);
-        let mut x = self.finger_tap.tick(&self.finger);
-        x = self.loss.tick(x);
-        // All sections share one coefficient: the shorter-latency cascade (§5.2).
-        x = allpass::tick_cascade(&mut self.dispersion[..self.num_dispersion], x);
-        (a_b, -x)
+        // The finger loop's loss, dispersion and −1 were applied when the wave left the
+        // bow ([`Self::outgoing`]).
+        if self.finger_raw > 0 && self.finger_raw >= self.finger_tap.min_idx().min(FINGER_BLOCK) {
+            self.filter_finger_block();
+        }
+        let a_f = self.finger_tap.tick(&self.finger);
+        (a_b, a_f)
+    }
+
+    /// Run the finger loop's filters over the waves that left the bow toward the finger
+    /// since the last call (the newest [`Self::finger_raw`] samples of the line, which the
+    /// bow reads only a round trip later): loss shelves, dispersion cascade (§5.2) and the
+    /// −1 of the rigid far end, in place.
+    ///
+    /// [ENG] The filters are lumped at the start of the loop, not at its end before the
+    /// bow's read, and run on blocks of up to [`FINGER_BLOCK`] samples: the loop's transfer
+    /// function is the same (they are linear and time-invariant between redesigns), but
+    /// their long serial chain of multiply-adds (24 sections at 96 kHz for the D3) no
+    /// longer sits in every sample's critical path, and four sections at a time overlap.
+    /// A redesign thereby takes effect on the waves still to be filtered, not on those
+    /// filtered and in flight.
+    #[inline(never)]
+    fn filter_finger_block(&mut self) {
+        let n = self.finger_raw.min(FINGER_BLOCK);
+        let mut buf = [0.0; FINGER_BLOCK];
+        for (j, x) in buf[..n].iter_mut().enumerate() {
+            *x = self.finger.read(n - 1 - j);
+        }
+        self.loss.process_block(&mut buf[..n]);
+        allpass::process_block(&mut self.dispersion[..self.num_dispersion], &mut buf[..n]);
+        for (j, x) in buf[..n].iter().enumerate() {
+            self.finger.set(n - 1 - j, -x);
+        }
+        self.finger_raw = 0;
+    }
+
+    /// Add `v` to the finger loop's sample at `idx` as a wave leaving the bow toward the
+    /// finger: as it is while still to be filtered, else as it will return (−v, skipping
+    /// one trip's loss and dispersion).
+    fn add_to_finger(&mut self, idx: usize, v: f64) {
+        let x = self.finger.read(idx);
+        let v = if idx < self.finger_raw { v } else { -v };
+        self.finger.set(idx, x + v);
     }
 
     /// Outgoing torsional waves (§3.1, §5.3 step 7): each line gets the other side's
@@ -1038,13 +1123,26 @@ impl Waveguide {
     fn outgoing(&mut self, a_b: f64, a_f: f64, sol: ContactSolution, bow_speed_mps: f64) {
         // f/(2Z_0); bit-identical to the former f·Y_bow when torsion is off.
         let half = sol.force_n * self.y_transverse;
-        self.to_bridge.push(a_f + half);
-        self.finger.push(a_b + half);
+        let pluck_v = if self.pluck.active() {
+            self.pluck.next_impulse_ns() * self.sample_rate_hz / (2.0 * self.z0)
+        } else {
+            0.0
+        };
+        // The pluck's waves that leave the bow now (see `Self::pluck_place`).
+        let (to_bridge_now, to_finger_now) = match self.pluck_point {
+            PluckPoint::Bow => (pluck_v, pluck_v),
+            PluckPoint::Finger { .. } => (0.0, pluck_v),
+            PluckPoint::Bridge { .. } => (0.0, 0.0),
+        };
+        self.to_bridge.push(a_f + half + to_bridge_now);
+        self.finger.push(a_b + half + to_finger_now);
+        self.finger_raw += 1;
+        self.unchecked += 1;
+        if pluck_v != 0.0 {
+            self.pluck_place(pluck_v);
+        }
         self.last = sol;
         self.last_bow_speed_mps = bow_speed_mps;
-        if self.pluck.active() {
-            self.pluck_step();
-        }
     }
 
     /// Last contact solution.
@@ -1089,6 +1187,7 @@ impl Waveguide {
         self.to_bridge.reset();
         self.from_bridge.reset();
         self.finger.reset();
+        self.finger_raw = 0;
         self.from_bridge_tap.reset();
         self.finger_tap.reset();
         self.pluck = PluckPulse::default();
@@ -1106,17 +1205,22 @@ impl Waveguide {
     /// Per-block housekeeping: flush denormals; false when any state is not finite.
     pub fn housekeeping(&mut self) -> bool {
         // One pass per buffer: flush and check together (same result as flushing, then
-        // checking, in two passes).
-        let mut ok = self.to_bridge.flush_denormals_and_check();
-        ok &= self.from_bridge.flush_denormals_and_check();
-        ok &= self.finger.flush_denormals_and_check();
+        // checking, in two passes), over the samples written since the last call: the
+        // pushes, and on the finger loop also the block the filters rewrote in place.
+        // Everything older was checked and flushed then and is not written again
+        // (plucks and Helmholtz states, which write older samples, ask for a full pass).
+        let recent = self.unchecked.saturating_add(FINGER_BLOCK + 1);
+        self.unchecked = 0;
+        let mut ok = self.to_bridge.flush_denormals_and_check_recent(recent);
+        ok &= self.from_bridge.flush_denormals_and_check_recent(recent);
+        ok &= self.finger.flush_denormals_and_check_recent(recent);
         self.from_bridge_tap.allpass_mut().flush_denormals();
         self.finger_tap.allpass_mut().flush_denormals();
         for ap in &mut self.dispersion {
             ap.flush_denormals();
         }
-        ok &= self.torsion_bridge.flush_denormals_and_check();
-        ok &= self.torsion_finger.flush_denormals_and_check();
+        ok &= self.torsion_bridge.flush_denormals_and_check(recent);
+        ok &= self.torsion_finger.flush_denormals_and_check(recent);
         ok && self.from_bridge_tap.allpass().is_finite()
             && self.finger_tap.allpass().is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())

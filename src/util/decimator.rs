@@ -41,6 +41,28 @@ fn bessel_i0(x: f64) -> f64 {
     sum
 }
 
+/// Σ a_i b_i with eight partial sums: a sum in one accumulator is a chain of dependent
+/// adds (83 for the ×2 filter, ~4 cycles each); eight independent ones run in parallel and
+/// vectorise. Exact arithmetic is unchanged; rounding differs.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = 8;
+    let mut acc = [0.0; LANES];
+    let (a8, b8) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = a8
+        .remainder()
+        .iter()
+        .zip(b8.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a8.zip(b8) {
+        for k in 0..LANES {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 impl Decimator {
     /// A decimator by `factor` (1 = pass-through).
     ///
@@ -112,8 +134,7 @@ impl Decimator {
             return None;
         }
         self.phase = 0;
-        let window = &self.buf[self.pos..self.pos + len];
-        Some(window.iter().zip(&self.taps).map(|(a, b)| a * b).sum())
+        Some(dot(&self.buf[self.pos..self.pos + len], &self.taps))
     }
 
     /// Clear the history.

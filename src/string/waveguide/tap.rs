@@ -64,6 +64,16 @@ impl FracTap {
         self.idx
     }
 
+    /// The smallest index the next read reads (the read index, or the previous one while
+    /// a hand-over is pending).
+    #[inline]
+    pub fn min_idx(&self) -> usize {
+        match self.pending {
+            Some((old, _)) => old.min(self.idx),
+            None => self.idx,
+        }
+    }
+
     /// The Thiran section (coefficient, state energy).
     #[inline]
     pub fn allpass(&self) -> &Allpass1 {
