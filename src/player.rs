@@ -97,7 +97,12 @@ impl Player {
     fn build(config: &PlayerConfig, live: &LiveControls, tuning: Option<&FingerTuning>) -> Self {
         let rate_hz = config.engine.output_rate_hz;
         let mut engine = Engine::new(&config.engine);
-        let mut performer = Performer::new(&config.performer, config.engine.string_set);
+        // The attack force is placed in the Schelleng window of the engine's friction curve.
+        let performer_config = PerformerConfig {
+            friction_curve: config.engine.friction.curve,
+            ..config.performer
+        };
+        let mut performer = Performer::new(&performer_config, config.engine.string_set);
         performer.set_live(live);
         // The player listens, as a cellist does: the finger correction at the bowing it
         // starts with (`performer::tuning`).

@@ -102,11 +102,16 @@ const LEGATO_OVERLAP_S: f64 = 0.01;
 /// classified by §6.2 [`classify_window`]; pitch from the mean onset period and from
 /// the bow-velocity spectral peak.
 fn render_scale() -> Vec<NoteResult> {
+    render_scale_at(SCALE_FORCE_N, NOTE_S)
+}
+
+/// [`render_scale`] with base bow force `force_n` and note length `note_s`.
+fn render_scale_at(force_n: f64, note_s: f64) -> Vec<NoteResult> {
     let keys = [48u8, 50, 52, 53, 55, 57, 59, 60];
     // The string each note falls on (G = 1, D = 2, A = 3): notes on one string are
     // slurred in one bow.
     let strings = [1, 2, 2, 2, 2, 3, 3, 3];
-    let n = (NOTE_S * FS) as usize;
+    let n = (note_s * FS) as usize;
     let overlap = (LEGATO_OVERLAP_S * FS) as usize;
     let mut events = Vec::new();
     for (k, &key) in keys.iter().enumerate() {
@@ -125,7 +130,7 @@ fn render_scale() -> Vec<NoteResult> {
     let mut config = PlayerConfig::new(FS);
     config.output.mode = OutputMode::BridgeForce;
     let live = LiveControls {
-        bow_force_n: SCALE_FORCE_N,
+        bow_force_n: force_n,
         ..LiveControls::default()
     };
     let mut player = Player::with_live(&config, &live);
@@ -179,36 +184,35 @@ fn render_scale() -> Vec<NoteResult> {
 /// Issue 6 item 6: every note of the scale is in Helmholtz motion on its settled half and
 /// within 5 cents of equal temperament (A4 = 440 Hz).
 ///
-/// NOTE: still fails, on one note. With the open strings tuned by their pegs to the pitch
-/// they bow at (`PEG_RANGE_CENTS`, the correction at 0 semitones): C3 +1.5, D3 +3.8, E3
-/// +2.5, F3 +1.8, G3 −0.1, B3 +0.4, C4 +0.4 c, all Helmholtz; A3 (open A, the first note
-/// on the A string) raucous (spectral peak +2.1 c). The motion is sensitive: with the
-/// string-force exponent 2 instead of 3/2, A3 is Helmholtz at +1.0 c but D3 turns
-/// raucous; with 3, C3 and A3 are raucous — competing multiple-slip states, not a
-/// force window to aim into, so no setting is tuned to pass this test.
-/// Earlier measurements (performer branch, bridge-force probes, this analysis;
-/// "H" = Helmholtz on the settled half; the player with torsion on and the finger
-/// correction of `performer::tuning` calibrated at the scale's bowing; legato per string,
-/// 0.5 s notes):
-/// - 1.6 N base ([`SCALE_FORCE_N`]): 7/8 H; C3 +1.3, E3 +2.3, F3 +1.8, G3 −0.1, B3 +0.4,
-///   C4 +0.3 c (stopped: corrected, in tune); D3 +6.9 c (open D, H but sharp); A3 open
-///   not H (raucous, spectral peak +6.3 c).
-/// - 0.8 N (the musician default): 3/8 H (E3 −0.1, F3 +0.2, G3 +0.2 c: the D-string
-///   stopped notes); C3, D3, A3 raucous, B3, C4 multiple slip.
-/// - Remaining: (1) the open strings cannot be corrected by the finger — the engine
-///   clamps `pitch_hz` at or above the open pitch (`Engine::begin_block`,
-///   `Waveguide::clamp_pitch`), so open D3/A3 keep the stiff-string sharpening (+6 to
-///   +7 c); it needs an engine-side open-string tuning (the cellist's pegs). (2) The
-///   first note on the A string at 1.6 N, and most G/A-string notes at 0.8 N, do not
-///   settle into Helmholtz motion.
-/// - Before (no torsion, re-attacks, 0.4 s): 0/8 H at the defaults, secondary slips from
-///   the bow–bridge segment ringing (friction ripples of period ≈ βT_1 reaching
-///   ~0.9 μ_s F); torsion damps them. Without the correction the torsion + legato notes
-///   were 6–11 c sharp (C3 +8.8, D3 +6.7, E3 +8.7, F3 +9.7, G3 +10.7, A3 +6.4, B3 +6.7,
-///   C4 +6.8 at 1.6 N). Onset and spectral pitch agree to < 0.2 c.
-/// Kept as specified (not widened).
+/// Measured (torsion on, finger-stopped damping, cello body, the finger correction of
+/// `performer::tuning` and the pegs; legato per string, 0.5 s notes, 1.6 N base; onset /
+/// spectral cents): C3 +1.7/+1.4, D3 +3.8/+3.8, E3 +2.3/+2.4, F3 +1.7/+1.8,
+/// G3 +0.0/−0.0, A3 +1.0/+0.9, B3 +0.4/+0.4, C4 +0.4/+0.3, all Helmholtz.
+///
+/// Why the open A3 failed before: the three notes that start a stroke from rest (C3 on
+/// G, open D3, open A3) need a Guettler transient; the legato notes inherit the motion.
+/// In this model that transient takes 50–350 ms (chaotic multiple slipping, then
+/// double-slip states that die out slowly) and it is shorter the nearer the force is to
+/// Schelleng's F_max (PHYSICS.md §7.1 Eq. 4): isolated attacks on those three notes
+/// (±12 % force, 18 each) reached Helmholtz motion after a median 238, 185, 154, 120 and
+/// 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max. Steady Helmholtz motion (started ideal)
+/// holds at every sustained force of the scale: the window is not the limit (Eq. 11's
+/// F_min is 10–400× below F_max here). The (Z₀/Z_ref)^{3/2} force scale bowed the thin A
+/// string lowest in its window — 1.24 N, 0.45 F_max (D3 0.49, C3 0.62) — so its attack
+/// was the likeliest not to settle within the quarter second; which note failed moved
+/// with tiny changes (string-force exponent, sympathetic strings off, note length), the
+/// mark of a marginal transient, not of a force window to aim into.
+///
+/// The fix (performer, `docs/performer.md` "Attack force"): a new stroke starts at
+/// 0.65 F_max of its bowing, held 0.1 s, relaxed to the sustained force over 0.1 s.
+/// Robustness (same analysis; `c_major_scale_robustness`): base 1.28 N and 1.92 N
+/// (±20 %) 8/8; 0.4 s and 0.6 s notes 8/8; also 1.28 N × 0.4/0.6 s and 1.92 N × 0.4 s
+/// 8/8. Beyond that it is not robust: 1.92 N × 0.6 s loses A3 (multiple slip); 2.0 N
+/// loses A3; below the window's upper half the legato notes fall into double slip
+/// (1.0 N: 3/8, 0.8 N, the musician default: 6/8).
+/// Before (base force × (Z₀/Z_ref)^{3/2}, no attack force): 7/8 at 1.6 N (A3 raucous);
+/// 1.28 N 7/8 (D3 raucous), 1.92 N 8/8, 0.4 s 8/8, 0.6 s 8/8.
 #[test]
-#[ignore = "fails: open A3 (first note on the A string) not Helmholtz (see doc)"]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();
     for r in &results {
@@ -235,6 +239,36 @@ fn c_major_scale_in_tune_and_helmholtz() {
         })
         .collect();
     assert!(bad.is_empty(), "notes out:\n{}", table.join("\n"));
+}
+
+/// The scale of [`c_major_scale_in_tune_and_helmholtz`] with the base force ±20 % and the
+/// notes 0.4 s and 0.6 s long: every note Helmholtz and within 5 cents (numbers in the
+/// scale test's doc). Ignored: four more renders (about 12 s); run by hand when the
+/// attack or the engine changes.
+#[test]
+#[ignore = "slow: four scale renders (robustness of the scale test)"]
+fn c_major_scale_robustness() {
+    let mut failed = Vec::new();
+    for &(force_n, note_s) in &[
+        (0.8 * SCALE_FORCE_N, NOTE_S),
+        (1.2 * SCALE_FORCE_N, NOTE_S),
+        (SCALE_FORCE_N, 0.4),
+        (SCALE_FORCE_N, 0.6),
+    ] {
+        for r in render_scale_at(force_n, note_s) {
+            eprintln!(
+                "{force_n:.2} N, {note_s} s: key {}: {:?}, {:+.2} c (onsets), {:+.2} c (peak)",
+                r.key, r.class, r.onset_cents, r.peak_cents
+            );
+            if r.class != MotionClass::Helmholtz
+                || r.onset_cents.abs() > 5.0
+                || r.peak_cents.abs() > 5.0
+            {
+                failed.push(format!("{force_n:.2} N, {note_s} s: key {}", r.key));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "notes out: {failed:?}");
 }
 
 /// Note off lifts the bow and the open string rings: the bridge-force energy in 20 ms

@@ -2,7 +2,9 @@
 //! β, and the pizzicato pluck (DESIGN.md "MIDI and expression"; the defaults are listed
 //! in `docs/performer.md`). Pure functions of plain values, so each curve is tested alone.
 
+use crate::bow::friction::FrictionCurve;
 use crate::controls::Pluck;
+use crate::playability::{SlipSpeed, Torsion, effective_delta_mu, schelleng_max_force_n};
 use crate::string::StringParams;
 
 /// Characteristic impedance of the reference string the base bow force is given for: the
@@ -67,6 +69,47 @@ pub fn guettler_acceleration_mps2(
         a.clamp(min_mps2, max_mps2)
     } else {
         min_mps2
+    }
+}
+
+/// Schelleng's maximum bow force for Helmholtz motion, N (PHYSICS.md §7.1 Eq. 4,
+/// F_max = 2 v_b Z_0/(β Δμ_eff), torsion ignored as [S1] §4.1 recommends), with the
+/// velocity-dependent Δμ_eff = μ_s − μ(v_b/β) of `curve` at the Helmholtz sliding speed
+/// (§7.4). For FC-H this is (2Z_0/Δμ)(v_b + βv_0)/β, finite as v_b → 0.
+pub fn max_bow_force_n(curve: &FrictionCurve, bow_speed_mps: f64, z0_ns_m: f64, beta: f64) -> f64 {
+    let b = beta.clamp(0.01, 0.45);
+    let v = bow_speed_mps.abs();
+    let dmu = effective_delta_mu(curve, v, b, SlipSpeed::Relative);
+    if dmu > 0.0 {
+        schelleng_max_force_n(v, z0_ns_m, b, dmu, Torsion::Ignored)
+    } else {
+        0.0
+    }
+}
+
+/// Bow force of a stroke's attack, N: `fraction` × `max_force_n` (Schelleng's F_max of the
+/// stroke's bowing, [`max_bow_force_n`]), never below the sustained force `sustain_n`.
+///
+/// [ENG], measured (`tests/performer.rs` doc of the scale test): from rest, the transient to
+/// Helmholtz motion is shortest with the force well up in the window: over 18 attacks
+/// (open C3 on G, open D3, open A3; ±12 % force), the median time to Helmholtz was 238,
+/// 185, 154, 120 and 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max; steady Helmholtz motion,
+/// once there, holds down to about 2× Eq. 11's F_min. So the performer starts the note at
+/// 0.65 F_max and relaxes to the expression's force.
+pub fn attack_force_n(sustain_n: f64, max_force_n: f64, fraction: f64) -> f64 {
+    sustain_n.max(fraction.max(0.0) * max_force_n)
+}
+
+/// The attack part of a stroke's force at `t_s` into it, 0..=1: 1 until `hold_s`, then a
+/// raised cosine to 0 over `relax_s` (0 after). The force is
+/// F_sustain × (1 + (k − 1) × envelope) for an attack of k × F_sustain.
+pub fn attack_envelope(t_s: f64, hold_s: f64, relax_s: f64) -> f64 {
+    if t_s <= hold_s {
+        1.0
+    } else if relax_s <= 0.0 || t_s >= hold_s + relax_s {
+        0.0
+    } else {
+        0.5 * (1.0 + (std::f64::consts::PI * (t_s - hold_s) / relax_s).cos())
     }
 }
 
@@ -145,6 +188,41 @@ mod tests {
         assert_eq!(c, 10.0);
         let z = guettler_acceleration_mps2(0.0, 146.8, 0.5, 0.1, 0.8, 0.3, (0.5, 10.0));
         assert_eq!(z, 0.5);
+    }
+
+    /// F_max with FC-H is §7.4's closed form (2Z_0/Δμ)(v_b + βv_0)/β: 3.285 N for the
+    /// D3 string at v_b = 0.1 m/s, β = 0.1.
+    #[test]
+    fn max_force_is_schelleng_eq4() {
+        let z0 = CELLO_D3.z0_ns_m();
+        for &(v, b) in &[(0.1, 0.1), (0.05, 0.07), (0.3, 0.2)] {
+            let f = max_bow_force_n(&FrictionCurve::FC_H, v, z0, b);
+            let want = 2.0 * z0 / 0.4 * (v + b * 0.2) / b;
+            assert!((f / want - 1.0).abs() < 1e-12, "{f} vs {want}");
+        }
+        let d3 = max_bow_force_n(&FrictionCurve::FC_H, 0.1, z0, 0.1);
+        assert!((d3 - 3.285).abs() < 1e-3, "{d3}");
+        // Sign of the bow speed does not matter.
+        assert_eq!(d3, max_bow_force_n(&FrictionCurve::FC_H, -0.1, z0, 0.1));
+    }
+
+    #[test]
+    fn attack_force_and_envelope() {
+        assert_eq!(attack_force_n(0.8, 3.0, 0.65), 0.65 * 3.0);
+        assert_eq!(attack_force_n(2.5, 3.0, 0.65), 2.5);
+        assert_eq!(attack_force_n(0.8, 3.0, 0.0), 0.8);
+        assert_eq!(attack_envelope(0.05, 0.1, 0.1), 1.0);
+        assert_eq!(attack_envelope(0.1, 0.1, 0.1), 1.0);
+        assert!((attack_envelope(0.15, 0.1, 0.1) - 0.5).abs() < 1e-12);
+        assert_eq!(attack_envelope(0.2, 0.1, 0.1), 0.0);
+        assert_eq!(attack_envelope(0.5, 0.1, 0.1), 0.0);
+        assert_eq!(attack_envelope(0.11, 0.1, 0.0), 0.0);
+        let mut last = 1.0;
+        for k in 0..=20 {
+            let e = attack_envelope(0.1 + 0.005 * k as f64, 0.1, 0.1);
+            assert!(e <= last && (0.0..=1.0).contains(&e));
+            last = e;
+        }
     }
 
     #[test]

@@ -14,12 +14,13 @@ pub mod voice;
 
 pub use event::{Event, TimedEvent};
 
+use crate::bow::friction::FrictionCurve;
 use crate::controls::{BowControls, MAX_STRINGS, Pluck};
 use crate::string::StringSet;
 use mapping::{
-    breath_speed_factor, cc1_force_factor, guettler_acceleration_mps2, key_freq_hz, pizz_pluck,
-    pressure_force_factor, string_force_scale, timbre_beta, velocity_force_factor,
-    velocity_speed_factor,
+    attack_force_n, breath_speed_factor, cc1_force_factor, guettler_acceleration_mps2, key_freq_hz,
+    max_bow_force_n, pizz_pluck, pressure_force_factor, string_force_scale, timbre_beta,
+    velocity_force_factor, velocity_speed_factor,
 };
 use tuning::FingerTuning;
 use voice::{HeldKey, NoteExpression, Stroke, Voice};
@@ -39,9 +40,10 @@ const OPEN_TOLERANCE_CENTS: f64 = 1.0;
 /// Host/live parameters, set once per block (targets; smoothed inside).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiveControls {
-    /// Base bow force, N, for the reference (D3) string at key velocity 0.5; velocity,
-    /// CC1 and pressure scale it, and each string scales it by its impedance
-    /// ([`mapping::string_force_scale`]).
+    /// Base (sustained) bow force, N, for the reference (D3) string at key velocity 0.5;
+    /// velocity, CC1 and pressure scale it, and each string scales it by its impedance
+    /// ([`mapping::string_force_scale`]). A new stroke starts at the higher attack force
+    /// ([`PerformerConfig::attack_force_fraction`]) and relaxes to it.
     pub bow_force_n: f64,
     /// Base bow speed, m/s, at key velocity 0.5; CC2/CC11 scale it.
     pub bow_speed_mps: f64,
@@ -105,6 +107,19 @@ pub struct PerformerConfig {
     pub max_reach_semitones: f64,
     /// Bow force onset of a stroke (placing the bow), s.
     pub force_onset_s: f64,
+    /// Attack force of a new stroke as a fraction of Schelleng's maximum force for the
+    /// stroke's bowing (PHYSICS.md §7.1 Eq. 4 with §7.4's Δμ_eff; see
+    /// [`mapping::attack_force_n`]); the stroke sustains at the expression force after the
+    /// attack. 0 = no attack force (the stroke starts at its sustained force).
+    pub attack_force_fraction: f64,
+    /// The attack force is held this long from the stroke start (and at least until the bow
+    /// is up to speed), s.
+    pub attack_hold_s: f64,
+    /// Then it relaxes to the sustained force over this time (raised cosine), s.
+    pub attack_relax_s: f64,
+    /// The friction curve the attack force is computed with (§7.4): the engine's
+    /// (`Player` sets it from `EngineConfig::friction`).
+    pub friction_curve: FrictionCurve,
     /// Bow lift at note off (force ramps to zero), s.
     pub lift_s: f64,
     /// Smoothing time constant of the live controls and of every expression controller, s.
@@ -135,6 +150,10 @@ impl Default for PerformerConfig {
             mpe_bend_range_semitones: 48.0,
             max_reach_semitones: 24.0,
             force_onset_s: 0.005,
+            attack_force_fraction: 0.65,
+            attack_hold_s: 0.1,
+            attack_relax_s: 0.1,
+            friction_curve: FrictionCurve::FC_H,
             lift_s: 0.03,
             smoothing_s: 0.02,
             accel_range_mps2: (0.5, 10.0),
@@ -518,8 +537,25 @@ impl Performer {
         let target = self.expression_target(i);
         self.smoothed[i] = target;
         let force_factor = velocity_force_factor(velocity);
+        let speed_factor = velocity_speed_factor(velocity);
+        let sustain_n = (target.force_n * force_factor).min(self.config.max_force_n);
+        // The attack force: high in the Schelleng window of this note's bowing (§7.1 Eq. 4
+        // at the stroke's target speed and β), never below the sustained force.
+        let max_n = max_bow_force_n(
+            &self.config.friction_curve,
+            target.speed_mps * speed_factor,
+            self.strings[i].z0_ns_m,
+            target.beta,
+        );
+        let attack_n = attack_force_n(sustain_n, max_n, self.config.attack_force_fraction)
+            .min(self.config.max_force_n);
+        let attack_factor = if sustain_n > 0.0 {
+            (attack_n / sustain_n).max(1.0)
+        } else {
+            1.0
+        };
         let accel = guettler_acceleration_mps2(
-            (target.force_n * force_factor).min(self.config.max_force_n),
+            attack_n,
             if finger_hz > 0.0 { finger_hz } else { open },
             self.strings[i].z0_ns_m,
             target.beta,
@@ -531,7 +567,15 @@ impl Performer {
             start_s: t_s,
             accel_mps2: accel,
             force_factor,
-            speed_factor: velocity_speed_factor(velocity),
+            speed_factor,
+            attack_factor,
+            // Held at least until the bow is up to speed.
+            attack_hold_s: self.config.attack_hold_s.max(if accel > 0.0 {
+                target.speed_mps * speed_factor / accel
+            } else {
+                0.0
+            }),
+            attack_relax_s: self.config.attack_relax_s,
         };
     }
 

@@ -226,8 +226,9 @@ mod stroke {
         assert_eq!(signs, [1.0, -1.0, 1.0, -1.0]);
     }
 
-    /// The attack: force rises over the onset, speed at the Guettler acceleration to
-    /// the velocity's target; louder notes bow harder, faster and accelerate more.
+    /// The attack: force rises over the onset to the attack force, speed at the Guettler
+    /// acceleration to the velocity's target; louder notes bow harder, faster and
+    /// accelerate more.
     #[test]
     fn attack_follows_velocity() {
         let mut soft = cello();
@@ -248,8 +249,62 @@ mod stroke {
         let a = p.controls_at(1.004).strings[2].bow_speed_mps / 0.004;
         assert!((0.5..=10.0).contains(&a), "acceleration {a} m/s²");
         let f = p.controls_at(1.0045).strings[2].bow_force_n;
-        let full = p.controls_at(1.3).strings[2].bow_force_n;
+        let full = p.controls_at(1.006).strings[2].bow_force_n;
         assert!(f < full && f > 0.5 * full, "onset {f} of {full}");
+    }
+
+    /// A new stroke starts at the attack force, `attack_force_fraction` of Schelleng's
+    /// F_max for its bowing (PHYSICS.md §7.1 Eq. 4, §7.4), holds it, then relaxes to the
+    /// sustained force (live force × string scale × velocity) and stays there; a legato
+    /// note does not re-attack.
+    #[test]
+    fn attack_force_then_sustain() {
+        let mut p = cello();
+        p.handle(&on(50, 0.5), 0.0);
+        let config = *p.config();
+        let attack = p.controls_at(0.05).strings[2].bow_force_n;
+        let fmax = mapping::max_bow_force_n(
+            &config.friction_curve,
+            LiveControls::default().bow_speed_mps,
+            string_set("cello").unwrap().strings[2].z0_ns_m(),
+            LiveControls::default().beta,
+        );
+        assert!(
+            (attack / (config.attack_force_fraction * fmax) - 1.0).abs() < 1e-9,
+            "attack {attack} N, F_max {fmax} N"
+        );
+        let sustain = LiveControls::default().bow_force_n * p.force_scale(2);
+        assert!(
+            attack > 2.0 * sustain,
+            "attack {attack} vs sustain {sustain}"
+        );
+        // Held, then monotone down to the sustained force.
+        assert_eq!(
+            p.controls_at(config.attack_hold_s - 1e-3).strings[2].bow_force_n,
+            attack
+        );
+        let mut last = attack;
+        for k in 1..=10 {
+            let t = config.attack_hold_s + config.attack_relax_s * k as f64 / 10.0;
+            let f = p.controls_at(t).strings[2].bow_force_n;
+            assert!(f <= last + 1e-12, "rose in the relaxation: {f} > {last}");
+            last = f;
+        }
+        let end = config.attack_hold_s + config.attack_relax_s;
+        let after = p.controls_at(end + 0.01).strings[2].bow_force_n;
+        assert!((after - sustain).abs() < 1e-9, "{after} vs {sustain}");
+        // Legato: no new attack.
+        p.handle(&on(52, 0.5), end + 0.1);
+        assert!((p.controls_at(end + 0.15).strings[2].bow_force_n - sustain).abs() < 1e-9);
+        // A force asked above the attack force is not lowered.
+        let mut q = cello();
+        q.set_live(&LiveControls {
+            bow_force_n: 4.0,
+            ..LiveControls::default()
+        });
+        q.handle(&on(50, 0.5), 0.0);
+        let asked = 4.0 * q.force_scale(2);
+        assert!((q.controls_at(0.05).strings[2].bow_force_n - asked).abs() < 1e-9);
     }
 
     /// Note off lifts the bow: the force falls linearly to zero over the lift time and

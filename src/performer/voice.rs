@@ -36,9 +36,10 @@ impl HeldKey {
 pub enum Stroke {
     /// Bow off the string.
     Idle,
-    /// A bowed stroke since `start_s`: the force rises to its target over the onset time,
-    /// the speed rises at `accel_mps2` to its target; both targets are multiples of the
-    /// (smoothed) expression values, set by the key velocity.
+    /// A bowed stroke since `start_s`: the force rises to its attack value over the onset
+    /// time, is held there, then relaxes to its sustained target; the speed rises at
+    /// `accel_mps2` to its target. The targets are multiples of the (smoothed) expression
+    /// values, set by the key velocity; the attack force a multiple of the sustained one.
     Bowing {
         /// Stroke start, s.
         start_s: f64,
@@ -48,6 +49,12 @@ pub enum Stroke {
         force_factor: f64,
         /// Speed target as a multiple of the expression speed.
         speed_factor: f64,
+        /// Attack force as a multiple of the sustained force (≥ 1).
+        attack_factor: f64,
+        /// Time from the stroke start the attack force is held, s.
+        attack_hold_s: f64,
+        /// Relaxation time constant of the attack force to the sustained force, s.
+        attack_relax_s: f64,
     },
     /// The bow lifting since `start_s`: force ramps linearly from `force_n` to zero over
     /// the lift time, at the bow speed `speed_mps` (signed) of the moment of release.
@@ -234,6 +241,9 @@ impl Voice {
                 accel_mps2,
                 force_factor,
                 speed_factor,
+                attack_factor,
+                attack_hold_s,
+                attack_relax_s,
             } => {
                 let dt = (t_s - start_s).max(0.0);
                 let onset = if onset_s > 0.0 {
@@ -243,7 +253,14 @@ impl Voice {
                 };
                 let target = speed_mps * speed_factor;
                 let speed = (accel_mps2 * dt).min(target);
-                (force_n * force_factor * onset, self.direction * speed)
+                let m = 1.0
+                    + (attack_factor - 1.0)
+                        * crate::performer::mapping::attack_envelope(
+                            dt,
+                            attack_hold_s,
+                            attack_relax_s,
+                        );
+                (force_n * force_factor * m * onset, self.direction * speed)
             }
             Stroke::Lifting {
                 start_s,
@@ -317,6 +334,9 @@ mod tests {
                 accel_mps2: 2.0,
                 force_factor: 1.5,
                 speed_factor: 1.0,
+                attack_factor: 1.0,
+                attack_hold_s: 0.0,
+                attack_relax_s: 0.0,
             },
             ..Voice::default()
         };
