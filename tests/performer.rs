@@ -194,22 +194,29 @@ fn render_scale_at(force_n: f64, note_s: f64) -> Vec<NoteResult> {
 /// In this model that transient takes 50–350 ms (chaotic multiple slipping, then
 /// double-slip states that die out slowly) and it is shorter the nearer the force is to
 /// Schelleng's F_max (PHYSICS.md §7.1 Eq. 4): isolated attacks on those three notes
-/// (±12 % force, 18 each) reached Helmholtz motion after a median 238, 185, 154, 120 and
-/// 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max. Steady Helmholtz motion (started ideal)
-/// holds at every sustained force of the scale: the window is not the limit (Eq. 11's
-/// F_min is 10–400× below F_max here). The (Z₀/Z_ref)^{3/2} force scale bowed the thin A
-/// string lowest in its window — 1.24 N, 0.45 F_max (D3 0.49, C3 0.62) — so its attack
-/// was the likeliest not to settle within the quarter second; which note failed moved
-/// with tiny changes (string-force exponent, sympathetic strings off, note length), the
-/// mark of a marginal transient, not of a force window to aim into.
+/// (6 forces in +0…12.5 %, 18 each) reached Helmholtz motion after a median 238, 185,
+/// 154, 120 and 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max (18/18 within 0.18 s at
+/// 0.65, with the Guettler acceleration of that force). Steady Helmholtz motion (started
+/// ideal) holds at every sustained force of the scale: the window is not the limit
+/// (Eq. 11's F_min is 10–400× below F_max here). The (Z₀/Z_ref)^{3/2} force scale bowed
+/// the thin A string lowest in its window — 1.24 N, 0.45 F_max (D3 0.49, C3 0.62) — so
+/// its attack was the likeliest not to settle within the quarter second; which note
+/// failed moved with tiny changes (string-force exponent, sympathetic strings off, note
+/// length), the mark of a marginal transient, not of a force window to aim into.
 ///
 /// The fix (performer, `docs/performer.md` "Attack force"): a new stroke starts at
 /// 0.65 F_max of its bowing, held 0.1 s, relaxed to the sustained force over 0.1 s.
 /// Robustness (same analysis; `c_major_scale_robustness`): base 1.28 N and 1.92 N
 /// (±20 %) 8/8; 0.4 s and 0.6 s notes 8/8; also 1.28 N × 0.4/0.6 s and 1.92 N × 0.4 s
-/// 8/8. Beyond that it is not robust: 1.92 N × 0.6 s loses A3 (multiple slip); 2.0 N
-/// loses A3; below the window's upper half the legato notes fall into double slip
-/// (1.0 N: 3/8, 0.8 N, the musician default: 6/8).
+/// 8/8; 1.44, 1.76 N and 0.45, 0.55 s 8/8; velocity 0.8 8/8. Beyond that it is not
+/// robust: 1.92 N × 0.6 s loses A3 (multiple slip); 2.0 N loses A3 (raucous) and C3
+/// (+6.2 c); velocity 0.3 loses A3 (raucous); at low sustained forces the legato notes
+/// fall into double slip with their string (1.0 N: 3/8, 0.8 N, the musician default:
+/// 6/8). Over those 18 renders 133/144 notes pass. A fixed set of 10 renders (0.8–2.0 N,
+/// 0.4–0.6 s) passed 66/80 notes before the change and 70/80 after; other attack
+/// fractions (0.6–0.75) and holds (0.1–0.2 s) scored 66–71/80 on a similar set —
+/// differences at the level of the chaos, so 0.65 stays as chosen from the isolated
+/// attacks, not from the scale.
 /// Before (base force × (Z₀/Z_ref)^{3/2}, no attack force): 7/8 at 1.6 N (A3 raucous);
 /// 1.28 N 7/8 (D3 raucous), 1.92 N 8/8, 0.4 s 8/8, 0.6 s 8/8.
 #[test]

@@ -90,12 +90,13 @@ pub fn max_bow_force_n(curve: &FrictionCurve, bow_speed_mps: f64, z0_ns_m: f64, 
 /// Bow force of a stroke's attack, N: `fraction` × `max_force_n` (Schelleng's F_max of the
 /// stroke's bowing, [`max_bow_force_n`]), never below the sustained force `sustain_n`.
 ///
-/// [ENG], measured (`tests/performer.rs` doc of the scale test): from rest, the transient to
-/// Helmholtz motion is shortest with the force well up in the window: over 18 attacks
-/// (open C3 on G, open D3, open A3; ±12 % force), the median time to Helmholtz was 238,
-/// 185, 154, 120 and 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max; steady Helmholtz motion,
-/// once there, holds down to about 2× Eq. 11's F_min. So the performer starts the note at
-/// 0.65 F_max and relaxes to the expression's force.
+/// [ENG], measured (`tests/performer.rs`, the scale test's doc): from rest, the transient
+/// to Helmholtz motion is shortest with the force well up in the window: over 18 attacks
+/// (open C3 on G, open D3, open A3; 6 forces in +0…12.5 %) the median time to Helmholtz
+/// was 238, 185, 154, 120 and 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max (Eq. 4 of
+/// §7.1); steady Helmholtz motion, once there, holds down to about 2× Eq. 11's F_min.
+/// So the performer starts the note at 0.65 F_max, in the 0.6–0.75 plateau with a margin
+/// below the upper edge, and relaxes to the expression's force.
 pub fn attack_force_n(sustain_n: f64, max_force_n: f64, fraction: f64) -> f64 {
     sustain_n.max(fraction.max(0.0) * max_force_n)
 }
