@@ -186,8 +186,8 @@ fn render_scale_at(force_n: f64, note_s: f64) -> Vec<NoteResult> {
 ///
 /// Measured (torsion on, finger-stopped damping, cello body, the finger correction of
 /// `performer::tuning` and the pegs; legato per string, 0.5 s notes, 1.6 N base; onset /
-/// spectral cents): C3 +1.7/+1.4, D3 +3.8/+3.8, E3 +2.3/+2.4, F3 +1.7/+1.8,
-/// G3 +0.0/−0.0, A3 +1.0/+0.9, B3 +0.4/+0.4, C4 +0.4/+0.3, all Helmholtz.
+/// spectral cents): C3 +1.2/+1.4, D3 +3.8/+3.8, E3 +2.5/+2.4, F3 +1.8/+1.8,
+/// G3 +0.0/−0.0, A3 +1.9/+1.7, B3 +0.4/+0.4, C4 +0.4/+0.3, all Helmholtz.
 ///
 /// Why the open A3 failed before: the three notes that start a stroke from rest (C3 on
 /// G, open D3, open A3) need a Guettler transient; the legato notes inherit the motion.
@@ -205,20 +205,27 @@ fn render_scale_at(force_n: f64, note_s: f64) -> Vec<NoteResult> {
 /// length), the mark of a marginal transient, not of a force window to aim into.
 ///
 /// The fix (performer, `docs/performer.md` "Attack force"): a new stroke starts at
-/// 0.65 F_max of its bowing, held 0.1 s, relaxed to the sustained force over 0.1 s.
-/// Robustness (same analysis; `c_major_scale_robustness`): base 1.28 N and 1.92 N
-/// (±20 %) 8/8; 0.4 s and 0.6 s notes 8/8; also 1.28 N × 0.4/0.6 s and 1.92 N × 0.4 s
-/// 8/8; 1.44, 1.76 N and 0.45, 0.55 s 8/8; velocity 0.8 8/8. Beyond that it is not
-/// robust: 1.92 N × 0.6 s loses A3 (multiple slip); 2.0 N loses A3 (raucous) and C3
-/// (+6.2 c); velocity 0.3 loses A3 (raucous); at low sustained forces the legato notes
-/// fall into double slip with their string (1.0 N: 3/8, 0.8 N, the musician default:
-/// 6/8). Over those 18 renders 133/144 notes pass. A fixed set of 10 renders (0.8–2.0 N,
-/// 0.4–0.6 s) passed 66/80 notes before the change and 70/80 after; other attack
-/// fractions (0.6–0.75) and holds (0.1–0.2 s) scored 66–71/80 on a similar set —
-/// differences at the level of the chaos, so 0.65 stays as chosen from the isolated
-/// attacks, not from the scale.
-/// Before (base force × (Z₀/Z_ref)^{3/2}, no attack force): 7/8 at 1.6 N (A3 raucous);
-/// 1.28 N 7/8 (D3 raucous), 1.92 N 8/8, 0.4 s 8/8, 0.6 s 8/8.
+/// 0.65 F_max of its bowing, held 0.2 s (the isolated transients' 80th percentile was
+/// ≈ 160 ms), relaxed to the sustained force over 0.2 s.
+/// Robustness (same analysis; `c_major_scale_robustness`), notes Helmholtz and in tune:
+///
+/// | render | before | after (48 kHz) | after (44.1 kHz) |
+/// |---|---|---|---|
+/// | 1.6 N, 0.5 s | 7/8 (A3 raucous) | 8/8 | 8/8 |
+/// | 1.28 N (−20 %) | 7/8 (D3 raucous) | 8/8 | 7/8 (A3 raucous) |
+/// | 1.92 N (+20 %) | 8/8 | 8/8 | 8/8 |
+/// | 0.4 s notes | 8/8 | 8/8 | 8/8 |
+/// | 0.6 s notes | 8/8 | 8/8 | 8/8 |
+///
+/// (before at 44.1 kHz: 37/40; with a 0.1 s hold and 0.1 s relaxation: 40/40 at 48 kHz
+/// but 33/40 at 44.1 kHz.) Beyond the ±20 % it is not robust — the transient is chaotic
+/// (its outcome moves with the output rate, which changes the internal rate): at 48 kHz
+/// 1.28 N × 0.4 s and 1.92 N × 0.6 s lose A3, 2.0 N loses A3 (and C3 is +6.2 c), and at
+/// low sustained forces the legato notes fall into double slip with their string
+/// (1.0 N: 5/8, 0.8 N — the musician default — 4/8); 11 renders 77/88 at 48 kHz, 79/88
+/// at 44.1 kHz. Other attack fractions (0.6–0.75) and holds (0.1–0.2 s) scored within
+/// the same chaos on a 10-render set (66–72/80; before 66/80), so 0.65 stays as chosen
+/// from the isolated attacks, not from the scale.
 #[test]
 fn c_major_scale_in_tune_and_helmholtz() {
     let results = render_scale();

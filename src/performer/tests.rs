@@ -167,17 +167,19 @@ mod legato {
     use super::*;
 
     /// A note on the held string after the chord window is legato: same stroke (no new
-    /// direction, force stays up), the finger glides within the glide time.
+    /// direction, force stays up), the finger glides within the glide time. (The legato
+    /// note comes after the first note's attack force has relaxed, 0.4 s.)
     #[test]
     fn legato_moves_finger_without_reattack() {
         let mut p = cello();
         p.handle(&on(50, 0.5), 0.0);
-        let before = p.controls_at(0.3).strings[2];
+        let t = 0.5;
+        let before = p.controls_at(t).strings[2];
         let dir = p.bow_direction(2);
-        p.handle(&on(52, 0.5), 0.3);
+        p.handle(&on(52, 0.5), t);
         assert_eq!(string_of(&p, 52), Some(2));
         assert_eq!(p.bow_direction(2), dir);
-        let mid = p.controls_at(0.302).strings[2];
+        let mid = p.controls_at(t + 0.002).strings[2];
         let e3 = 164.813_778;
         assert!(
             mid.pitch_hz > 146.83 && mid.pitch_hz < e3,
@@ -186,13 +188,13 @@ mod legato {
         );
         assert!((mid.bow_force_n - before.bow_force_n).abs() < 1e-9);
         assert!((mid.bow_speed_mps - before.bow_speed_mps).abs() < 1e-9);
-        let after = p.controls_at(0.31).strings[2];
+        let after = p.controls_at(t + 0.01).strings[2];
         assert!(cents(after.pitch_hz, e3).abs() < 1e-3);
         // Releasing the old key changes nothing; releasing the new one lifts the bow.
-        p.handle(&off(50), 0.4);
-        assert!(p.controls_at(0.41).strings[2].bow_force_n > 0.5 * before.bow_force_n);
-        p.handle(&off(52), 0.5);
-        assert!(p.controls_at(0.6).strings[2].bow_force_n == 0.0);
+        p.handle(&off(50), t + 0.1);
+        assert!(p.controls_at(t + 0.11).strings[2].bow_force_n > 0.5 * before.bow_force_n);
+        p.handle(&off(52), t + 0.2);
+        assert!(p.controls_at(t + 0.3).strings[2].bow_force_n == 0.0);
     }
 
     /// A trill: releasing the newest key glides back to the key still held.
