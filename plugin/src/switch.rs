@@ -5,7 +5,8 @@
 //! slot `try_send`s a [`BuildRequest`] (plain `Copy` data) to a worker thread over a bounded
 //! crossbeam channel; the worker builds the new voice (this allocates, off the audio thread)
 //! and sends the `Box<Voice>` back over a second bounded channel. The audio thread picks it
-//! up with `try_recv`, replays the held notes into it, and cross-fades old → new over
+//! up with `try_recv`, replays the performance into it (the controllers, articulation, held
+//! notes and their expression: [`performance`]), and cross-fades old → new over
 //! [`CROSSFADE_S`] (equal power). The old voice goes back to the worker over a third channel
 //! and is dropped there. Bounded channels are preallocated arrays: `try_send`/`try_recv`
 //! never allocate, lock or block. The worker polls (sleeps [`WORKER_POLL`] between looks)
@@ -23,12 +24,15 @@ use rosin::performer::{Event, TimedEvent};
 use crate::params::Structure;
 use crate::voice::{LiveControls, Voice};
 
+pub mod performance;
+
+pub use performance::MAX_HELD_NOTES;
+use performance::{MAX_REPLAY, Performance};
+
 /// Cross-fade time between the old and the new voice, s.
 pub const CROSSFADE_S: f64 = 0.02;
 /// How long the worker sleeps between looks at its channels.
 pub const WORKER_POLL: Duration = Duration::from_millis(2);
-/// Notes remembered for replay into a new voice.
-pub const MAX_HELD_NOTES: usize = 16;
 /// Scratch size for rendering the fading voice, samples.
 const FADE_CHUNK: usize = 64;
 
@@ -120,7 +124,8 @@ pub struct VoiceSlot {
     /// A build has been requested and not yet received.
     pending: bool,
     fade_len: usize,
-    held: [Option<Event>; MAX_HELD_NOTES],
+    /// The live performance, replayed into a new voice.
+    performance: Performance,
     worker: Worker,
     /// How many switches completed (for tests and diagnostics).
     switches: u64,
@@ -137,7 +142,7 @@ impl VoiceSlot {
             graveyard: None,
             pending: false,
             fade_len: ((CROSSFADE_S * request.rate_hz) as usize).max(1),
-            held: [None; MAX_HELD_NOTES],
+            performance: Performance::default(),
             worker: Worker::spawn(build),
             switches: 0,
         }
@@ -174,7 +179,7 @@ impl VoiceSlot {
                 self.pending = false;
                 if self.fading.is_none() {
                     self.structure = request.structure;
-                    // Replay the held notes at the start of the new voice's first block.
+                    // Replay the performance at the start of the new voice's first block.
                     let mut replay = [TimedEvent {
                         sample: 0,
                         event: Event::ControlChange {
@@ -182,12 +187,8 @@ impl VoiceSlot {
                             cc: 0,
                             value: 0.0,
                         },
-                    }; MAX_HELD_NOTES];
-                    let mut count = 0;
-                    for event in self.held.iter().flatten() {
-                        replay[count].event = *event;
-                        count += 1;
-                    }
+                    }; MAX_REPLAY];
+                    let count = self.performance.replay(&mut replay);
                     voice.set_live(&self.live_of_current());
                     let (mut l, mut r) = ([0.0f32; 1], [0.0f32; 1]);
                     // One silent sample delivers the replay (the fade starts from zero).
@@ -233,7 +234,7 @@ impl VoiceSlot {
     /// Render one block with `events` into `left`/`right`. Never allocates.
     pub fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]) {
         for e in events {
-            self.track_held(&e.event);
+            self.performance.track(&e.event);
         }
         self.current.process(events, left, right);
         let Some((old, done)) = &mut self.fading else {
@@ -289,33 +290,10 @@ impl VoiceSlot {
 
     /// All notes off, silence (the fade is cut short).
     pub fn reset(&mut self) {
-        self.held = [None; MAX_HELD_NOTES];
+        self.performance.clear();
         self.current.reset();
         if let Some((old, _)) = self.fading.take() {
             self.retire(old);
-        }
-    }
-
-    fn track_held(&mut self, event: &Event) {
-        match *event {
-            Event::NoteOn { .. } => {
-                if let Some(slot) = self.held.iter_mut().find(|h| h.is_none()) {
-                    *slot = Some(*event);
-                }
-            }
-            Event::NoteOff { channel, key, .. } => {
-                for h in &mut self.held {
-                    if matches!(h, Some(Event::NoteOn { channel: c, key: k, .. }) if *c == channel && *k == key)
-                    {
-                        *h = None;
-                    }
-                }
-            }
-            Event::ControlChange {
-                cc: crate::events::CC_ALL_NOTES_OFF | 120,
-                ..
-            } => self.held = [None; MAX_HELD_NOTES],
-            _ => (),
         }
     }
 }

@@ -184,6 +184,11 @@ impl Voice {
     pub fn engine(&self) -> &rosin::engine::Engine {
         self.player.engine()
     }
+
+    /// The performer: its notes, controllers and articulation (tests, diagnostics).
+    pub fn performer(&self) -> &rosin::performer::Performer {
+        self.player.performer()
+    }
 }
 
 #[cfg(test)]
