@@ -3,7 +3,8 @@
 //! note expressions become core performance events ([`events`]); one adapter
 //! ([`voice::Voice`]: `rosin::player::Player` behind the MIDI mapping choices) renders them;
 //! structural changes switch voices with a cross-fade prepared off the audio thread
-//! ([`switch`]).
+//! ([`switch`]). The egui editor ([`editor`]) shows the parameters and loads the factory
+//! presets ([`presets`]) through the host.
 //!
 //! See `docs/plugin.md` for the parameters, MIDI controls, presets and the real-time design.
 
@@ -14,6 +15,7 @@ use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionKind};
 use rosin::output::{OutputConfig, OutputMode};
 use rosin::performer::{Event, TimedEvent};
 
+pub mod editor;
 pub mod events;
 pub mod params;
 pub mod presets;
@@ -162,12 +164,16 @@ impl Plugin for Rosin {
     const MIDI_INPUT: MidiConfig = MidiConfig::MidiCCs;
     const SAMPLE_ACCURATE_AUTOMATION: bool = true;
 
-    type Editor = ();
+    type Editor = editor::RosinEditor;
     type SysExMessage = ();
     type BackgroundTask = ();
 
     fn params(&self) -> Arc<dyn Params> {
         self.params.clone()
+    }
+
+    fn editor(&mut self, _async_executor: AsyncExecutor<Self>) -> Option<Self::Editor> {
+        editor::is_enabled().then(|| editor::RosinEditor::new(self.params.clone()))
     }
 
     fn activate(

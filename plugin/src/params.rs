@@ -345,6 +345,9 @@ pub struct RosinParams {
     /// CC74 / CLAP brightness move β.
     #[id = "cc_beta"]
     pub cc_beta: BoolParam,
+    /// The editor window's size, saved with the plugin state (not a parameter).
+    #[persist = "editor-size"]
+    pub editor_size: crate::editor::EditorSize,
 }
 
 impl Default for RosinParams {
@@ -390,7 +393,22 @@ impl Default for RosinParams {
             cc_force: switch("CC1 → force", true),
             cc_speed: switch("CC2/11 → speed", true),
             cc_beta: switch("CC74 → position", true),
+            editor_size: crate::editor::EditorSize::default(),
         }
+    }
+}
+
+/// The stable variant ids of enum parameter `id`, in variant (normalised-value) order;
+/// `None` for the other parameters. Presets name enum values by these ids.
+pub fn enum_variant_ids(id: &str) -> Option<&'static [&'static str]> {
+    match id {
+        "body" => BodyChoice::ids(),
+        "friction" => FrictionChoice::ids(),
+        "contact_law" => ContactLawChoice::ids(),
+        "string_set" => StringSetChoice::ids(),
+        "output_mode" => OutputModeChoice::ids(),
+        "velocity_curve" => VelocityCurve::ids(),
+        _ => None,
     }
 }
 
@@ -507,6 +525,23 @@ mod tests {
         check(&params.bow_speed_mps, 0.01, 1.0);
         check(&params.beta, 0.02, 0.3);
         check(&params.gain_db, -40.0, 12.0);
+    }
+
+    /// Every enum parameter has its variant ids listed, one per step.
+    #[test]
+    fn enum_ids_cover_every_enum_param() {
+        let params = RosinParams::default();
+        for (id, ptr, _) in params.param_map() {
+            let ids = enum_variant_ids(&id);
+            if let nice_plug::params::internals::ParamPtr::EnumParam(_) = ptr {
+                let ids = ids.unwrap_or_else(|| panic!("{id}: no variant ids"));
+                // SAFETY: `ptr` points into `params`.
+                let steps = unsafe { ptr.step_count() }.unwrap();
+                assert_eq!(ids.len(), steps + 1, "{id}");
+            } else {
+                assert!(ids.is_none(), "{id}");
+            }
+        }
     }
 
     #[test]

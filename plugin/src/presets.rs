@@ -1,6 +1,13 @@
-//! Factory presets as documented parameter sets (nice-plug has no preset API and CLAP's
-//! preset-discovery factory is not exposed by it): each is a list of (stable param id,
-//! value) that `docs/plugin.md` lists, a host can dial in, and the tests apply.
+//! Factory presets: named parameter sets, loaded from the editor's preset selector
+//! (nice-plug has no preset API and does not expose CLAP's preset-discovery factory).
+//!
+//! A preset is a list of (stable param id, value); loading it ([`apply`]) sets *every*
+//! parameter, the listed ones to their values and the others to their defaults, so a preset
+//! sounds the same whatever was loaded before. [`apply`] works on a [`ParamTarget`]: the
+//! editor's implementation sends each value through nice-plug's `ParamSetter` calls (begin,
+//! set, end: the host records the change as automation and saves it with the project); the
+//! tests use one that sets the parameters directly. Nothing is applied when a preset has an
+//! error ([`PresetError`]).
 //!
 //! The study presets reproduce the seed papers' datum cases (PHYSICS.md §1.1 (a), §2.2):
 //! the cello D3 string at β = 0.0899 ≈ 1/11 with the enhanced thermal model [S0], and the C
@@ -16,7 +23,7 @@ pub enum PresetValue {
     Enum(&'static str),
 }
 
-/// A named parameter set; parameters not listed keep their defaults.
+/// A named parameter set; loading it sets the parameters not listed to their defaults.
 #[derive(Debug, Clone, Copy)]
 pub struct Preset {
     pub name: &'static str,
@@ -24,6 +31,12 @@ pub struct Preset {
     pub values: &'static [(&'static str, PresetValue)],
 }
 
+use std::fmt;
+
+use nice_plug::params::internals::ParamPtr;
+use nice_plug::prelude::Params;
+
+use crate::params::{RosinParams, enum_variant_ids};
 use PresetValue::{Bool, Enum, Float};
 
 /// The factory presets.
@@ -96,66 +109,197 @@ pub const PRESETS: &[Preset] = &[
     },
 ];
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::params::{BodyChoice, FrictionChoice, PARAM_IDS, RosinParams};
-    use nice_plug::prelude::*;
+/// Why a preset cannot be applied (a programming error in [`PRESETS`]; the tests check
+/// every factory preset).
+#[derive(Debug, Clone, PartialEq)]
+pub enum PresetError {
+    /// The preset names a parameter id that does not exist.
+    UnknownParam {
+        preset: &'static str,
+        id: &'static str,
+    },
+    /// The preset lists a parameter twice.
+    Duplicate {
+        preset: &'static str,
+        id: &'static str,
+    },
+    /// The value's kind does not match the parameter's (a float for a switch, ...).
+    WrongKind {
+        preset: &'static str,
+        id: &'static str,
+    },
+    /// An enum value that is not one of the parameter's stable variant ids.
+    UnknownVariant {
+        preset: &'static str,
+        id: &'static str,
+        variant: &'static str,
+    },
+    /// A number outside the parameter's range.
+    OutOfRange {
+        preset: &'static str,
+        id: &'static str,
+        value: f32,
+    },
+}
 
-    /// Apply a preset to `params` through the parameters' own text parsing (as a host
-    /// would), failing on unknown ids or values.
-    fn apply(preset: &Preset, params: &RosinParams) {
-        let map = params.param_map();
-        for (id, value) in preset.values {
-            assert!(PARAM_IDS.contains(id), "{}: unknown id {id}", preset.name);
-            let (_, ptr, _) = map.iter().find(|(i, _, _)| i == id).unwrap();
-            // SAFETY: `ptr` points into `params`, alive for this call.
-            unsafe {
-                let normalized = match value {
-                    PresetValue::Float(v) => ptr.preview_normalized(*v),
-                    PresetValue::Int(v) => ptr.preview_normalized(*v as f32),
-                    PresetValue::Bool(v) => f32::from(u8::from(*v)),
-                    PresetValue::Enum(variant) => {
-                        // Enum params parse their display names; find it by the stable id.
-                        let steps = ptr.step_count().unwrap();
-                        (0..=steps)
-                            .map(|i| i as f32 / steps as f32)
-                            .find(|n| enum_id_at(id, *n) == Some(variant))
-                            .unwrap_or_else(|| panic!("{}: {id} has no {variant}", preset.name))
-                    }
-                };
-                ptr._internal_set_normalized_value(normalized);
-                if let PresetValue::Float(v) = value {
-                    let got = ptr.modulated_plain_value();
-                    assert!(
-                        (got - v).abs() <= 1e-4 * v.abs().max(1.0),
-                        "{id}: {got} vs {v}"
-                    );
-                }
+impl fmt::Display for PresetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::UnknownParam { preset, id } => write!(f, "{preset}: no parameter {id:?}"),
+            Self::Duplicate { preset, id } => write!(f, "{preset}: {id:?} listed twice"),
+            Self::WrongKind { preset, id } => {
+                write!(f, "{preset}: the value of {id:?} is of the wrong kind")
+            }
+            Self::UnknownVariant {
+                preset,
+                id,
+                variant,
+            } => {
+                write!(f, "{preset}: {id:?} has no variant {variant:?}")
+            }
+            Self::OutOfRange { preset, id, value } => {
+                write!(f, "{preset}: {id:?} = {value} is out of range")
             }
         }
     }
+}
 
-    /// The stable variant id of enum parameter `id` at normalised value `n`.
-    fn enum_id_at(id: &str, n: f32) -> Option<&'static str> {
-        let ids: &[&str] = match id {
-            "body" => &["rigid", "wolf", "wolf-mild", "cello"],
-            "friction" => &["curve", "thermal-original", "thermal-enhanced"],
-            "contact_law" => &["coulomb", "hertz"],
-            "string_set" => &["cello", "violin"],
-            "output_mode" => &["bridge-force", "body-velocity", "radiated"],
-            "velocity_curve" => &["linear", "soft", "hard", "fixed"],
-            _ => return None,
-        };
-        ids.get((n * (ids.len() - 1) as f32).round() as usize)
-            .copied()
+impl std::error::Error for PresetError {}
+
+/// Where [`apply`] sends the values: one begin / set / end gesture per parameter.
+pub trait ParamTarget {
+    /// A change of `param` (stable id `id`) starts.
+    fn begin(&mut self, id: &str, param: ParamPtr);
+    /// Set `param` to the normalised value `normalized` (0..=1).
+    fn set_normalized(&mut self, id: &str, param: ParamPtr, normalized: f32);
+    /// The change of `param` is complete.
+    fn end(&mut self, id: &str, param: ParamPtr);
+}
+
+/// The normalised value `value` gives parameter `id` (`param`) in `preset`.
+fn normalized_of(
+    preset: &Preset,
+    id: &'static str,
+    param: ParamPtr,
+    value: PresetValue,
+) -> Result<f32, PresetError> {
+    let wrong_kind = PresetError::WrongKind {
+        preset: preset.name,
+        id,
+    };
+    // SAFETY (every block below): `param` comes from the `param_map` of a live
+    // `RosinParams` the caller holds for the whole of `apply`.
+    let in_range = |plain: f32| -> Result<f32, PresetError> {
+        let normalized = unsafe { param.preview_normalized(plain) };
+        let back = unsafe { param.preview_plain(normalized) };
+        if plain.is_finite() && (back - plain).abs() <= 1e-4 * plain.abs().max(1.0) {
+            Ok(normalized)
+        } else {
+            Err(PresetError::OutOfRange {
+                preset: preset.name,
+                id,
+                value: plain,
+            })
+        }
+    };
+    match (value, param) {
+        (PresetValue::Float(v), ParamPtr::FloatParam(_)) => in_range(v),
+        (PresetValue::Int(v), ParamPtr::IntParam(_)) => in_range(v as f32),
+        (PresetValue::Bool(v), ParamPtr::BoolParam(_)) => Ok(f32::from(u8::from(v))),
+        (PresetValue::Enum(variant), ParamPtr::EnumParam(_)) => {
+            let ids = enum_variant_ids(id).ok_or(wrong_kind)?;
+            let index =
+                ids.iter()
+                    .position(|v| *v == variant)
+                    .ok_or(PresetError::UnknownVariant {
+                        preset: preset.name,
+                        id,
+                        variant,
+                    })?;
+            in_range(index as f32)
+        }
+        _ => Err(wrong_kind),
+    }
+}
+
+/// The normalised value of every parameter after loading `preset`, in host order (the
+/// order of [`crate::params::PARAM_IDS`]): the preset's values, the defaults elsewhere.
+/// Checks the whole preset first.
+pub fn normalized_values(
+    preset: &Preset,
+    params: &RosinParams,
+) -> Result<Vec<(String, ParamPtr, f32)>, PresetError> {
+    let map = params.param_map();
+    for (i, (id, _)) in preset.values.iter().enumerate() {
+        if !map.iter().any(|(known, _, _)| known == id) {
+            return Err(PresetError::UnknownParam {
+                preset: preset.name,
+                id,
+            });
+        }
+        if preset.values[..i].iter().any(|(other, _)| other == id) {
+            return Err(PresetError::Duplicate {
+                preset: preset.name,
+                id,
+            });
+        }
+    }
+    map.into_iter()
+        .map(|(id, param, _group)| {
+            let listed = preset.values.iter().find(|(listed, _)| *listed == id);
+            let normalized = match listed {
+                Some((id, value)) => normalized_of(preset, id, param, *value)?,
+                // SAFETY: as in `normalized_of`.
+                None => unsafe { param.default_normalized_value() },
+            };
+            Ok((id, param, normalized))
+        })
+        .collect()
+}
+
+/// Load `preset`: every parameter of `params` is sent to `target` (begin, set, end), the
+/// listed ones at the preset's values, the others at their defaults. On an error nothing
+/// is sent. Main (GUI) thread; allocates.
+pub fn apply(
+    preset: &Preset,
+    params: &RosinParams,
+    target: &mut impl ParamTarget,
+) -> Result<(), PresetError> {
+    for (id, param, normalized) in normalized_values(preset, params)? {
+        target.begin(&id, param);
+        target.set_normalized(&id, param, normalized);
+        target.end(&id, param);
+    }
+    Ok(())
+}
+
+/// The factory preset called `name`.
+pub fn find(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{BodyChoice, FrictionChoice};
+
+    /// Sets the parameters directly (what a host does with the values the editor sends).
+    struct Direct;
+
+    impl ParamTarget for Direct {
+        fn begin(&mut self, _id: &str, _param: ParamPtr) {}
+        fn set_normalized(&mut self, _id: &str, param: ParamPtr, normalized: f32) {
+            // SAFETY: the pointers come from the `RosinParams` the test holds.
+            unsafe { param._internal_set_normalized_value(normalized) };
+        }
+        fn end(&mut self, _id: &str, _param: ParamPtr) {}
     }
 
     #[test]
     fn presets_apply_and_reach_the_engine_config() {
         for preset in PRESETS {
             let params = RosinParams::default();
-            apply(preset, &params);
+            apply(preset, &params, &mut Direct).unwrap();
             let config = crate::voice_config(&params.structure(), 48_000.0);
             assert!(
                 config.engine.string_set.strings.len() == 4,
@@ -164,14 +308,45 @@ mod tests {
             );
         }
         let params = RosinParams::default();
-        apply(&PRESETS[2], &params);
+        apply(&PRESETS[2], &params, &mut Direct).unwrap();
         let s = params.structure();
         assert_eq!(s.friction, FrictionChoice::ThermalEnhanced);
         assert_eq!(s.body, BodyChoice::Cello);
         assert!(s.torsion);
         assert!((params.beta.value() - 0.0899).abs() < 1e-6);
         let params = RosinParams::default();
-        apply(&PRESETS[3], &params);
+        apply(&PRESETS[3], &params, &mut Direct).unwrap();
         assert_eq!(params.structure().body, BodyChoice::Wolf);
+    }
+
+    #[test]
+    fn bad_presets_are_rejected_whole() {
+        let bad = |values: &'static [(&'static str, PresetValue)]| Preset {
+            name: "bad",
+            description: "",
+            values,
+        };
+        let params = RosinParams::default();
+        let cases: [(&[(&str, PresetValue)], &str); 6] = [
+            (
+                &[("bow_force", Float(1.0)), ("nope", Float(1.0))],
+                "no parameter",
+            ),
+            (&[("beta", Float(0.1)), ("beta", Float(0.2))], "twice"),
+            (&[("torsion", Float(1.0))], "wrong kind"),
+            (&[("body", Enum("violin"))], "no variant"),
+            (&[("bow_force", Float(50.0))], "out of range"),
+            (&[("bend_range", PresetValue::Int(99))], "out of range"),
+        ];
+        for (values, want) in cases {
+            let err = apply(&bad(values), &params, &mut Direct).unwrap_err();
+            assert!(err.to_string().contains(want), "{err}");
+        }
+        // Nothing was applied by the rejected presets.
+        assert_eq!(
+            params.bow_force_n.value(),
+            crate::params::DEFAULT_BOW_FORCE_N
+        );
+        assert!(find("Cello").is_some() && find("Viola").is_none());
     }
 }

@@ -450,3 +450,55 @@ fn invalid_state_blobs_are_rejected_cleanly() {
     assert_eq!(before, after, "rejected states leave the parameters alone");
     assert!(instance.load_state(&good), "the good state still loads");
 }
+
+/// A factory preset loaded through the host's parameter path (what the editor's preset
+/// selector sends), then saved and loaded into a fresh instance: every parameter holds the
+/// preset's value there.
+#[test]
+fn a_loaded_preset_survives_save_and_load() {
+    use nice_plug::prelude::Params;
+    use rosin_plugin::params::RosinParams;
+    use rosin_plugin::presets::{self, PRESETS};
+
+    let entry = load_entry();
+    for preset in PRESETS {
+        // The CLAP value of each parameter after the preset: nice-plug's CLAP values are
+        // the normalised value times the step count (1 for continuous parameters).
+        let reference = RosinParams::default();
+        let want: Vec<(u32, f64)> = presets::normalized_values(preset, &reference)
+            .unwrap()
+            .into_iter()
+            .map(|(id, ptr, normalized)| {
+                // SAFETY: `ptr` points into `reference`.
+                let steps = unsafe { ptr.step_count() }.unwrap_or(1);
+                (clap_param_id(&id), f64::from(normalized) * steps as f64)
+            })
+            .collect();
+        assert_eq!(want.len(), reference.param_map().len());
+        let saved = {
+            let mut instance = Instance::new(&entry);
+            let mut active = instance.activate(48_000.0, 256);
+            let changes: Vec<(usize, Ev)> = want
+                .iter()
+                .map(|&(id, value)| (0, Ev::Param { id, value }))
+                .collect();
+            active.render(&[256], &changes, true);
+            instance.deactivate(active);
+            instance.save_state()
+        };
+        let instance = Instance::new(&entry);
+        assert!(
+            instance.load_state(&saved),
+            "{}: the state loads",
+            preset.name
+        );
+        for (id, value) in want {
+            let got = instance.value(id).unwrap();
+            assert!(
+                (got - value).abs() <= 1e-6 * value.abs().max(1.0),
+                "{}: parameter {id} = {got} after load, want {value}",
+                preset.name
+            );
+        }
+    }
+}
