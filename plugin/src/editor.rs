@@ -28,9 +28,9 @@ use crate::params::RosinParams;
 mod view;
 
 /// Logical size of a new editor window, px.
-pub const DEFAULT_SIZE: (u32, u32) = (760, 600);
+pub const DEFAULT_SIZE: (u32, u32) = (800, 560);
 /// Smallest logical size the window can be resized to, px.
-pub const MIN_SIZE: (u32, u32) = (560, 440);
+pub const MIN_SIZE: (u32, u32) = (720, 480);
 
 /// The editor window's logical size (px), shared by the params (which save it) and the
 /// open window (which updates it on every resize). Cloning shares it. Lock-free.

@@ -58,6 +58,7 @@ fn play_help_lists_the_backend_flags() {
         .unwrap();
     let text = String::from_utf8_lossy(&output.stdout);
     for flag in [
+        "--no-gui",
         "--backend",
         "--sample-rate",
         "--period-size",

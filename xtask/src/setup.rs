@@ -23,11 +23,13 @@ struct Requirement {
 /// Everything the workspace and its tests need from the system besides the Rust toolchain
 /// and a C linker (`cc`, which the toolchain itself needs to link this program).
 ///
-/// NOTE: the plugin alone (nice-plug's default features: `vst3`, `editor` without a GUI
-/// toolkit, `tracing-subscriber`) needs no system library at all. ALSA and JACK are for
-/// nice-plug's `standalone` host (cpal's ALSA backend, `jack-sys`, which finds libjack with
-/// pkg-config at build time). An egui editor (baseview) will add X11/xcb/GL packages here:
-/// libx11-xcb-dev libxcursor-dev libxcb-icccm4-dev libxcb-dri2-0-dev libgl-dev.
+/// NOTE: the plugin alone (nice-plug's default features: `vst3`, `editor`,
+/// `tracing-subscriber`) links no system library at all: its egui editor's baseview loads
+/// libX11, libX11-xcb, libxcb and libGL with `dlopen` when a window opens, so the build
+/// needs no X11/GL headers. Those runtime libraries (libx11-6, libx11-xcb1, libgl1 with
+/// Mesa's libglx-mesa0 and libgl1-mesa-dri) come with every desktop, and with `xvfb` below
+/// for the test that opens the window. ALSA and JACK are for nice-plug's `standalone` host
+/// (cpal's ALSA backend, `jack-sys`, which finds libjack with pkg-config at build time).
 const REQUIREMENTS: &[Requirement] = &[
     Requirement {
         packages: &["pkg-config"],
@@ -49,7 +51,8 @@ const REQUIREMENTS: &[Requirement] = &[
     },
     Requirement {
         packages: &["xvfb"],
-        why: "Xvfb: a virtual X display for headless runs that need one (CI, editor)",
+        why: "Xvfb: the virtual X display standalone/tests/play_editor.rs opens the editor on \
+              (pulls in the X11 and Mesa OpenGL libraries the window loads)",
     },
 ];
 

@@ -20,8 +20,9 @@ use crate::presets::{self, PRESETS, ParamTarget};
 
 /// How often a standalone window looks for a close request.
 const CLOSE_POLL: Duration = Duration::from_millis(100);
-/// Width of the parameter sliders, px.
-const SLIDER_WIDTH: f32 = 150.0;
+/// Width of the parameter sliders, px (label + slider + the widest value text, "Wolf
+/// (extreme)", fit half of the default window).
+const SLIDER_WIDTH: f32 = 110.0;
 
 /// The egui app of one editor window.
 pub(super) struct RosinApp {
@@ -225,7 +226,8 @@ pub(crate) const GROUPS: [&[(&str, &[&str])]; 2] = [
 /// A labelled slider for `param`.
 fn slider_row(ui: &mut egui::Ui, param: ParamPtr, setter: &ParamSetter) {
     fn row<P: Param>(ui: &mut egui::Ui, param: &P, setter: &ParamSetter) {
-        ui.label(param.name());
+        // egui's default fonts have no arrow glyph ("CC1 → force").
+        ui.label(param.name().replace('→', "->"));
         ui.add(ParamSlider::for_param(param, setter).with_width(SLIDER_WIDTH));
         ui.end_row();
     }
