@@ -502,3 +502,28 @@ fn a_loaded_preset_survives_save_and_load() {
         }
     }
 }
+
+/// The editor is offered to the host (embedded X11 window, resizable) at its default size,
+/// and the size saved in the state (`editor-size`) is the size it opens at after a load.
+#[test]
+#[cfg(all(unix, not(target_os = "macos")))]
+fn the_editor_is_offered_and_its_size_is_restored_from_the_state() {
+    use rosin_plugin::editor::DEFAULT_SIZE;
+
+    let entry = load_entry();
+    let instance = Instance::new(&entry);
+    assert_eq!(instance.gui(), (true, true, Some(DEFAULT_SIZE)));
+    // nice-plug's state: an 8-byte length, then JSON with the persistent fields.
+    let state = instance.save_state();
+    let (length, json) = state.split_at(8);
+    let json = String::from_utf8(json.to_vec()).expect("a JSON state");
+    let saved = format!(r#""editor-size":"[{},{}]""#, DEFAULT_SIZE.0, DEFAULT_SIZE.1);
+    assert!(json.contains(&saved), "{saved} not in the state: {json}");
+    // The same length, so the length prefix stays valid.
+    let resized_json = json.replace(&saved, r#""editor-size":"[900,700]""#);
+    assert_eq!(resized_json.len(), json.len());
+    let resized = [length, resized_json.as_bytes()].concat();
+    let other = Instance::new(&entry);
+    assert!(other.load_state(&resized));
+    assert_eq!(other.gui().2, Some((900, 700)));
+}

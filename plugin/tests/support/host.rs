@@ -15,6 +15,7 @@ use clack_host::events::event_types::{MidiEvent, NoteOffEvent, NoteOnEvent, Para
 use clack_host::events::event_types::{TransportEvent, TransportFlags};
 use clack_host::prelude::*;
 use clack_host::stream::{InputStream, OutputStream};
+use clap_sys::ext::gui::{CLAP_EXT_GUI, CLAP_WINDOW_API_X11, clap_plugin_gui};
 use clap_sys::ext::params::{CLAP_EXT_PARAMS, clap_param_info, clap_plugin_params};
 use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
 
@@ -172,6 +173,22 @@ impl Instance {
 
     fn params_ext(&self) -> &clap_plugin_params {
         self.raw_extension(CLAP_EXT_PARAMS)
+    }
+
+    /// The gui extension's answers that need no window: (embeds X11 windows, can resize,
+    /// size in px). `get_size` reports the size the editor would open at.
+    pub fn gui(&self) -> (bool, bool, Option<(u32, u32)>) {
+        let ext: &clap_plugin_gui = self.raw_extension(CLAP_EXT_GUI);
+        let plugin = self.instance.raw_instance();
+        // SAFETY: a valid plugin and extension; the out-pointers are live locals.
+        unsafe {
+            let x11 = ext.is_api_supported.unwrap()(plugin, CLAP_WINDOW_API_X11.as_ptr(), false);
+            let resizable = ext.can_resize.unwrap()(plugin);
+            let (mut width, mut height) = (0u32, 0u32);
+            let size =
+                ext.get_size.unwrap()(plugin, &mut width, &mut height).then_some((width, height));
+            (x11, resizable, size)
+        }
     }
 
     pub fn params(&self) -> Vec<ParamInfo> {
