@@ -57,6 +57,11 @@ pub fn run(args: &PlayArgs) -> Result<()> {
 /// Once the editor window is open: SIGINT (Ctrl-C) and SIGTERM close it, and nice-plug's
 /// standalone then stops the audio and returns. nice-plug's own Ctrl-C handler only ends
 /// its wait when there is no window; signal-hook chains after it, so both run.
+///
+/// NOTE: installed when the window opens, not before: nice-plug's `ctrlc` handler, set
+/// just before, replaces the signal action without chaining. A Ctrl-C in the moment
+/// between the two is only seen by nice-plug and is lost while the window is open (close
+/// the window, or press Ctrl-C again); the tests wait for "editor window open".
 fn close_window_on_signals() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
