@@ -450,3 +450,80 @@ fn invalid_state_blobs_are_rejected_cleanly() {
     assert_eq!(before, after, "rejected states leave the parameters alone");
     assert!(instance.load_state(&good), "the good state still loads");
 }
+
+/// A factory preset loaded through the host's parameter path (what the editor's preset
+/// selector sends), then saved and loaded into a fresh instance: every parameter holds the
+/// preset's value there.
+#[test]
+fn a_loaded_preset_survives_save_and_load() {
+    use nice_plug::prelude::Params;
+    use rosin_plugin::params::RosinParams;
+    use rosin_plugin::presets::{self, PRESETS};
+
+    let entry = load_entry();
+    for preset in PRESETS {
+        // The CLAP value of each parameter after the preset: nice-plug's CLAP values are
+        // the normalised value times the step count (1 for continuous parameters).
+        let reference = RosinParams::default();
+        let want: Vec<(u32, f64)> = presets::normalized_values(preset, &reference)
+            .unwrap()
+            .into_iter()
+            .map(|(id, ptr, normalized)| {
+                // SAFETY: `ptr` points into `reference`.
+                let steps = unsafe { ptr.step_count() }.unwrap_or(1);
+                (clap_param_id(&id), f64::from(normalized) * steps as f64)
+            })
+            .collect();
+        assert_eq!(want.len(), reference.param_map().len());
+        let saved = {
+            let mut instance = Instance::new(&entry);
+            let mut active = instance.activate(48_000.0, 256);
+            let changes: Vec<(usize, Ev)> = want
+                .iter()
+                .map(|&(id, value)| (0, Ev::Param { id, value }))
+                .collect();
+            active.render(&[256], &changes, true);
+            instance.deactivate(active);
+            instance.save_state()
+        };
+        let instance = Instance::new(&entry);
+        assert!(
+            instance.load_state(&saved),
+            "{}: the state loads",
+            preset.name
+        );
+        for (id, value) in want {
+            let got = instance.value(id).unwrap();
+            assert!(
+                (got - value).abs() <= 1e-6 * value.abs().max(1.0),
+                "{}: parameter {id} = {got} after load, want {value}",
+                preset.name
+            );
+        }
+    }
+}
+
+/// The editor is offered to the host (embedded X11 window, resizable) at its default size,
+/// and the size saved in the state (`editor-size`) is the size it opens at after a load.
+#[test]
+#[cfg(all(unix, not(target_os = "macos")))]
+fn the_editor_is_offered_and_its_size_is_restored_from_the_state() {
+    use rosin_plugin::editor::DEFAULT_SIZE;
+
+    let entry = load_entry();
+    let instance = Instance::new(&entry);
+    assert_eq!(instance.gui(), (true, true, Some(DEFAULT_SIZE)));
+    // nice-plug's state: an 8-byte length, then JSON with the persistent fields.
+    let state = instance.save_state();
+    let (length, json) = state.split_at(8);
+    let json = String::from_utf8(json.to_vec()).expect("a JSON state");
+    let saved = format!(r#""editor-size":"[{},{}]""#, DEFAULT_SIZE.0, DEFAULT_SIZE.1);
+    assert!(json.contains(&saved), "{saved} not in the state: {json}");
+    // The same length, so the length prefix stays valid.
+    let resized_json = json.replace(&saved, r#""editor-size":"[900,700]""#);
+    assert_eq!(resized_json.len(), json.len());
+    let resized = [length, resized_json.as_bytes()].concat();
+    let other = Instance::new(&entry);
+    assert!(other.load_state(&resized));
+    assert_eq!(other.gui().2, Some((900, 700)));
+}
