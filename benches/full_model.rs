@@ -69,8 +69,20 @@ fn bench(crit: &mut Criterion) {
     group.sample_size(20);
     let cello = rosin::string::string_set("cello").unwrap();
     for (name, set, d_idx, lowest_beta, factor) in [
-        ("d3_torsion_stiff_enhanced_cello_body", &D3_ALONE, 0, Some(BETA), 2),
-        ("d3_torsion_stiff_enhanced_cello_body_192k", &D3_ALONE, 0, None, 4),
+        (
+            "d3_torsion_stiff_enhanced_cello_body",
+            &D3_ALONE,
+            0,
+            Some(BETA),
+            2,
+        ),
+        (
+            "d3_torsion_stiff_enhanced_cello_body_192k",
+            &D3_ALONE,
+            0,
+            None,
+            4,
+        ),
         ("cello_4_strings_d3_bowed", cello, 2, Some(BETA), 2),
     ] {
         let cfg = config(set, lowest_beta);

@@ -102,6 +102,43 @@ fn t_sim_3_contact_area_lowers_force_centroid() {
     assert!(f2 < f1, "F̄ {f2} (×2) vs {f1} (datum)");
 }
 
+/// T-SIM-3: contact area ×½ raises the force centroid of the successes, for both thermal
+/// models (β = 0.0899; measured on this grid: original 1.48 → 1.75 N, enhanced 1.27 →
+/// 1.94 N).
+#[test]
+fn t_sim_3_half_contact_area_raises_force_centroid() {
+    let datum = ContactParams::default();
+    let halved = ContactParams {
+        area_scale: 0.5,
+        ..datum
+    };
+    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+        let (n1, f1) = playable(guettler(kind, 0.0899, datum));
+        let (n2, f2) = playable(guettler(kind, 0.0899, halved));
+        println!("{kind:?}: datum N_H {n1}, F̄ {f1:.3} N; area ×½: N_H {n2}, F̄ {f2:.3} N");
+        assert!(
+            n1 >= 3 && n2 >= 3,
+            "{kind:?}: too few successes to compare: {n1}, {n2}"
+        );
+        assert!(f2 > f1, "{kind:?}: F̄ {f2} (×½) vs {f1} (datum)");
+    }
+}
+
+/// T-SIM-3: a larger β grows the playable region, for both thermal models (β = 0.0899 →
+/// 0.13; measured on this grid, without torsion: original 19 → 25, enhanced 9 → 24 of 64).
+/// With torsion (the Guettler gallery, 40 × 40) the original model grows (591 → 861 of
+/// 1600) but the enhanced one shrinks (655 → 528): not asserted here.
+#[test]
+fn t_sim_3_larger_beta_grows_playable_region() {
+    let contact = ContactParams::default();
+    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+        let (n1, _) = playable(guettler(kind, 0.0899, contact));
+        let (n2, _) = playable(guettler(kind, 0.13, contact));
+        println!("{kind:?}: N_H at β 0.0899 {n1}, at β 0.13 {n2} of 64");
+        assert!(n2 > n1, "{kind:?}: N_H {n2} (β 0.13) vs {n1} (β 0.0899)");
+    }
+}
+
 /// T-SIM-2 on a reduced grid ([S1] Fig. 7 protocol, §6.4): finger-stopped C2, no stiffness,
 /// the single-mode `wolf` body, FC-H, v_b = 5 cm/s; notes −9.65 Hz and +6.06 Hz from the
 /// body mode; 7 β values log-spaced 0.016–0.19; 9 forces log-spaced 0.05–11 N. Asserts

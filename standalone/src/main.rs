@@ -10,6 +10,7 @@
 mod admittance;
 mod bodyfile;
 mod figures;
+mod gallery;
 mod guettler;
 mod input;
 mod merge;

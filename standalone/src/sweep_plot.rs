@@ -69,7 +69,7 @@ pub fn viridis(t: f64) -> RGBColor {
 /// A Guettler CSV read back for plotting.
 #[derive(Debug, Clone)]
 pub struct GuettlerMap {
-    /// Panel title (friction model, β).
+    /// Panel title (friction model, β, string, body and the options off the datum).
     pub title: String,
     /// x-axis label with unit.
     pub x_label: String,
@@ -96,13 +96,32 @@ impl GuettlerMap {
                 .map(|(_, v)| v.as_str())
                 .unwrap_or("?")
         };
-        let title = format!(
+        let mut title = format!(
             "{}, β = {}, {} {}",
             get("friction"),
             get("beta"),
             get("string"),
             get("body")
         );
+        // The options that differ from the datum ([S0] §B variations).
+        for (key, datum, label) in [
+            ("torsion", "", "torsion"),
+            ("contact-law", "coulomb", "contact"),
+            ("contact-area-scale", "1", "area ×"),
+            ("aspect-ratio", "1", "ellipse"),
+            ("rosin-thickness-m", "0.000001", "δ (m)"),
+            ("finger-stopped", "false", "finger-stopped"),
+        ] {
+            let v = get(key);
+            if v != "?" && v != datum {
+                title.push_str(&match key {
+                    "torsion" | "finger-stopped" => format!(", {label}"),
+                    "contact-area-scale" => format!(", {label}{v}"),
+                    "aspect-ratio" => format!(", {label} {v}:1"),
+                    _ => format!(", {label} {v}"),
+                });
+            }
+        }
         let x_label = if header.starts_with("bow_speed_mps") {
             "bow speed (m/s)"
         } else {
