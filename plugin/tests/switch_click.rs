@@ -6,17 +6,13 @@
 use rosin::performer::{Event, TimedEvent};
 use rosin_plugin::params::{BodyChoice, RosinParams};
 use rosin_plugin::switch::{BuildRequest, VoiceSlot};
-use rosin_plugin::voice::Voice;
+
+#[path = "support/voices.rs"]
+mod voices;
+use voices::build;
 
 const RATE: f64 = 48_000.0;
 const BLOCK: usize = 64;
-
-fn build(request: &BuildRequest) -> Voice {
-    Voice::new(&rosin_plugin::voice_config(
-        &request.structure,
-        request.rate_hz,
-    ))
-}
 
 /// Largest |y[n] − y[n−1]| over both channels of a block (continuing from `last`).
 fn max_step(left: &[f32], right: &[f32], last: &mut (f32, f32)) -> f32 {

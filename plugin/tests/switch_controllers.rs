@@ -8,17 +8,13 @@
 use rosin::performer::{CC_PIZZ, Event, TimedEvent};
 use rosin_plugin::params::{FrictionChoice, RosinParams, Structure};
 use rosin_plugin::switch::{BuildRequest, VoiceSlot};
-use rosin_plugin::voice::Voice;
+
+#[path = "support/voices.rs"]
+mod voices;
+use voices::build;
 
 const RATE: f64 = 48_000.0;
 const BLOCK: usize = 64;
-
-fn build(request: &BuildRequest) -> Voice {
-    Voice::new(&rosin_plugin::voice_config(
-        &request.structure,
-        request.rate_hz,
-    ))
-}
 
 fn slot(structure: Structure) -> VoiceSlot {
     VoiceSlot::new(

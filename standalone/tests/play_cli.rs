@@ -1,6 +1,8 @@
 //! `rosin play` on nice-plug's dummy backend (no audio hardware): it starts, keeps running
 //! for a few seconds, and exits cleanly (status 0) on SIGINT, as Ctrl-C does live.
 
+mod support;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -27,11 +29,11 @@ fn play_on_the_dummy_backend_runs_and_stops_cleanly_on_sigint() {
         "rosin play exited early: {:?}",
         child.wait_with_output().unwrap()
     );
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("running kill");
-    assert!(status.success());
+    assert!(
+        support::signal(&child, "-INT")
+            .expect("running kill")
+            .success()
+    );
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > Duration::from_secs(10) {

@@ -5,11 +5,14 @@
 
 #![cfg(all(unix, not(target_os = "macos")))]
 
+mod support;
+
 use std::io::Read;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use support::signal;
 
 /// An `Xvfb` the test started: killed when dropped, also on a panic.
 struct Xvfb {
@@ -112,11 +115,7 @@ impl Stderr {
 
     /// SIGINT `child`, wait (at most 10 s) and return the exit status and all of stderr.
     fn interrupt(self, child: &mut Child) -> (std::process::ExitStatus, String) {
-        let status = Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status()
-            .expect("running kill");
-        assert!(status.success());
+        assert!(signal(child, "-INT").expect("running kill").success());
         let start = Instant::now();
         let status = loop {
             if let Some(status) = child.try_wait().unwrap() {

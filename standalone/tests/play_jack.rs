@@ -10,11 +10,14 @@
 
 #![cfg(unix)]
 
+mod support;
+
 use std::fs::File;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use support::signal;
 
 use jack::{AudioIn, Client, ClientOptions, Control, MidiOut, PortFlags, RawMidi};
 
@@ -63,12 +66,6 @@ impl Drop for ProcessGuard {
         let _ = child.kill();
         let _ = child.wait();
     }
-}
-
-fn signal(child: &Child, sig: &str) -> std::io::Result<std::process::ExitStatus> {
-    Command::new("kill")
-        .args([sig, &child.id().to_string()])
-        .status()
 }
 
 fn have_jackd() -> bool {

@@ -5,7 +5,7 @@
 use std::ffi::OsStr;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, ExitStatus, Output};
 
 /// The `rosin` binary under test.
 pub const ROSIN: &str = env!("CARGO_BIN_EXE_rosin");
@@ -31,4 +31,11 @@ pub fn files_in(dir: &Path) -> Vec<String> {
 /// Run `rosin` with `args` and collect its output.
 pub fn rosin<S: AsRef<OsStr>>(args: &[S]) -> Output {
     Command::new(ROSIN).args(args).output().expect("run rosin")
+}
+
+/// Send `sig` (`-INT`, `-TERM`, …) to `child` with kill(1).
+pub fn signal(child: &Child, sig: &str) -> std::io::Result<ExitStatus> {
+    Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
 }
