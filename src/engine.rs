@@ -6,7 +6,8 @@
 //! [`EngineConfig::min_internal_rate_hz`], raised with torsion to what the torsional lines
 //! need at the lowest β ([`torsion_rate_floor_hz`], [`TORSION_MIN_INTERNAL_RATE_HZ`] when
 //! β is not bounded) and to [`THERMAL_MIN_INTERNAL_RATE_HZ`] with a thermal friction
-//! model, §5.4), ramps and smooths the controls per internal sample, and decimates the bridge force to the output rate.
+//! model, §5.4), ramps and smooths the controls per internal sample, and decimates the
+//! bridge force to the output rate.
 //! `process` never allocates, locks or logs; a non-finite state is detected per block, the
 //! instrument is reset and the event counted, and the output stays finite.
 

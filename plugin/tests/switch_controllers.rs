@@ -38,6 +38,17 @@ fn cc(cc: u8, value: f64) -> Event {
     }
 }
 
+/// The D3 note on of both renders.
+fn d3_on() -> Event {
+    Event::NoteOn {
+        channel: 0,
+        key: 50,
+        velocity: 0.7,
+        note_id: None,
+        string: None,
+    }
+}
+
 /// The controllers, then a bowed D3 held.
 fn performance() -> Vec<TimedEvent> {
     vec![
@@ -51,16 +62,7 @@ fn performance() -> Vec<TimedEvent> {
                 value: 0.5,
             },
         ),
-        at(
-            1,
-            Event::NoteOn {
-                channel: 0,
-                key: 50,
-                velocity: 0.7,
-                note_id: None,
-                string: None,
-            },
-        ),
+        at(1, d3_on()),
     ]
 }
 
@@ -131,20 +133,7 @@ fn a_friction_switch_keeps_the_controllers_and_the_articulation() {
     }
     // CC1 = 0.1 lowers the force below the controller-free base (factor 4^-0.4 = 0.57).
     let mut plain = slot(thermal);
-    render(
-        &mut plain,
-        &[at(
-            0,
-            Event::NoteOn {
-                channel: 0,
-                key: 50,
-                velocity: 0.7,
-                note_id: None,
-                string: None,
-            },
-        )],
-        blocks,
-    );
+    render(&mut plain, &[at(0, d3_on())], blocks);
     let free = targets(&plain)[2].1;
     assert!(
         (got[2].1 / free - 0.25f64.powf(0.4)).abs() < 1e-6,

@@ -127,7 +127,8 @@ impl SchellengStudy {
     }
 
     /// Check that every note and β of a grid can be played (f_0 ≥ the open string, β above
-    /// the smallest the delay lines allow).
+    /// the smallest the delay lines allow and, with torsion, a high enough internal rate,
+    /// [`StudyInstrument::check_torsion_rate`]).
     pub fn check(&self, notes_hz: &[f64], betas: &[f64]) -> Result<(), SweepError> {
         for &f0 in notes_hz {
             for &b in betas {
@@ -144,6 +145,7 @@ impl SchellengStudy {
                         "beta {b}: need 0 < beta < 0.5"
                     )));
                 }
+                self.config.instrument.check_torsion_rate(f0, b)?;
                 set_note(&mut inst, f0, b)?;
             }
         }

@@ -252,6 +252,26 @@ impl StudyInstrument {
         DEFAULT_SAMPLE_RATE_HZ.max((floor / step).ceil() * step)
     }
 
+    /// With torsion, an error when the internal rate is too low for β = `beta` at
+    /// `pitch_hz`: the torsional bridge-side round trip must hold
+    /// [`crate::engine::TORSION_ROUND_TRIP_SAMPLES`] samples (§5.4).
+    pub fn check_torsion_rate(&self, pitch_hz: f64, beta: f64) -> Result<(), SweepError> {
+        if !self.torsion {
+            return Ok(());
+        }
+        let need = crate::engine::torsion_rate_floor_hz(&self.string, beta, pitch_hz);
+        if self.sample_rate_hz < need * (1.0 - 1e-9) {
+            return Err(SweepError::BadParameter(format!(
+                "torsion at beta {beta} and {pitch_hz} Hz needs an internal rate of at least \
+                 {need:.0} Hz ({} samples in the torsional bridge-side round trip, §5.4), not \
+                 {} Hz",
+                crate::engine::TORSION_ROUND_TRIP_SAMPLES,
+                self.sample_rate_hz
+            )));
+        }
+        Ok(())
+    }
+
     /// The instrument ready to be bowed at β = `beta`, stopped to sound `pitch_hz`.
     ///
     /// - Allocates: the instrument (delay lines, body, friction tables).
@@ -273,18 +293,7 @@ impl StudyInstrument {
                 self.string.name, self.string.open_freq_hz
             )));
         }
-        if self.torsion {
-            let need = crate::engine::torsion_rate_floor_hz(&self.string, beta, pitch_hz);
-            if self.sample_rate_hz < need * (1.0 - 1e-9) {
-                return Err(SweepError::BadParameter(format!(
-                    "torsion at beta {beta} and {pitch_hz} Hz needs an internal rate of at \
-                     least {need:.0} Hz ({} samples in the torsional bridge-side round trip, \
-                     §5.4), not {} Hz",
-                    crate::engine::TORSION_ROUND_TRIP_SAMPLES,
-                    self.sample_rate_hz
-                )));
-            }
-        }
+        self.check_torsion_rate(pitch_hz, beta)?;
         let options = WaveguideOptions {
             stiffness: self.stiffness,
             finger_stopped: self.finger_stopped,

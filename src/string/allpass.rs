@@ -98,8 +98,9 @@ impl Allpass1 {
 /// same filter as ticking each section in turn (all sections share one coefficient),
 /// evaluated section-major, [`PASS`] sections per pass over the block. The recursions of
 /// those sections are independent chains within a pass, so the processor overlaps them
-/// instead of waiting on one long sample-by-sample chain (the finger loop filters a block of waves that the bow reads
-/// only a round trip later, §5.2). Exact arithmetic is unchanged; rounding differs.
+/// instead of waiting on one long sample-by-sample chain (the finger loop filters a block
+/// of waves that the bow reads only a round trip later, §5.2). Exact arithmetic is
+/// unchanged; rounding differs.
 pub fn process_block(sections: &mut [Allpass1], buf: &mut [f64]) {
     let Some(first) = sections.first() else {
         return;

@@ -80,13 +80,7 @@ impl DelayLine {
     /// [`Self::flush_denormals`] and [`Self::is_finite`] in one branch-free pass (the
     /// per-block housekeeping): true when every stored sample is finite.
     pub fn flush_denormals_and_check(&mut self) -> bool {
-        let mut finite = true;
-        for x in &mut self.buf {
-            let v = *x;
-            finite &= v.is_finite();
-            *x = if v.abs() < 1e-30 { 0.0 } else { v };
-        }
-        finite
+        flush_and_check(&mut self.buf)
     }
 
     /// [`Self::flush_denormals_and_check`] over the `n` most recent samples only (all of
@@ -104,21 +98,26 @@ impl DelayLine {
         } else {
             (len - (n - end)..len, 0..end)
         };
-        let mut finite = true;
-        for range in [wrapped, direct] {
-            for x in &mut self.buf[range] {
-                let v = *x;
-                finite &= v.is_finite();
-                *x = if v.abs() < 1e-30 { 0.0 } else { v };
-            }
-        }
-        finite
+        let wrapped_ok = flush_and_check(&mut self.buf[wrapped]);
+        flush_and_check(&mut self.buf[direct]) & wrapped_ok
     }
 
     /// True when every stored sample is finite.
     pub fn is_finite(&self) -> bool {
         self.buf.iter().all(|x| x.is_finite())
     }
+}
+
+/// Zero the denormal-range samples of `x` in one branch-free pass; true when all are
+/// finite.
+fn flush_and_check(x: &mut [f64]) -> bool {
+    let mut finite = true;
+    for s in x {
+        let v = *s;
+        finite &= v.is_finite();
+        *s = if v.abs() < 1e-30 { 0.0 } else { v };
+    }
+    finite
 }
 
 #[cfg(test)]

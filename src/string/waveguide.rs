@@ -224,11 +224,11 @@ impl LossFilter {
     }
 
     /// The gain and the shelves y = g (x − q x₁) + p y₁ over a block (oldest first, in
-    /// place), shelf-major, four shelves per
-    /// pass: their recursions are independent chains within a pass (as
-    /// [`allpass::process_block`]). Exact arithmetic is unchanged; rounding differs.
+    /// place), shelf-major, four shelves per pass: their recursions are independent chains
+    /// within a pass (as [`allpass::process_block`]). Exact arithmetic is unchanged;
+    /// rounding differs.
     fn process_block(&mut self, buf: &mut [f64]) {
-        const { assert!(NUM_SHELVES % 4 == 0) };
+        const { assert!(NUM_SHELVES.is_multiple_of(4)) };
         for x in buf.iter_mut() {
             *x *= self.gain;
         }
@@ -918,8 +918,8 @@ impl Waveguide {
             // The wave toward the finger reaches the bow after (2L − x_p − x_b)/c, the
             // one toward the bow after (x_p − x_b)/c. The first stretch of the finger
             // loop is inside its filters (the dispersion cascade holds ~100 samples,
-            // `Self::filter_finger_block`), where no sample can be added. So the whole pluck
-            // is moved (x_p − x_b)/c later (≤ 0.4 ms; only the two waves' relative
+            // `Self::filter_finger_block`), where no sample can be added. So the whole
+            // pluck is moved (x_p − x_b)/c later (≤ 0.4 ms; only the two waves' relative
             // timing shapes the spectrum): the wave toward the finger leaves the bow
             // now, into the filters, and the one toward the bow reaches the bow
             // 2(x_p − x_b)/c from now, the time the loop's delay line still holds a
@@ -1009,24 +1009,11 @@ impl Waveguide {
             let x = (xb - ((d_b2_idx - i) as f64 + tau_b) * dx).clamp(0.0, xb);
             self.from_bridge.set(i, v_plus(x));
         }
-        let tau_f = allpass::phase_delay(self.finger_tap.allpass().coefficient(), w1);
-        let d_f_idx = self.finger_tap.idx();
-        let leg = l - xb;
-        for m in 0..=d_f_idx {
-            let remaining = ((d_f_idx - m + 1) as f64 + tau_f) * dx;
-            let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
-            let stored = if s < leg {
-                -v_plus(xb + s)
-            } else {
-                v_minus(2.0 * l - xb - s)
-            };
-            self.finger.set(m, stored);
-        }
-        // The filters' state: as if the waves that left the bow over the last two loop
-        // trips, g(x_b + j dx) for the j-th sample back (g the 2L-periodic travelling wave
-        // v⁺, its reflection −v⁻(2L − x) beyond L), had passed them (outputs discarded:
-        // the samples above stand for them), so the waves leaving from now on do not
-        // start a filter transient.
+        // Finger loop: g is the 2L-periodic travelling wave leaving the bow toward the
+        // finger (v⁺ on [0, L], its reflection −v⁻(2L − x) beyond). A sample at distance s
+        // along the loop is stored as it will return to the bow: −g(x_b + s), after the
+        // −1 and the loop's filters, which it passed on leaving (`filter_finger_block`);
+        // what remains of its trip is the line and the Thiran section.
         let g = |x: f64| {
             let y = x.rem_euclid(2.0 * l);
             if y <= l {
@@ -1035,6 +1022,18 @@ impl Waveguide {
                 -v_minus(2.0 * l - y)
             }
         };
+        let tau_f = allpass::phase_delay(self.finger_tap.allpass().coefficient(), w1);
+        let d_f_idx = self.finger_tap.idx();
+        let leg = l - xb;
+        for m in 0..=d_f_idx {
+            let remaining = ((d_f_idx - m + 1) as f64 + tau_f) * dx;
+            let s = (2.0 * leg - remaining).clamp(0.0, 2.0 * leg);
+            self.finger.set(m, -g(xb + s));
+        }
+        // The filters' state: as if the waves that left the bow over the last two loop
+        // trips, g(x_b + j dx) for the j-th sample back, had passed them (outputs
+        // discarded: the samples above stand for them), so the waves leaving from now on
+        // do not start a filter transient.
         let mut buf = [0.0; FINGER_BLOCK];
         let mut j_end = 2 * (d_f_idx + 1);
         while j_end > 0 {
@@ -1042,8 +1041,7 @@ impl Waveguide {
             for (i, x) in buf[..n].iter_mut().enumerate() {
                 *x = g(xb + (j_end - 1 - i) as f64 * dx);
             }
-            self.loss.process_block(&mut buf[..n]);
-            allpass::process_block(&mut self.dispersion[..self.num_dispersion], &mut buf[..n]);
+            self.finger_filters(&mut buf[..n]);
             j_end -= n;
         }
         self.last = ContactSolution {
@@ -1065,8 +1063,8 @@ impl Waveguide {
         self.bridge_loss_state = (reflected, y);
         self.from_bridge.push(y);
         let a_b = self.from_bridge_tap.tick(&self.from_bridge);
-        // The finger loop's loss, dispersion and −1 were applied when the wave left the
-        // bow ([`Self::outgoing`]).
+        // The finger loop's loss, dispersion and −1 are applied to the waves leaving the
+        // bow, in blocks, before the bow reads them a round trip later.
         if self.finger_raw > 0 && self.finger_raw >= self.finger_tap.min_idx().min(FINGER_BLOCK) {
             self.filter_finger_block();
         }
@@ -1083,7 +1081,7 @@ impl Waveguide {
     /// bow's read, and run on blocks of up to [`FINGER_BLOCK`] samples: the loop's transfer
     /// function is the same (they are linear and time-invariant between redesigns), but
     /// their long serial chain of multiply-adds (24 sections at 96 kHz for the D3) no
-    /// longer sits in every sample's critical path, and four sections at a time overlap.
+    /// longer sits in every sample's critical path, and several sections at a time overlap.
     /// A redesign thereby takes effect on the waves still to be filtered, not on those
     /// filtered and in flight.
     #[inline(never)]
@@ -1093,12 +1091,18 @@ impl Waveguide {
         for (j, x) in buf[..n].iter_mut().enumerate() {
             *x = self.finger.read(n - 1 - j);
         }
-        self.loss.process_block(&mut buf[..n]);
-        allpass::process_block(&mut self.dispersion[..self.num_dispersion], &mut buf[..n]);
+        self.finger_filters(&mut buf[..n]);
         for (j, x) in buf[..n].iter().enumerate() {
             self.finger.set(n - 1 - j, -x);
         }
         self.finger_raw = 0;
+    }
+
+    /// The finger loop's loss shelves and dispersion cascade over `buf` (oldest first, in
+    /// place; the −1 is the caller's).
+    fn finger_filters(&mut self, buf: &mut [f64]) {
+        self.loss.process_block(buf);
+        allpass::process_block(&mut self.dispersion[..self.num_dispersion], buf);
     }
 
     /// Add `v` to the finger loop's sample at `idx` as a wave leaving the bow toward the

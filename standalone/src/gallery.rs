@@ -19,23 +19,17 @@ use std::path::Path;
 const ACCEL: &str = "0.1:3.0:40";
 const FORCE: &str = "0.1:3.0:40";
 
-/// The datum's options (the friction model, β and the body, `cello` unless the diagram
-/// says otherwise, are added per diagram).
-const DATUM: &[&str] = &[
-    "--strings",
-    "cello",
-    "--string",
-    "D",
-    "--duration",
-    "0.25",
-    "--torsion",
-];
+/// The datum's options (friction model, β, body and torsion come from each [`Diagram`]).
+const DATUM: &[&str] = &["--strings", "cello", "--string", "D", "--duration", "0.25"];
 
-/// One diagram: file stem, friction model, β and the options it adds to the datum.
+/// One diagram: file stem, friction model, β, body, torsion and the options it adds to
+/// the datum.
 struct Diagram {
     stem: &'static str,
     friction: &'static str,
     beta: f64,
+    body: &'static str,
+    torsion: bool,
     extra: &'static [&'static str],
 }
 
@@ -57,6 +51,8 @@ const fn diagram(
         stem,
         friction,
         beta,
+        body: "cello",
+        torsion: true,
         extra,
     }
 }
@@ -111,24 +107,20 @@ const DIAGRAMS: &[Diagram] = &[
         0.0899,
         &["--contact-law", "hertz"],
     ),
-    diagram(
-        "enhanced_rigid",
-        "thermal-enhanced",
-        0.0899,
-        &["--body", "rigid"],
-    ),
+    Diagram {
+        body: "rigid",
+        ..diagram("enhanced_rigid", "thermal-enhanced", 0.0899, &[])
+    },
     diagram(
         "enhanced_finger",
         "thermal-enhanced",
         0.0899,
         &["--finger-stopped"],
     ),
-    diagram(
-        "enhanced_no_torsion",
-        "thermal-enhanced",
-        0.0899,
-        &["--no-torsion"],
-    ),
+    Diagram {
+        torsion: false,
+        ..diagram("enhanced_no_torsion", "thermal-enhanced", 0.0899, &[])
+    },
 ];
 
 /// The panels, in README order.
@@ -233,17 +225,14 @@ const PANELS: &[Panel] = &[
 fn argv(d: &Diagram, dir: &Path) -> Vec<String> {
     let beta = d.beta.to_string();
     let mut v: Vec<String> = vec!["rosin".into()];
-    let no_torsion = d.extra.contains(&"--no-torsion");
-    for &a in DATUM {
-        if !(no_torsion && a == "--torsion") {
-            v.push(a.into());
-        }
-    }
-    if !d.extra.contains(&"--body") {
-        v.extend(["--body".to_string(), "cello".to_string()]);
+    v.extend(DATUM.iter().map(|a| a.to_string()));
+    if d.torsion {
+        v.push("--torsion".into());
     }
     v.extend(
         [
+            "--body",
+            d.body,
             "--friction",
             d.friction,
             "--beta",
@@ -255,12 +244,7 @@ fn argv(d: &Diagram, dir: &Path) -> Vec<String> {
         ]
         .map(String::from),
     );
-    v.extend(
-        d.extra
-            .iter()
-            .filter(|a| **a != "--no-torsion")
-            .map(|a| a.to_string()),
-    );
+    v.extend(d.extra.iter().map(|a| a.to_string()));
     v.push(format!(
         "--csv={}",
         dir.join(format!("{}.csv", d.stem)).display()

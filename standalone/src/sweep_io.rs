@@ -174,15 +174,6 @@ impl InstrumentArgs {
         let rate = self.rate.unwrap_or_else(|| {
             StudyInstrument::default_rate_hz(string, self.torsion, lowest_beta, pitch_hz)
         });
-        if self.torsion && lowest_beta > 0.0 {
-            let need = rosin::engine::torsion_rate_floor_hz(string, lowest_beta, pitch_hz);
-            if rate < need * (1.0 - 1e-9) {
-                usage_bail!(
-                    "--rate {rate}: torsion at beta {lowest_beta} and {pitch_hz} Hz needs at \
-                     least {need:.0} Hz (PHYSICS.md §5.4); leave --rate out to get it"
-                );
-            }
-        }
         if !(rate.is_finite() && rate >= 8_000.0) {
             usage_bail!("--rate {rate}: must be at least 8000 Hz");
         }
