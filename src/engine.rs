@@ -15,7 +15,7 @@ use crate::body::Mode;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionKind};
 use crate::controls::{BowControls, MAX_STRINGS, Pluck, StringControls};
 use crate::instrument::{BowState, Instrument};
-use crate::string::waveguide::WaveguideOptions;
+use crate::string::waveguide::{FingerDamping, WaveguideOptions};
 use crate::string::{StringParams, StringSet, string_set};
 use crate::util::decimator::Decimator;
 
@@ -208,7 +208,7 @@ impl Engine {
         let internal = config.output_rate_hz * factor as f64;
         let options = WaveguideOptions {
             stiffness: config.stiffness,
-            finger_stopped: config.finger_stopped,
+            finger_damping: FingerDamping::stopped_notes_if(config.finger_stopped),
             lossless: false,
             torsion: config.torsion,
         };

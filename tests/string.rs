@@ -8,7 +8,7 @@ use rosin::controls::MAX_STRINGS;
 use rosin::instrument::{BowState, Instrument};
 use rosin::string::StringParams;
 use rosin::string::presets::{CELLO_C2, CELLO_D3, VIOLIN_E5};
-use rosin::string::waveguide::WaveguideOptions;
+use rosin::string::waveguide::{FingerDamping, WaveguideOptions};
 
 /// Strike one string at β and record the bridge force for `seconds`.
 fn free_decay(
@@ -35,13 +35,13 @@ fn free_decay(
 const RIGID: &[Mode] = &[];
 const OPTS_FLEX: WaveguideOptions = WaveguideOptions {
     stiffness: false,
-    finger_stopped: false,
+    finger_damping: FingerDamping::Open,
     lossless: false,
     torsion: false,
 };
 const OPTS_STIFF: WaveguideOptions = WaveguideOptions {
     stiffness: true,
-    finger_stopped: false,
+    finger_damping: FingerDamping::Open,
     lossless: false,
     torsion: false,
 };
@@ -126,7 +126,7 @@ fn valette_q_from_free_decay() {
     for (stopped, pitch) in [(false, 146.8), (true, 164.81)] {
         let opts = WaveguideOptions {
             stiffness: true,
-            finger_stopped: stopped,
+            finger_damping: FingerDamping::stopped_notes_if(stopped),
             lossless: false,
             torsion: false,
         };
@@ -153,7 +153,7 @@ fn valette_q_from_free_decay() {
 fn t_body_3_junction_decay() {
     let opts = WaveguideOptions {
         stiffness: false,
-        finger_stopped: false,
+        finger_damping: FingerDamping::Open,
         lossless: true,
         torsion: false,
     };
@@ -195,7 +195,7 @@ fn lossless_string_conserves_energy() {
     for stiffness in [false, true] {
         let opts = WaveguideOptions {
             stiffness,
-            finger_stopped: false,
+            finger_damping: FingerDamping::Open,
             lossless: true,
             torsion: false,
         };
@@ -233,7 +233,7 @@ fn lossless_string_with_torsion_conserves_energy() {
     for stiffness in [false, true] {
         let opts = WaveguideOptions {
             stiffness,
-            finger_stopped: false,
+            finger_damping: FingerDamping::Open,
             lossless: true,
             torsion: true,
         };

@@ -209,3 +209,19 @@ fn t_sim_2_no_helmholtz_below_eq11() {
     println!("lowest F/F_min(Eq. 11) among Helmholtz points: {worst:.3}");
     assert!(worst > 0.95, "a Helmholtz point at {worst:.3} × Eq. 11");
 }
+
+/// T-SIM-3: the finger-stopped string (η_F × 3 at the datum's pitch, [S0] §B) grows the
+/// playable region, for both thermal models (β = 0.0899).
+#[test]
+fn t_sim_3_finger_stopped_grows_playable_region() {
+    let contact = ContactParams::default();
+    for kind in [FrictionKind::ThermalOriginal, FrictionKind::ThermalEnhanced] {
+        let datum = guettler(kind, 0.0899, contact);
+        let mut stopped = datum.clone();
+        stopped.instrument.finger_stopped = true;
+        let (n1, _) = playable(datum);
+        let (n2, _) = playable(stopped);
+        println!("{kind:?}: N_H open {n1}, finger-stopped {n2} of 64");
+        assert!(n2 > n1, "{kind:?}: N_H {n2} (finger-stopped) vs {n1} (open)");
+    }
+}

@@ -11,7 +11,7 @@ use crate::body::Mode;
 use crate::bow::FrictionConfig;
 use crate::instrument::Instrument;
 use crate::string::StringParams;
-use crate::string::waveguide::WaveguideOptions;
+use crate::string::waveguide::{FingerDamping, WaveguideOptions};
 use rayon::prelude::*;
 
 /// Default internal rate without torsion, Hz (§5.4: 96 kHz covers β ≥ 0.01 for cello strings
@@ -223,7 +223,8 @@ pub struct StudyInstrument {
     pub friction: FrictionConfig,
     /// Bending stiffness on (§1.3).
     pub stiffness: bool,
-    /// Finger-stopped damping η_F × 3 on stopped notes (§1.4).
+    /// The string finger-stopped (η_F × 3, §1.4) at every pitch of the study, the open
+    /// pitch included ([S0] §B: [`FingerDamping::Always`]); else η_F.
     pub finger_stopped: bool,
     /// Torsional waves (§1.2); the internal rate must give the torsional bridge-side round
     /// trip [`crate::engine::TORSION_ROUND_TRIP_SAMPLES`] samples at every cell's β and
@@ -296,7 +297,11 @@ impl StudyInstrument {
         self.check_torsion_rate(pitch_hz, beta)?;
         let options = WaveguideOptions {
             stiffness: self.stiffness,
-            finger_stopped: self.finger_stopped,
+            finger_damping: if self.finger_stopped {
+                FingerDamping::Always
+            } else {
+                FingerDamping::Open
+            },
             torsion: self.torsion,
             ..WaveguideOptions::default()
         };

@@ -48,8 +48,8 @@ use tap::FracTap;
 pub struct WaveguideOptions {
     /// Bending-stiffness dispersion on (§1.3).
     pub stiffness: bool,
-    /// Finger-stopped damping η_F × 3 on stopped notes (§1.4); open strings use η_F.
-    pub finger_stopped: bool,
+    /// Where the finger-stopped damping η_F × 3 applies (§1.4).
+    pub finger_damping: FingerDamping,
     /// No loss at all (tests).
     pub lossless: bool,
     /// Torsional waves on (§1.2, §3.1). Off by default; off gives exactly the
@@ -57,11 +57,34 @@ pub struct WaveguideOptions {
     pub torsion: bool,
 }
 
+/// Where the string's internal friction is the finger-stopped η_F × 3 (§1.4, Saw as used
+/// in [S0]) instead of the open string's η_F.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FingerDamping {
+    /// Never: η_F at every pitch.
+    #[default]
+    Open,
+    /// On stopped notes (more than a cent above the open pitch); the open string keeps η_F.
+    /// What a player's string does.
+    StoppedNotes,
+    /// At every pitch, the open pitch included: the string is taken as stopped by a finger
+    /// at whatever length sounds the note ([S0] §B's "finger-stopped" variation of a study
+    /// run at the open string's pitch).
+    Always,
+}
+
+impl FingerDamping {
+    /// `StoppedNotes` when `on`, else `Open` (the score's and the engine's switch).
+    pub fn stopped_notes_if(on: bool) -> Self {
+        if on { Self::StoppedNotes } else { Self::Open }
+    }
+}
+
 impl Default for WaveguideOptions {
     fn default() -> Self {
         Self {
             stiffness: true,
-            finger_stopped: false,
+            finger_damping: FingerDamping::Open,
             lossless: false,
             torsion: false,
         }
@@ -604,9 +627,14 @@ impl Waveguide {
         true
     }
 
-    /// A stopped string (above the open pitch by more than a cent) is finger-damped.
+    /// True when the loop is designed with the finger-stopped η_F × 3 at the current pitch
+    /// ([`FingerDamping`]; "stopped" is more than a cent above the open pitch).
     fn is_stopped(&self) -> bool {
-        self.options.finger_stopped && self.pitch_hz > self.params.open_freq_hz * 1.0006
+        match self.options.finger_damping {
+            FingerDamping::Open => false,
+            FingerDamping::StoppedNotes => self.pitch_hz > self.params.open_freq_hz * 1.0006,
+            FingerDamping::Always => true,
+        }
     }
 
     /// Design the loop for the current length and β.

@@ -209,9 +209,8 @@ const PANELS: &[Panel] = &[
         stem: "variation_finger",
         left: "enhanced_b0.0899",
         right: "enhanced_finger",
-        caption: "Enhanced model: datum (left), finger-stopped damping (right; the datum \
-                  is the open string, whose damping this option leaves at η_F, so the two \
-                  agree).",
+        caption: "Enhanced model: datum (left), finger-stopped string (right: η_F × 3 at \
+                  the datum's pitch; T-SIM-3 expects more successes).",
     },
     Panel {
         stem: "variation_no_torsion",

@@ -93,7 +93,7 @@ pub struct InstrumentArgs {
     /// Rosin layer thickness δ, m.
     #[arg(long, default_value_t = 1e-6)]
     pub rosin_thickness_m: f64,
-    /// Finger-stopped damping (η_F × 3) on stopped notes.
+    /// The string finger-stopped (η_F × 3) at every note, the open pitch included.
     #[arg(long)]
     pub finger_stopped: bool,
     /// Bending stiffness (dispersion): true or false.
