@@ -7,4 +7,4 @@ pub mod solver;
 
 pub use friction::FrictionCurve;
 pub use model::{ContactLaw, ContactParams, FrictionConfig, FrictionKind, FrictionModel};
-pub use solver::{ContactSolution, solve_curve};
+pub use solver::{ContactSolution, SlipCurve, solve_curve};

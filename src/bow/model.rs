@@ -6,7 +6,7 @@
 //! (stick/slip flag, and for the thermal models the contact temperature).
 
 use super::friction::FrictionCurve;
-use super::solver::{ContactSolution, solve_curve};
+use super::solver::{ContactSolution, SlipCurve};
 use crate::thermal::{ThermalContact, ThermalLaw, ThermalParams, TierB};
 
 /// Which friction law a string is bowed with.
@@ -106,7 +106,7 @@ impl Default for FrictionConfig {
 /// A friction-curve contact: the curve and the stick/slip state.
 #[derive(Debug, Clone)]
 pub struct CurveContact {
-    curve: FrictionCurve,
+    curve: SlipCurve,
     stuck: bool,
 }
 
@@ -167,7 +167,7 @@ impl FrictionModel {
         };
         match config.kind {
             FrictionKind::Curve => Self::Curve(CurveContact {
-                curve: config.curve,
+                curve: SlipCurve::new(config.curve),
                 stuck: false,
             }),
             FrictionKind::ThermalOriginal => Self::ThermalOriginal(thermal(ThermalLaw::Original)),
@@ -182,7 +182,7 @@ impl FrictionModel {
     pub fn step(&mut self, dvh_mps: f64, force_n: f64, y_bow: f64) -> ContactSolution {
         match self {
             Self::Curve(c) => {
-                let sol = solve_curve(&c.curve, dvh_mps, force_n, y_bow, c.stuck);
+                let sol = c.curve.solve(dvh_mps, force_n, y_bow, c.stuck);
                 c.stuck = sol.stuck;
                 sol
             }

@@ -18,17 +18,9 @@ pub struct ContactSolution {
     pub stuck: bool,
 }
 
-/// Solve the bow-point equation Δv = Δv_h + Y_bow f against a friction curve (§3.3).
-///
-/// - `dvh_mps`: Δv_h = v_h − v_b, the sliding velocity the string would have with f = 0;
-/// - `normal_force_n`: the effective normal force F_b (already scaled by any model factor:
-///   μ_eff(u) = scale·μ(u) is the same as F_b → scale·F_b);
-/// - `y_bow`: bow-point admittance Y_bow, s/kg;
-/// - `was_stuck`: the previous state, for the hysteresis rule.
-///
-/// Stays stuck while the stick force is within μ_s F_b; otherwise takes the largest slip
-/// root (the outer, stable intersection), found by Newton iteration from u = U, which
-/// converges monotonically because g is concave and decreasing there.
+/// Solve the bow-point equation Δv = Δv_h + Y_bow f against a friction curve (§3.3):
+/// [`SlipCurve::solve`] on a curve prepared for this one call. Per-sample callers keep a
+/// [`SlipCurve`] instead.
 #[inline]
 pub fn solve_curve(
     curve: &FrictionCurve,
@@ -37,71 +29,151 @@ pub fn solve_curve(
     y_bow: f64,
     was_stuck: bool,
 ) -> ContactSolution {
-    if normal_force_n <= 0.0 {
-        // (1) Bow lifted: no force, free.
-        return ContactSolution {
-            force_n: 0.0,
-            dv_mps: dvh_mps,
+    SlipCurve::new(*curve).solve(dvh_mps, normal_force_n, y_bow, was_stuck)
+}
+
+/// A friction curve ready for the per-sample solve of §3.3: the curve with its static
+/// value μ_s = μ(0⁺) computed once (for the power law that is a `powf` saved on every
+/// slipping sample).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipCurve {
+    curve: FrictionCurve,
+    mu_static: f64,
+}
+
+impl SlipCurve {
+    /// Prepare `curve`.
+    pub fn new(curve: FrictionCurve) -> Self {
+        Self {
+            curve,
+            mu_static: curve.mu_static(),
+        }
+    }
+
+    /// The curve.
+    pub fn curve(&self) -> &FrictionCurve {
+        &self.curve
+    }
+
+    /// μ_s = μ(0⁺).
+    #[inline]
+    pub fn mu_static(&self) -> f64 {
+        self.mu_static
+    }
+
+    /// Solve Δv = Δv_h + Y_bow f against the curve (§3.3).
+    ///
+    /// - `dvh_mps`: Δv_h = v_h − v_b, the sliding velocity the string would have with
+    ///   f = 0;
+    /// - `normal_force_n`: the effective normal force F_b (already scaled by any model
+    ///   factor: μ_eff(u) = scale·μ(u) is the same as F_b → scale·F_b);
+    /// - `y_bow`: bow-point admittance Y_bow, s/kg;
+    /// - `was_stuck`: the previous state, for the hysteresis rule.
+    ///
+    /// Stays stuck while the stick force is within μ_s F_b; otherwise takes the largest
+    /// slip root of g(u) = U − u − Y_bow F_b μ(u) (the outer, stable intersection), found by
+    /// Newton iteration from u = U, which converges monotonically because g is concave and
+    /// decreasing there.
+    ///
+    /// When g(0⁺) > 0 the concave g has exactly one root in (0, U) (g(U) < 0), so the peak
+    /// speed u* of g, which only decides whether a root exists and brackets it, is not
+    /// needed: the bracket is (0, U). That is almost every slipping sample of Helmholtz
+    /// motion (98 % on the bowed D3), and saves the two `powf` of u* and g(u*).
+    #[inline]
+    pub fn solve(
+        &self,
+        dvh_mps: f64,
+        normal_force_n: f64,
+        y_bow: f64,
+        was_stuck: bool,
+    ) -> ContactSolution {
+        let curve = &self.curve;
+        if normal_force_n <= 0.0 {
+            // (1) Bow lifted: no force, free.
+            return ContactSolution {
+                force_n: 0.0,
+                dv_mps: dvh_mps,
+                stuck: false,
+            };
+        }
+        let f_stick = -dvh_mps / y_bow;
+        let limit = self.mu_static * normal_force_n;
+        let stick = ContactSolution {
+            force_n: f_stick,
+            dv_mps: 0.0,
+            stuck: true,
+        };
+        // (2) Hysteresis: remain stuck while the stick solution exists.
+        if was_stuck && f_stick.abs() <= limit {
+            return stick;
+        }
+        // (3) Look for slip roots of g(u) = U − u − load μ(u) on (0, U).
+        let big_u = dvh_mps.abs();
+        let s = dvh_mps.signum();
+        let load = y_bow * normal_force_n;
+        let lo = if big_u - load * self.mu_static > 0.0 {
+            0.0
+        } else {
+            let u_star = curve.peak_speed(load, big_u);
+            if u_star >= big_u || big_u - u_star - load * curve.mu(u_star) < 0.0 {
+                // No slip root: stick (feasible because g(0⁺) ≤ 0 ⇒ |f_stick| ≤ μ_s F_b).
+                return stick;
+            }
+            u_star
+        };
+        // Largest root in [lo, U]: Newton from U, bracketed by [lo, U].
+        let (mut lo, mut hi) = (lo, big_u);
+        let mut u = big_u;
+        // The curve at the last evaluated point: (u, μ, μ′).
+        let mut last = (f64::NAN, 0.0, 0.0);
+        for _ in 0..MAX_SLIP_ITERATIONS {
+            // g and g′ at u from one evaluation of the curve (one `powf` for a power law).
+            let (mu_u, dmu_u) = curve.mu_dmu(u);
+            last = (u, mu_u, dmu_u);
+            let gu = big_u - u - load * mu_u;
+            if gu == 0.0 {
+                break;
+            }
+            if gu > 0.0 {
+                lo = u;
+            } else {
+                hi = u;
+            }
+            let dg = -1.0 - load * dmu_u;
+            let mut next = if dg < 0.0 {
+                u - gu / dg
+            } else {
+                0.5 * (lo + hi)
+            };
+            if !(next >= lo && next <= hi) {
+                next = 0.5 * (lo + hi);
+            }
+            let step = (next - u).abs();
+            u = next;
+            if step < SLIP_TOLERANCE_MPS {
+                break;
+            }
+        }
+        // μ(u) at the root: the last evaluation's first-order Taylor step when the final
+        // Newton step was below TAYLOR_STEP_MPS (error ½|μ″|δ² < 1e-14 for the built-in
+        // curves), else a fresh evaluation.
+        let (u_eval, mu_eval, dmu_eval) = last;
+        let mu_root = if (u - u_eval).abs() < TAYLOR_STEP_MPS {
+            mu_eval + dmu_eval * (u - u_eval)
+        } else {
+            curve.mu(u)
+        };
+        ContactSolution {
+            force_n: -s * normal_force_n * mu_root,
+            dv_mps: s * u,
             stuck: false,
-        };
-    }
-    let f_stick = -dvh_mps / y_bow;
-    let limit = curve.mu_static() * normal_force_n;
-    let stick = ContactSolution {
-        force_n: f_stick,
-        dv_mps: 0.0,
-        stuck: true,
-    };
-    // (2) Hysteresis: remain stuck while the stick solution exists.
-    if was_stuck && f_stick.abs() <= limit {
-        return stick;
-    }
-    // (3) Look for slip roots of g(u) = U − u − load μ(u) on (0, U).
-    let big_u = dvh_mps.abs();
-    let s = dvh_mps.signum();
-    let load = y_bow * normal_force_n;
-    let g = |u: f64| big_u - u - load * curve.mu(u);
-    let u_star = curve.peak_speed(load, big_u);
-    if u_star >= big_u || g(u_star) < 0.0 {
-        // No slip root: stick (feasible because g(0⁺) ≤ 0 ⇒ |f_stick| ≤ μ_s F_b).
-        return stick;
-    }
-    // Largest root in [u*, U]: Newton from U, bracketed by [u*, U].
-    let (mut lo, mut hi) = (u_star, big_u);
-    let mut u = big_u;
-    for _ in 0..MAX_SLIP_ITERATIONS {
-        // g and g′ at u from one evaluation of the curve (one `powf` for a power law).
-        let (mu_u, dmu_u) = curve.mu_dmu(u);
-        let gu = big_u - u - load * mu_u;
-        if gu == 0.0 {
-            break;
         }
-        if gu > 0.0 {
-            lo = u;
-        } else {
-            hi = u;
-        }
-        let dg = -1.0 - load * dmu_u;
-        let mut next = if dg < 0.0 {
-            u - gu / dg
-        } else {
-            0.5 * (lo + hi)
-        };
-        if !(next >= lo && next <= hi) {
-            next = 0.5 * (lo + hi);
-        }
-        let step = (next - u).abs();
-        u = next;
-        if step < SLIP_TOLERANCE_MPS {
-            break;
-        }
-    }
-    ContactSolution {
-        force_n: -s * normal_force_n * curve.mu(u),
-        dv_mps: s * u,
-        stuck: false,
     }
 }
+
+/// Largest last Newton step after which μ at the root is taken from the last evaluation
+/// by a first-order Taylor step instead of a new one, m/s.
+const TAYLOR_STEP_MPS: f64 = 1e-9;
 
 #[cfg(test)]
 mod tests {

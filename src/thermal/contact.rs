@@ -7,7 +7,7 @@ use super::ThermalParams;
 use super::calibration::Calibration;
 use super::geometry::{ContactGeometry, ContactShape};
 use super::heat::{HeatCoefficients, HeatIntegrator, TierA, TierB};
-use crate::bow::{ContactParams, ContactSolution, solve_curve};
+use crate::bow::{ContactParams, ContactSolution, SlipCurve};
 
 /// Which thermal friction law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,12 +31,10 @@ pub struct ThermalContact<I> {
     shape: ContactShape,
     /// μ_orig(T), φ(T), T_0 (§4.3–4.5).
     calibration: Calibration,
-    /// The uncertain laws and constants (§10).
-    params: ThermalParams,
     /// 1/K_ss, N/m².
     inv_k_ss: f64,
-    /// h(0), the enhanced law's static value (§4.5).
-    h_static: f64,
+    /// The enhanced law's h(u) prepared for the slip solve (§4.5), with h(0) cached.
+    h_law: SlipCurve,
     /// Heat-balance integrator.
     integrator: I,
     /// Contact temperature rise T_{n} after the last step (the T_{n−1} of the next), K.
@@ -109,9 +107,8 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             law,
             shape,
             inv_k_ss: 1.0 / calibration.k_ss_m2_n(),
-            h_static: params.h_law.mu(0.0),
+            h_law: SlipCurve::new(params.h_law),
             calibration,
-            params: *params,
             integrator,
             temperature_k: 0.0,
             stuck: false,
@@ -164,7 +161,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
         match self.law {
             ThermalLaw::Original => fn_eff * self.calibration.mu_orig(self.temperature_k),
             ThermalLaw::Enhanced => {
-                fn_eff * self.h_static * self.calibration.phi(self.temperature_k)
+                fn_eff * self.h_law.mu_static() * self.calibration.phi(self.temperature_k)
             }
         }
     }
@@ -213,18 +210,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             ThermalLaw::Enhanced => {
                 // §4.5: μ(u) = κ φ(T_{n−1}) h(u), solved by §3.3 with F_b → κ F_b φ(T).
                 let fn_phi = fn_eff * self.calibration.phi(t_lag);
-                let f_stick = -dvh_mps / y_bow;
-                if self.stuck && f_stick.abs() <= fn_phi * self.h_static {
-                    // §3.3 step 2 (stay stuck), done here with the cached h(0): the same
-                    // decision `solve_curve` makes, without its `powf` per sticking sample.
-                    ContactSolution {
-                        force_n: f_stick,
-                        dv_mps: 0.0,
-                        stuck: true,
-                    }
-                } else {
-                    solve_curve(&self.params.h_law, dvh_mps, fn_phi, y_bow, self.stuck)
-                }
+                self.h_law.solve(dvh_mps, fn_phi, y_bow, self.stuck)
             }
         };
         self.stuck = sol.stuck;
@@ -282,7 +268,7 @@ impl<I: HeatIntegrator> ThermalContact<I> {
             let friction_n = match self.law {
                 ThermalLaw::Original => fp.fn_eff_n * self.calibration.mu_orig(t_lag),
                 ThermalLaw::Enhanced => {
-                    fp.fn_eff_n * self.calibration.phi(t_lag) * self.params.h_law.mu(speed_mps)
+                    fp.fn_eff_n * self.calibration.phi(t_lag) * self.h_law.curve().mu(speed_mps)
                 }
             };
             let heated = ContactSolution {
