@@ -9,8 +9,13 @@
 //!    [`SchellengConfig::prime_periods`] periods the bow-point velocity is prescribed as the
 //!    ideal Helmholtz rectangle (v_b for (1−β)T_1, then −v_b(1−β)/β for βT_1), which lets
 //!    the body settle;
-//! 2. switches to the friction law and discards [`SchellengConfig::discard_periods`];
-//! 3. classifies the last [`SchellengConfig::analyse_periods`] periods (§6.2) and measures
+//! 2. gives the string the static deflection of the friction force it will carry
+//!    ([`DEFLECT_PERIODS`], [`static_deflection_m`]): the prescribed motion leaves the mean
+//!    bow force at whatever the ideal rectangle needs, not at the F_b μ(v_b/β) of slipping
+//!    ([ENG] step added to the §5.5 priming, which does not say what mean force the string
+//!    should carry at the switch);
+//! 3. switches to the friction law and discards [`SchellengConfig::discard_periods`];
+//! 4. classifies the last [`SchellengConfig::analyse_periods`] periods (§6.2) and measures
 //!    the sawtoothness of the bridge force there (§6.5).
 
 use super::motion::{
@@ -19,7 +24,7 @@ use super::motion::{
 };
 use super::pitch::cents;
 use super::sweep::{StudyInstrument, SweepError, set_note};
-use crate::body::admittance;
+use crate::body::{Mode, admittance};
 use crate::bow::{ContactSolution, FrictionCurve, FrictionKind};
 use crate::controls::MAX_STRINGS;
 use crate::instrument::{BowState, Instrument};
@@ -33,6 +38,11 @@ pub const DEFAULT_PRIME_PERIODS: usize = 10;
 pub const DEFAULT_DISCARD_PERIODS: usize = 20;
 /// Periods analysed at the end (§6.5).
 pub const DEFAULT_ANALYSE_PERIODS: usize = 10;
+
+/// Periods over which the static deflection is added after priming (step 2 of the module
+/// doc) [ENG]: a raised-cosine velocity pulse this long is smooth on the time scale of the
+/// body modes (5 periods of a 162 Hz note are 31 ms, the `wolf` mode's period 5.8 ms).
+pub const DEFLECT_PERIODS: usize = 5;
 
 /// Samples between housekeeping calls (denormal flush and finiteness check).
 const HOUSEKEEPING_INTERVAL: usize = 64;
@@ -178,12 +188,50 @@ impl SchellengStudy {
         let prime = (c.prime_periods as f64 * p).round() as usize;
         let run = ((c.discard_periods + c.analyse_periods) as f64 * p).round() as usize;
         let slip_speed = -vb * (1.0 - beta) / beta;
+        let rectangle = |i: usize| {
+            if (i as f64 / p).fract() < 1.0 - beta {
+                vb
+            } else {
+                slip_speed
+            }
+        };
         inst.strings_mut()[0].set_helmholtz_state(vb);
+        // Mean bow force over the slip phases of the last primed period.
+        let (mut slip_force, mut slip_samples) = (0.0, 0usize);
+        let last_period = prime.saturating_sub(p.round() as usize);
         for i in 0..prime {
-            let ph = (i as f64 / p).fract();
-            let v = if ph < 1.0 - beta { vb } else { slip_speed };
+            let v = rectangle(i);
             inst.tick_primed(&bows, 0, v, &mut contacts);
+            if i >= last_period && v < 0.0 {
+                slip_force += contacts[0].force_n;
+                slip_samples += 1;
+            }
             if (i + 1) % HOUSEKEEPING_INTERVAL == 0 {
+                inst.housekeeping();
+            }
+        }
+        // Step 2: the bow-point displacement that adds the missing mean force, as a
+        // raised-cosine velocity pulse on top of the rectangle (its integral is `dy`).
+        let target = force * self.slip_curve().mu(vb / beta);
+        let missing = if slip_samples > 0 {
+            target - slip_force / slip_samples as f64
+        } else {
+            0.0
+        };
+        let length = inst.strings()[0].params().stopped_length_m(cell.f0_hz);
+        let dy = missing
+            * static_deflection_m(
+                inst.strings()[0].params().tension_n,
+                length,
+                beta,
+                &c.instrument.body_modes,
+            );
+        let deflect = (DEFLECT_PERIODS as f64 * p).round() as usize;
+        for j in 0..deflect {
+            let x = (j as f64 + 0.5) / deflect as f64;
+            let pulse = dy * fs / deflect as f64 * (1.0 - (2.0 * std::f64::consts::PI * x).cos());
+            inst.tick_primed(&bows, 0, rectangle(prime + j) + pulse, &mut contacts);
+            if (prime + j + 1) % HOUSEKEEPING_INTERVAL == 0 {
                 inst.housekeeping();
             }
         }
@@ -230,13 +278,18 @@ impl SchellengStudy {
     /// v_b/β for [`FrictionKind::Curve`]; for the thermal models, which have no curve,
     /// FC-H's (their steady-sliding calibration targets the same data, §4.3).
     pub fn delta_mu(&self) -> DeltaMu {
-        let curve = match self.config.instrument.friction.kind {
+        DeltaMu::Curve {
+            curve: self.slip_curve(),
+            slip: SlipSpeed::Relative,
+        }
+    }
+
+    /// The friction curve of the overlays and of the primed slip force (§7.4): the study's
+    /// own for [`FrictionKind::Curve`], FC-H for the thermal models.
+    fn slip_curve(&self) -> FrictionCurve {
+        match self.config.instrument.friction.kind {
             FrictionKind::Curve => self.config.instrument.friction.curve,
             _ => FrictionCurve::FC_H,
-        };
-        DeltaMu::Curve {
-            curve,
-            slip: SlipSpeed::Relative,
         }
     }
 
@@ -259,6 +312,30 @@ impl SchellengStudy {
             min_force_eq11_n: p.min_force_eq11_n,
         }
     }
+}
+
+/// Bow-point displacement per newton of static bow force, m/N [LIT]: a string of tension
+/// `tension_n` and length `length_m` with a rigid finger end, pulled aside at β; the
+/// bridge side (stiffness P/(βL)) in series with the body's static compliance
+/// Σ_k 1/(M_k ω_k²) (Eq. 12 at ω → 0, §2.1), in parallel with the finger side (P/((1−β)L)).
+///
+/// Step 2 of the Schelleng priming (module doc) uses it to give the string the static
+/// deflection of the mean friction force: a bowed string in steady Helmholtz motion carries
+/// the mean force F_b μ_d (§3.2) and is deflected by it, which a velocity-wave state does
+/// not hold unless it is built. Without it, the friction law meets a string whose mean bow
+/// force is that of the prescribed rectangle (measured: −0.11 N instead of 0.37 N on the
+/// `wolf` body at 162.35 Hz, β = 0.083, F_b = 0.74 N, FC-H; −4.1 N instead of 2.1 N at
+/// 178.07 Hz, β = 0.02, F_b = 6 N, FC-SW), and the first periods after the switch are a
+/// bowing transient (first onset intervals 0.92 and 1.07 T_1 in the former cell; 0.998 and
+/// 1.001 T_1 with the deflection).
+pub fn static_deflection_m(tension_n: f64, length_m: f64, beta: f64, modes: &[Mode]) -> f64 {
+    let body: f64 = modes
+        .iter()
+        .map(|m| 1.0 / (m.mass_kg * (2.0 * std::f64::consts::PI * m.freq_hz).powi(2)))
+        .sum();
+    let bridge = 1.0 / (beta * length_m / tension_n + body);
+    let finger = tension_n / ((1.0 - beta) * length_m);
+    1.0 / (bridge + finger)
 }
 
 /// The analytic bow-force limits at one (f_0, β) (§7.1–7.3), N.
