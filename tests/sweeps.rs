@@ -9,7 +9,7 @@ use rosin::analysis::guettler::{
 use rosin::analysis::motion::MotionClass;
 use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
 use rosin::body::body_preset;
-use rosin::bow::{ContactParams, FrictionConfig, FrictionKind};
+use rosin::bow::{ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::presets::CELLO_D3;
 
 /// The datum Guettler study of [S0] §B: D3 open, `cello` body, 0.25 s, stiffness on.
@@ -140,18 +140,28 @@ fn t_sim_3_larger_beta_grows_playable_region() {
 }
 
 /// T-SIM-2 on a reduced grid ([S1] Fig. 7 protocol, §6.4): finger-stopped C2, no stiffness,
-/// the single-mode `wolf` body, FC-H, v_b = 5 cm/s; notes −9.65 Hz and +6.06 Hz from the
-/// body mode; 7 β values log-spaced 0.016–0.19; 9 forces log-spaced 0.05–11 N. Asserts
-/// that no Helmholtz point lies more than 5 % below Eq. 11, and that Helmholtz occurs at
-/// all for each note (so the check is not vacuous). Prints the Helmholtz count per β for
-/// the split-range observation at +6.06 Hz (not asserted: too coarse to resolve).
-// NOTE: ignored: fails today. The reduced grid has almost no Helmholtz points on the wolf
-// body: 9 of 63 at −9.65 Hz and 0 at +6.07 Hz, also now that priming starts from the ideal
-// Helmholtz state (`Waveguide::set_helmholtz_state`) instead of from rest. The cause is
-// not found yet (issue 5 follow-up): check the classifier's reversing-slip rule on these
-// runs, and the C2 string stopped up to 162–178 Hz on the wolf body at v_b = 5 cm/s.
+/// the single-mode `wolf` body, v_b = 5 cm/s; notes −9.65 Hz and +6.07 Hz from the body
+/// mode; 7 β values log-spaced 0.016–0.19; 9 forces log-spaced 0.05–11 N. Asserts that no
+/// Helmholtz point lies more than 5 % below Eq. 11, and that Helmholtz occurs at all for
+/// each note (so the check is not vacuous). Prints the Helmholtz count per β (measured:
+/// [2, 2, 2, 2, 3, 3, 3] at −9.65 Hz, [0, 0, 0, 0, 0, 1, 2] at +6.07 Hz; lowest F/F_Eq11
+/// 1.23).
+///
+/// Friction: FC-SW (μ_s = 1.2, §3.2), the curve [S1] §3.1 Fig. 6 uses ("1.2, the maximum
+/// value considered for the static friction coefficient"), not the default FC-H. With FC-H
+/// (Δμ 0.30–0.37 at these slip speeds, against 0.85) the low-β playable window at +6.07 Hz
+/// lies at 12.2–18.7 N (Eq. 11 to Eq. 4 at β ≈ 0.02), above [S1]'s 11 N axis, and at
+/// v_b = 5 cm/s FC-H (v_0 = 0.2 m/s) has no stick–slip jump below
+/// F_b = 2 Z_0/|μ′(0)| = 1.39 N: slips are slow and long (86 samples instead of βT_1 = 49
+/// on a rigid bridge at 0.3 N, β = 0.083), and on a rigid bridge Helmholtz ends at
+/// β = 0.19 below 0.45 × Eq. 4.
+///
+/// The split of the playable range at +6.07 Hz (§9.5) is not asserted: at β ≈ 0.02 inside
+/// the Eq. 11–Eq. 4 window (5.3–8.2 N) the motion is intermittent (20-odd Helmholtz
+/// periods, then a displaced slip, then Helmholtz again, also after 80 primed periods or
+/// when reached by lowering the force from 7–9 N), so a 10-period window calls it
+/// Helmholtz or raucous by chance.
 #[test]
-#[ignore]
 fn t_sim_2_no_helmholtz_below_eq11() {
     use rosin::analysis::schelleng::{
         DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig,
@@ -164,7 +174,10 @@ fn t_sim_2_no_helmholtz_below_eq11() {
         instrument: StudyInstrument {
             string: CELLO_C2,
             body_modes: body_preset("wolf").unwrap().modes.to_vec(),
-            friction: FrictionConfig::default(),
+            friction: FrictionConfig {
+                curve: FrictionCurve::FC_SW,
+                ..FrictionConfig::default()
+            },
             stiffness: false,
             finger_stopped: true,
             torsion: false,
