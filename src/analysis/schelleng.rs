@@ -392,6 +392,25 @@ mod tests {
         assert!(o.pitch_cents.unwrap().abs() < 2.0, "{o:?}");
     }
 
+    /// The static deflection per newton: β(1−β)L/P on a rigid bridge (the two sides in
+    /// parallel); a very heavy body is rigid, a very compliant one leaves the finger side
+    /// alone, (1−β)L/P; the `wolf` body lies in between.
+    #[test]
+    fn static_deflection_limits() {
+        let (p, l, b) = (125.6, 0.278, 0.1);
+        let rigid = static_deflection_m(p, l, b, &[]);
+        assert!(
+            (rigid / (b * (1.0 - b) * l / p) - 1.0).abs() < 1e-12,
+            "{rigid}"
+        );
+        let heavy = static_deflection_m(p, l, b, &[Mode::new(172.0, 40.0, 1e9)]);
+        assert!((heavy / rigid - 1.0).abs() < 1e-9, "{heavy}");
+        let soft = static_deflection_m(p, l, b, &[Mode::new(172.0, 40.0, 1e-12)]);
+        assert!((soft / ((1.0 - b) * l / p) - 1.0).abs() < 1e-6, "{soft}");
+        let wolf = static_deflection_m(p, l, b, body_preset("wolf").unwrap().modes);
+        assert!(wolf > rigid && wolf < soft, "{wolf}");
+    }
+
     /// Cells are deterministic and bad notes are rejected.
     #[test]
     fn deterministic_and_checked() {
