@@ -1,3 +1,5 @@
 //! Small DSP utilities.
 
 pub mod decimator;
+#[macro_use]
+pub(crate) mod simd;

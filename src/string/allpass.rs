@@ -94,6 +94,7 @@ impl Allpass1 {
     }
 }
 
+crate::util::simd::multiversion! {
 /// Run every sample of `buf` (oldest first) through the cascade `sections`, in place: the
 /// same filter as ticking each section in turn (all sections share one coefficient),
 /// evaluated section-major, [`PASS`] sections per pass over the block. The recursions of
@@ -128,6 +129,7 @@ pub fn process_block(sections: &mut [Allpass1], buf: &mut [f64]) {
             *x = sec.tick(*x);
         }
     }
+}
 }
 
 /// Sections per pass of [`process_block`]: independent recursions the processor can

@@ -108,6 +108,7 @@ impl DelayLine {
     }
 }
 
+crate::util::simd::multiversion! {
 /// Zero the denormal-range samples of `x` in one branch-free pass; true when all are
 /// finite.
 fn flush_and_check(x: &mut [f64]) -> bool {
@@ -118,6 +119,7 @@ fn flush_and_check(x: &mut [f64]) -> bool {
         *s = if v.abs() < 1e-30 { 0.0 } else { v };
     }
     finite
+}
 }
 
 #[cfg(test)]

@@ -340,42 +340,8 @@ impl HeatIntegrator for TierB {
     /// While the window is capped (τ = τ_max: sticking, or slow sliding) the last table row
     /// is used directly, without `ln`/`sqrt`.
     #[inline]
-    #[allow(clippy::needless_range_loop)] // Parallel per-pole arrays: index is clearest.
     fn step_with(&mut self, heat_w: f64, speed_mps: f64, coeffs: &HeatCoefficients) -> f64 {
-        let consts = &self.consts;
-        let mut hist = 0.0;
-        let (lin, sum_cg) = if consts.window_capped(speed_mps, coeffs) {
-            let row = &self.weights[NUM_WINDOWS - 1];
-            for m in 0..NUM_POLES {
-                self.z[m] *= self.rho[m];
-                hist += row[m] * self.z[m];
-            }
-            let sum_cg = self.sum_cg[NUM_WINDOWS - 1];
-            (self.inv_sqrt_tau_max + sum_cg, sum_cg)
-        } else {
-            let tau = (coeffs.transit_length_m / speed_mps).max(consts.dt_s);
-            let (i, fr) = self.window_position(tau);
-            let (w0, w1) = (&self.weights[i], &self.weights[i + 1]);
-            for m in 0..NUM_POLES {
-                self.z[m] *= self.rho[m];
-                hist += (w0[m] + fr * (w1[m] - w0[m])) * self.z[m];
-            }
-            let sum_cg = self.sum_cg[i] + fr * (self.sum_cg[i + 1] - self.sum_cg[i]);
-            (1.0 / tau.sqrt() + sum_cg, sum_cg)
-        };
-        let t_prev = self.t_prev;
-        hist -= sum_cg * t_prev;
-        let t = HeatConstants::solve(t_prev, heat_w, speed_mps, coeffs, lin, hist);
-        let dt_k = t - t_prev;
-        for m in 0..NUM_POLES {
-            let z = self.z[m] + self.gain[m] * dt_k;
-            // NOTE: flush to zero below 1e-100 K: at a thermal fixed point (steady sliding)
-            // dT = 0 and z decays geometrically into subnormals, which cost ~10× per step.
-            // Branch-free select; 1e-100 K is far below any physical contribution.
-            self.z[m] = if z.abs() < Z_FLUSH_K { 0.0 } else { z };
-        }
-        self.t_prev = t;
-        t
+        tier_b_step(self, heat_w, speed_mps, coeffs)
     }
 
     fn restart(&mut self, temperature_k: f64) {
@@ -386,6 +352,48 @@ impl HeatIntegrator for TierB {
     fn temperature_k(&self) -> f64 {
         self.t_prev
     }
+}
+
+crate::util::simd::multiversion! {
+/// [`TierB`]'s [`HeatIntegrator::step_with`] (§4.7): its per-pole loops are what the AVX2
+/// copy vectorises.
+#[allow(clippy::needless_range_loop)] // Parallel per-pole arrays: index is clearest.
+fn tier_b_step(b: &mut TierB, heat_w: f64, speed_mps: f64, coeffs: &HeatCoefficients) -> f64 {
+    let consts = &b.consts;
+    let mut hist = 0.0;
+    let (lin, sum_cg) = if consts.window_capped(speed_mps, coeffs) {
+        let row = &b.weights[NUM_WINDOWS - 1];
+        for m in 0..NUM_POLES {
+            b.z[m] *= b.rho[m];
+            hist += row[m] * b.z[m];
+        }
+        let sum_cg = b.sum_cg[NUM_WINDOWS - 1];
+        (b.inv_sqrt_tau_max + sum_cg, sum_cg)
+    } else {
+        let tau = (coeffs.transit_length_m / speed_mps).max(consts.dt_s);
+        let (i, fr) = b.window_position(tau);
+        let (w0, w1) = (&b.weights[i], &b.weights[i + 1]);
+        for m in 0..NUM_POLES {
+            b.z[m] *= b.rho[m];
+            hist += (w0[m] + fr * (w1[m] - w0[m])) * b.z[m];
+        }
+        let sum_cg = b.sum_cg[i] + fr * (b.sum_cg[i + 1] - b.sum_cg[i]);
+        (1.0 / tau.sqrt() + sum_cg, sum_cg)
+    };
+    let t_prev = b.t_prev;
+    hist -= sum_cg * t_prev;
+    let t = HeatConstants::solve(t_prev, heat_w, speed_mps, coeffs, lin, hist);
+    let dt_k = t - t_prev;
+    for m in 0..NUM_POLES {
+        let z = b.z[m] + b.gain[m] * dt_k;
+        // NOTE: flush to zero below 1e-100 K: at a thermal fixed point (steady sliding)
+        // dT = 0 and z decays geometrically into subnormals, which cost ~10× per step.
+        // Branch-free select; 1e-100 K is far below any physical contribution.
+        b.z[m] = if z.abs() < Z_FLUSH_K { 0.0 } else { z };
+    }
+    b.t_prev = t;
+    t
+}
 }
 
 #[cfg(test)]

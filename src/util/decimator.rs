@@ -41,10 +41,10 @@ fn bessel_i0(x: f64) -> f64 {
     sum
 }
 
+crate::util::simd::multiversion! {
 /// Σ a_i b_i with eight partial sums: a sum in one accumulator is a chain of dependent
 /// adds (83 for the ×2 filter, ~4 cycles each); eight independent ones run in parallel and
 /// vectorise. Exact arithmetic is unchanged; rounding differs.
-#[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     const LANES: usize = 8;
     let mut acc = [0.0; LANES];
@@ -61,6 +61,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         }
     }
     acc.iter().sum::<f64>() + tail
+}
 }
 
 impl Decimator {
