@@ -2,9 +2,10 @@
 //!
 //! The crate is built for baseline x86-64 (SSE2) so that the plugin loads on any x86-64
 //! CPU. A few vectorisable loops (the finger loop's all-pass cascade, the decimator's dot
-//! product, the Tier B heat poles, the delay lines' denormal flush) gain 15–35 % fewer
-//! instructions from 256-bit vectors; [`multiversion!`] builds such a function's body a
-//! second time with AVX2 enabled and calls that copy when the CPU has AVX2. The
+//! product, the Tier B heat poles, the delay lines' denormal flush) run in 20–65 % fewer
+//! instructions with 256-bit vectors (callgrind, BENCHMARKS.md); [`multiversion!`] builds
+//! such a function's body a second time with AVX2 enabled and calls that copy when the
+//! CPU has AVX2. The
 //! arithmetic and its order are the same in both copies (Rust never fuses `a * b + c`
 //! into an FMA on its own), so the results are bit-identical whichever copy runs.
 //!
