@@ -36,31 +36,34 @@ fn guettler(kind: FrictionKind, beta: f64, contact: ContactParams) -> GuettlerCo
     }
 }
 
-/// N_H and the force centroid F̄ of the successes on an 8 × 8 grid, a ∈ [0.25, 3] m/s²,
-/// F_b ∈ [0.2, 2.6] N.
-fn playable(config: GuettlerConfig) -> (usize, f64) {
+/// The successes (a, F_b) on an 8 × 8 grid, a ∈ [0.25, 3] m/s², F_b ∈ [0.2, 2.6] N.
+fn successes(config: GuettlerConfig) -> Vec<(f64, f64)> {
     let xs = linspace(0.25, 3.0, 8);
     let fs = linspace(0.2, 2.6, 8);
     let cells = GuettlerStudy::grid(&xs, &fs);
     let study = GuettlerStudy::new(config).unwrap();
     let mut out: Vec<Option<GuettlerOutcome>> = vec![None; cells.len()];
     run_cells(&cells, 2, |c| study.run_cell(c), |i, r| out[i] = Some(r)).unwrap();
-    let ok: Vec<f64> = out
-        .iter()
-        .zip(&cells)
-        .filter(|(o, _)| o.unwrap().class == MotionClass::Helmholtz)
-        .map(|(_, c)| c.force_n)
-        .collect();
     for o in out.iter().flatten() {
         assert_eq!(
             o.class == MotionClass::Helmholtz,
             o.transient_periods.is_some()
         );
     }
+    out.iter()
+        .zip(&cells)
+        .filter(|(o, _)| o.unwrap().class == MotionClass::Helmholtz)
+        .map(|(_, c)| (c.x, c.force_n))
+        .collect()
+}
+
+/// N_H and the force centroid F̄ of the [`successes`].
+fn playable(config: GuettlerConfig) -> (usize, f64) {
+    let ok = successes(config);
     let centroid = if ok.is_empty() {
         f64::NAN
     } else {
-        ok.iter().sum::<f64>() / ok.len() as f64
+        ok.iter().map(|(_, f)| f).sum::<f64>() / ok.len() as f64
     };
     (ok.len(), centroid)
 }
@@ -237,4 +240,26 @@ fn t_sim_3_finger_stopped_grows_playable_region() {
         println!("{kind:?}: N_H open {n1}, finger-stopped {n2} of 64");
         assert!(n2 > n1, "{kind:?}: N_H {n2} (finger-stopped) vs {n1} (open)");
     }
+}
+
+/// T-SIM-3: at large β (0.13) the enhanced model has fewer successes than the original in
+/// the upper left of the diagram (high force, low acceleration: F_b > 1.5 N, a < 1.5 m/s²).
+/// With torsion, as in [S0] (without it this grid has 1 success there for either model);
+/// the gallery (40 × 40) has 47 for the original model and 7 for the enhanced one.
+#[test]
+fn t_sim_3_enhanced_fewer_upper_left_successes_at_large_beta() {
+    let upper_left = |kind| {
+        let mut config = guettler(kind, 0.13, ContactParams::default());
+        config.instrument.torsion = true;
+        config.instrument.sample_rate_hz = 96_000.0;
+        let ok = successes(config);
+        ok.iter().filter(|&&(a, f)| a < 1.5 && f > 1.5).count()
+    };
+    let original = upper_left(FrictionKind::ThermalOriginal);
+    let enhanced = upper_left(FrictionKind::ThermalEnhanced);
+    println!("upper-left successes at β 0.13: original {original}, enhanced {enhanced}");
+    assert!(
+        enhanced < original,
+        "enhanced {enhanced} vs original {original}"
+    );
 }
