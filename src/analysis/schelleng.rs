@@ -206,7 +206,7 @@ impl SchellengStudy {
                 slip_force += contacts[0].force_n;
                 slip_samples += 1;
             }
-            if (i + 1) % HOUSEKEEPING_INTERVAL == 0 {
+            if (i + 1).is_multiple_of(HOUSEKEEPING_INTERVAL) {
                 inst.housekeeping();
             }
         }
@@ -231,7 +231,7 @@ impl SchellengStudy {
             let x = (j as f64 + 0.5) / deflect as f64;
             let pulse = dy * fs / deflect as f64 * (1.0 - (2.0 * std::f64::consts::PI * x).cos());
             inst.tick_primed(&bows, 0, rectangle(prime + j) + pulse, &mut contacts);
-            if (prime + j + 1) % HOUSEKEEPING_INTERVAL == 0 {
+            if (prime + j + 1).is_multiple_of(HOUSEKEEPING_INTERVAL) {
                 inst.housekeeping();
             }
         }
@@ -242,7 +242,7 @@ impl SchellengStudy {
             force_br.push(inst.tick(&bows, &mut contacts));
             stuck.push(contacts[0].stuck);
             velocity.push(vb + contacts[0].dv_mps);
-            if (i + 1) % HOUSEKEEPING_INTERVAL == 0 && !inst.housekeeping() {
+            if (i + 1).is_multiple_of(HOUSEKEEPING_INTERVAL) && !inst.housekeeping() {
                 return SchellengOutcome {
                     class: MotionClass::Raucous,
                     sawtoothness: None,
