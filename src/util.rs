@@ -1,5 +1,4 @@
 //! Small DSP utilities.
 
 pub mod decimator;
-#[macro_use]
 pub(crate) mod simd;

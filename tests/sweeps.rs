@@ -238,7 +238,10 @@ fn t_sim_3_finger_stopped_grows_playable_region() {
         let (n1, _) = playable(datum);
         let (n2, _) = playable(stopped);
         println!("{kind:?}: N_H open {n1}, finger-stopped {n2} of 64");
-        assert!(n2 > n1, "{kind:?}: N_H {n2} (finger-stopped) vs {n1} (open)");
+        assert!(
+            n2 > n1,
+            "{kind:?}: N_H {n2} (finger-stopped) vs {n1} (open)"
+        );
     }
 }
 

@@ -5,9 +5,9 @@
 //! product, the Tier B heat poles, the delay lines' denormal flush) run in 20–65 % fewer
 //! instructions with 256-bit vectors (callgrind, BENCHMARKS.md); [`multiversion!`] builds
 //! such a function's body a second time with AVX2 enabled and calls that copy when the
-//! CPU has AVX2. The
-//! arithmetic and its order are the same in both copies (Rust never fuses `a * b + c`
-//! into an FMA on its own), so the results are bit-identical whichever copy runs.
+//! CPU has AVX2. The arithmetic and its order are the same in both copies (Rust never
+//! fuses `a * b + c` into an FMA on its own), so the results are bit-identical whichever
+//! copy runs.
 //!
 //! The check is `std::arch::is_x86_feature_detected!`, which reads a value the standard
 //! library caches after the first call: no allocation, no lock, no system call in
