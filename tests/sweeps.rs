@@ -143,12 +143,27 @@ fn t_sim_3_larger_beta_grows_playable_region() {
 }
 
 /// T-SIM-2 on a reduced grid ([S1] Fig. 7 protocol, §6.4): finger-stopped C2, no stiffness,
-/// the single-mode `wolf` body, v_b = 5 cm/s; notes −9.65 Hz and +6.07 Hz from the body
-/// mode; 7 β values log-spaced 0.016–0.19; 9 forces log-spaced 0.05–11 N. Asserts that no
-/// Helmholtz point lies more than 5 % below Eq. 11, and that Helmholtz occurs at all for
-/// each note (so the check is not vacuous). Prints the Helmholtz count per β (measured:
-/// [2, 2, 2, 2, 3, 3, 3] at −9.65 Hz, [0, 0, 0, 0, 0, 1, 2] at +6.07 Hz; lowest F/F_Eq11
-/// 1.23).
+/// the single-mode `wolf` body, v_b = 5 cm/s; notes −9.65, +4.02 and +6.07 Hz from the body
+/// mode; 7 β values log-spaced 0.016–0.19; 24 forces log-spaced 0.05–11 N.
+///
+/// Asserts:
+/// - no Helmholtz point lies more than 5 % below Eq. 11, and Helmholtz occurs at every note
+///   (so the check is not vacuous);
+/// - at +4.02 Hz the playable range is split: a β without Helmholtz motion lies between two
+///   β values with it, and the gap holds a β where Eq. 11 exceeds Eq. 4 (the pattern [S1]
+///   explains the split by).
+///
+/// Measured: Helmholtz per β [5, 6, 6, 5, 7, 9, 8] at −9.65 Hz, [2, 1, 0, 0, 0, 2, 2] at
+/// +4.02 Hz (Eq. 11 > Eq. 4 at β = 0.055), [0, 0, 0, 0, 0, 3, 4] at +6.07 Hz; lowest
+/// F/F_Eq11 1.28.
+///
+/// [S1] (and §9.5) show the split at +6.07 Hz. Rosin splits at +1.99 and +4.02 Hz (14 β × 30
+/// forces: gaps at β 0.05–0.11 and 0.034–0.11) but not at +6.07 Hz, where the low-β range is
+/// missing. Rosin's lower boundary sits 1.3–1.6× Eq. 11 at β < 0.03 (up to 3× at β = 0.19),
+/// and at +6.07 Hz the low-β window is only 1.5–1.8× wide (Eq. 11 to Eq. 4). Inside it
+/// (β ≈ 0.02, 5.3–8.2 N) the primed Helmholtz motion turns after 15–20 periods into a
+/// self-sustained beat (a premature slip 0.3–0.4 T_1 after every second or third onset), at
+/// 48, 96 and 192 kHz alike. docs/research-cli.md lists the measurements.
 ///
 /// Friction: FC-SW (μ_s = 1.2, §3.2), the curve [S1] §3.1 Fig. 6 uses ("1.2, the maximum
 /// value considered for the static friction coefficient"), not the default FC-H. With FC-H
@@ -158,14 +173,8 @@ fn t_sim_3_larger_beta_grows_playable_region() {
 /// F_b = 2 Z_0/|μ′(0)| = 1.39 N: slips are slow and long (86 samples instead of βT_1 = 49
 /// on a rigid bridge at 0.3 N, β = 0.083), and on a rigid bridge Helmholtz ends at
 /// β = 0.19 below 0.45 × Eq. 4.
-///
-/// The split of the playable range at +6.07 Hz (§9.5) is not asserted: at β ≈ 0.02 inside
-/// the Eq. 11–Eq. 4 window (5.3–8.2 N) the motion is intermittent (20-odd Helmholtz
-/// periods, then a displaced slip, then Helmholtz again, also after 80 primed periods or
-/// when reached by lowering the force from 7–9 N), so a 10-period window calls it
-/// Helmholtz or raucous by chance.
 #[test]
-fn t_sim_2_no_helmholtz_below_eq11() {
+fn t_sim_2_schelleng_lower_boundary_and_split_range() {
     use rosin::analysis::schelleng::{
         DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig,
         SchellengStudy,
@@ -192,19 +201,23 @@ fn t_sim_2_no_helmholtz_below_eq11() {
         analyse_periods: DEFAULT_ANALYSE_PERIODS,
     };
     let study = SchellengStudy::new(config).unwrap();
-    let notes = [162.35, 162.35 * 2f64.powf(160.0 / 1200.0)];
+    // [S1]'s notes j = 0, 7 and 8: 162.35 · 2^(20 j / 1200) Hz.
+    let note = |j: f64| 162.35 * 2f64.powf(20.0 * j / 1200.0);
+    let notes = [note(0.0), note(7.0), note(8.0)];
     let betas = logspace(0.016, 0.19, 7);
-    let forces = logspace(0.05, 11.0, 9);
+    let forces = logspace(0.05, 11.0, 24);
     let cells = SchellengStudy::grid(&notes, &betas, &forces);
     let mut out = vec![None; cells.len()];
     run_cells(&cells, 2, |c| study.run_cell(c), |i, r| out[i] = Some(r)).unwrap();
     let mut solver = MinForceSolver::default();
     let mut worst: f64 = f64::INFINITY;
+    let mut per_note = Vec::new();
     for (ni, &f0) in notes.iter().enumerate() {
-        let mut helmholtz = 0;
         let mut per_beta = Vec::new();
+        let mut crossed = Vec::new();
         for (bi, &b) in betas.iter().enumerate() {
             let lim = study.limits(&mut solver, f0, b);
+            crossed.push(lim.min_force_eq11_n > lim.max_force_eq4_n);
             let mut n = 0;
             for (fi, &f) in forces.iter().enumerate() {
                 let o = out[(ni * betas.len() + bi) * forces.len() + fi].unwrap();
@@ -214,16 +227,31 @@ fn t_sim_2_no_helmholtz_below_eq11() {
                 }
             }
             per_beta.push(n);
-            helmholtz += n;
         }
         println!(
-            "f0 {f0:.2} Hz ({:+.2} Hz): Helmholtz per β {per_beta:?}",
+            "f0 {f0:.2} Hz ({:+.2} Hz): Helmholtz per β {per_beta:?}; Eq. 11 > Eq. 4 at {crossed:?}",
             f0 - 172.0
         );
-        assert!(helmholtz > 0, "no Helmholtz at {f0} Hz");
+        assert!(
+            per_beta.iter().sum::<usize>() > 0,
+            "no Helmholtz at {f0} Hz"
+        );
+        per_note.push((per_beta, crossed));
     }
     println!("lowest F/F_min(Eq. 11) among Helmholtz points: {worst:.3}");
     assert!(worst > 0.95, "a Helmholtz point at {worst:.3} × Eq. 11");
+    // The split at +4.02 Hz: a gap β between two playable ones, holding an Eq. 11 > Eq. 4 β.
+    let (per_beta, crossed) = &per_note[1];
+    let first = per_beta.iter().position(|&n| n > 0).unwrap();
+    let last = per_beta.iter().rposition(|&n| n > 0).unwrap();
+    let gap = (first..=last)
+        .filter(|&i| per_beta[i] == 0)
+        .collect::<Vec<_>>();
+    assert!(!gap.is_empty(), "no split at +4.02 Hz: {per_beta:?}");
+    assert!(
+        gap.iter().any(|&i| crossed[i]),
+        "the gap {gap:?} at +4.02 Hz holds no β with Eq. 11 > Eq. 4 ({crossed:?})"
+    );
 }
 
 /// T-SIM-3: the finger-stopped string (η_F × 3 at the datum's pitch, [S0] §B) grows the

@@ -21,6 +21,7 @@ mod plot;
 mod qfactors;
 mod render;
 mod schelleng;
+mod schelleng_figure;
 mod sweep_io;
 mod sweep_plot;
 
