@@ -163,7 +163,9 @@ fn t_sim_3_larger_beta_grows_playable_region() {
 /// and at +6.07 Hz the low-β window is only 1.5–1.8× wide (Eq. 11 to Eq. 4). Inside it
 /// (β ≈ 0.02, 5.3–8.2 N) the primed Helmholtz motion turns after 15–20 periods into a
 /// self-sustained beat (a premature slip 0.3–0.4 T_1 after every second or third onset), at
-/// 48, 96 and 192 kHz alike. docs/research-cli.md lists the measurements.
+/// 48, 96 and 192 kHz alike. An independent from-scratch waveguide of the same protocol shows
+/// both (1.6–3.8× Eq. 11; the same breakdown at +6.07 Hz). docs/research-cli.md lists the
+/// measurements.
 ///
 /// Friction: FC-SW (μ_s = 1.2, §3.2), the curve [S1] §3.1 Fig. 6 uses ("1.2, the maximum
 /// value considered for the static friction coefficient"), not the default FC-H. With FC-H

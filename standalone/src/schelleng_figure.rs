@@ -13,29 +13,9 @@ pub const STEM: &str = "fig07_schelleng";
 /// The `rosin schelleng` options of the figure ([S1] Fig. 7: FC-SW, finger-stopped C2
 /// without stiffness or torsion, `wolf` body, 5 cm/s; notes 162.35 Hz in 20-cent steps;
 /// 20 β × 30 forces).
-const OPTIONS: &[&str] = &[
-    "--strings",
-    "cello",
-    "--string",
-    "C",
-    "--body",
-    "wolf",
-    "--friction",
-    "friction-curve",
-    "--friction-curve",
-    "fc-sw",
-    "--finger-stopped",
-    "--stiffness",
-    "false",
-    "--bow-speed",
-    "0.05",
-    "--notes",
-    "162.35:20c:10",
-    "--beta",
-    "0.016:0.19:20",
-    "--force",
-    "0.05:11:30",
-];
+const OPTIONS: &str = "--strings cello --string C --body wolf --friction friction-curve \
+     --friction-curve fc-sw --finger-stopped --stiffness false --bow-speed 0.05 \
+     --notes 162.35:20c:10 --beta 0.016:0.19:20 --force 0.05:11:30";
 
 #[derive(Debug, Parser)]
 struct Cli {
@@ -46,7 +26,7 @@ struct Cli {
 /// The full argument vector, writing `dir/STEM.csv` and `dir/STEM.png`.
 fn argv(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = vec!["rosin".into()];
-    v.extend(OPTIONS.iter().map(|a| a.to_string()));
+    v.extend(OPTIONS.split_whitespace().map(String::from));
     v.push(format!(
         "--csv={}",
         dir.join(format!("{STEM}.csv")).display()
