@@ -407,8 +407,7 @@ impl Engine {
             for _ in 0..self.factor {
                 k += 1;
                 let t = k as f64 / total;
-                for i in 0..n_strings {
-                    let s = &mut self.smoothed[i];
+                for (s, bow) in self.smoothed.iter_mut().zip(&mut bows).take(n_strings) {
                     let ramp = |from: f64, to: f64| from + (to - from) * t;
                     let force = ramp(s.from.bow_force_n, s.to.bow_force_n);
                     let speed = ramp(s.from.bow_speed_mps, s.to.bow_speed_mps);
@@ -418,7 +417,7 @@ impl Engine {
                     s.speed_mps = speed + a * (s.speed_mps - speed);
                     s.beta = beta + a * (s.beta - beta);
                     s.log2_pitch = log2_pitch + a * (s.log2_pitch - log2_pitch);
-                    bows[i] = BowState {
+                    *bow = BowState {
                         speed_mps: s.speed_mps,
                         force_n: s.force_n.max(0.0),
                     };

@@ -46,7 +46,7 @@ impl PlayerConfig {
             },
             performer: PerformerConfig::default(),
             output: OutputConfig::radiated(
-                &crate::body::body_preset("cello")
+                crate::body::body_preset("cello")
                     .expect("built-in body")
                     .modes,
             ),

@@ -524,8 +524,8 @@ fn chord_of_four_bowed_strings() {
         w.set_helmholtz_state(0.1);
     }
     let n = at(1.2);
-    let mut stuck = vec![Vec::with_capacity(n); 4];
-    let mut vel = vec![Vec::with_capacity(n); 4];
+    let mut stuck: Vec<Vec<bool>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
+    let mut vel: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(n)).collect();
     let mut f = [0.0; 1];
     let mut finite = true;
     for _ in 0..n {

@@ -300,32 +300,31 @@ fn ripple_during_sticks(r: &Rendered, signal: &[f64], shift: usize) -> f64 {
 /// (friction 0.099 → 0.102 N, bridge 0.066 → 0.079 N). Hence the single asserted case.
 #[test]
 fn torsion_keeps_pitch_and_weakens_schelleng_ripples() {
-    for (friction, force) in [("thermal-enhanced", 0.5)] {
-        let off = run(friction, false, force, 96_000, 1.0);
-        let on = run(friction, true, force, 96_000, 1.0);
-        let what = format!("{friction} {force} N");
-        assert_helmholtz(&off, &what);
-        assert_helmholtz(&on, &what);
-        let fs = off.sample_rate_hz;
-        let a = (0.4 * fs) as usize;
-        let p_off = peak_frequency(&off.probes.bridge_force_n[a..], fs, 140.0, 153.0);
-        let p_on = peak_frequency(&on.probes.bridge_force_n[a..], fs, 140.0, 153.0);
-        let c = cents(p_on, p_off);
-        let (r_off, r_on) = (stick_ripple_n(&off), stick_ripple_n(&on));
-        let (b_off, b_on) = (bridge_ripple_n(&off), bridge_ripple_n(&on));
-        println!(
-            "{what}: pitch {p_off:.3} Hz off, {p_on:.3} Hz on ({c:+.2} cents); stick ripple {r_off:.5} N off, {r_on:.5} N on; bridge ripple {b_off:.5} N off, {b_on:.5} N on"
-        );
-        assert!(c.abs() < 2.0, "{what}: {c:+.2} cents");
-        assert!(
-            r_on < 0.9 * r_off,
-            "{what}: stick ripple {r_on} with torsion vs {r_off} without"
-        );
-        assert!(
-            b_on < 0.9 * b_off,
-            "{what}: bridge ripple {b_on} with torsion vs {b_off} without"
-        );
-    }
+    let (friction, force) = ("thermal-enhanced", 0.5);
+    let off = run(friction, false, force, 96_000, 1.0);
+    let on = run(friction, true, force, 96_000, 1.0);
+    let what = format!("{friction} {force} N");
+    assert_helmholtz(&off, &what);
+    assert_helmholtz(&on, &what);
+    let fs = off.sample_rate_hz;
+    let a = (0.4 * fs) as usize;
+    let p_off = peak_frequency(&off.probes.bridge_force_n[a..], fs, 140.0, 153.0);
+    let p_on = peak_frequency(&on.probes.bridge_force_n[a..], fs, 140.0, 153.0);
+    let c = cents(p_on, p_off);
+    let (r_off, r_on) = (stick_ripple_n(&off), stick_ripple_n(&on));
+    let (b_off, b_on) = (bridge_ripple_n(&off), bridge_ripple_n(&on));
+    println!(
+        "{what}: pitch {p_off:.3} Hz off, {p_on:.3} Hz on ({c:+.2} cents); stick ripple {r_off:.5} N off, {r_on:.5} N on; bridge ripple {b_off:.5} N off, {b_on:.5} N on"
+    );
+    assert!(c.abs() < 2.0, "{what}: {c:+.2} cents");
+    assert!(
+        r_on < 0.9 * r_off,
+        "{what}: stick ripple {r_on} with torsion vs {r_off} without"
+    );
+    assert!(
+        b_on < 0.9 * b_off,
+        "{what}: bridge ripple {b_on} with torsion vs {b_off} without"
+    );
 }
 
 /// The internal rate follows the lowest β (§5.4, `EngineConfig::lowest_beta`): with torsion

@@ -7,7 +7,7 @@
 #[path = "support/host.rs"]
 mod host;
 
-use host::{Ev, Instance, ParamInfo, clap_param_id, load_entry};
+use host::{Ev, Instance, clap_param_id, load_entry};
 
 /// The parameter string ids, in host order. Hosts store automation and state under the
 /// numbers derived from these: never rename, reorder only with care, append new ones.
@@ -97,18 +97,10 @@ fn note_on(key: u16) -> Ev {
 /// `total` samples split into blocks of `len`.
 fn blocks_of(len: usize, total: usize) -> Vec<usize> {
     let mut blocks = vec![len; total / len];
-    if total % len != 0 {
+    if !total.is_multiple_of(len) {
         blocks.push(total % len);
     }
     blocks
-}
-
-fn param<'a>(params: &'a [ParamInfo], id: &str) -> &'a ParamInfo {
-    let clap_id = clap_param_id(id);
-    params
-        .iter()
-        .find(|p| p.id == clap_id)
-        .unwrap_or_else(|| panic!("no parameter '{id}'"))
 }
 
 #[test]

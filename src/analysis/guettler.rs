@@ -8,12 +8,12 @@
 //! consecutive Helmholtz periods make a success, and the transient length is the time from
 //! the first slip to the start of that run. A run that does not settle is judged at the end
 //! of the record by the §6.2 rule (Helmholtz from some onset to the end, at least
-//! [`MIN_HELMHOLTZ_PERIODS`] periods), and a failure is classified over its last
+//! [`MIN_HELMHOLTZ_PERIODS`](super::motion::MIN_HELMHOLTZ_PERIODS) periods), and a failure is classified over its last
 //! [`ANALYSIS_PERIODS`] periods.
 
 use super::motion::{
-    ANALYSIS_PERIODS, HelmholtzRun, MIN_HELMHOLTZ_PERIODS, MotionClass, SlipDetector,
-    classify_window, helmholtz_jump_n, is_force_decayed, transient_length_periods,
+    ANALYSIS_PERIODS, HelmholtzRun, MotionClass, SlipDetector, classify_window, helmholtz_jump_n,
+    is_force_decayed, transient_length_periods,
 };
 use super::sweep::{StudyInstrument, SweepError};
 use crate::bow::ContactSolution;
@@ -25,7 +25,7 @@ pub const DEFAULT_DURATION_S: f64 = 0.25;
 
 /// Consecutive Helmholtz periods that settle a cell as a success (early exit). The §9.5
 /// T-SIM-4 prototype used the same criterion ("success = 10 consecutive Helmholtz
-/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`]).
+/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`](super::motion::MIN_HELMHOLTZ_PERIODS)).
 pub const DEFAULT_SETTLE_PERIODS: usize = 10;
 
 /// Samples between housekeeping calls (denormal flush and finiteness check).
@@ -154,12 +154,14 @@ impl GuettlerStudy {
             )));
         }
         match config.gesture {
-            Gesture::ModifiedGuettler { final_speed_mps } if !(final_speed_mps > 0.0) => {
+            Gesture::ModifiedGuettler { final_speed_mps }
+                if final_speed_mps.is_nan() || final_speed_mps <= 0.0 =>
+            {
                 return Err(SweepError::BadParameter(
                     "modified Guettler: final bow speed must be > 0".into(),
                 ));
             }
-            Gesture::ForceOnset { rise_time_s } if !(rise_time_s > 0.0) => {
+            Gesture::ForceOnset { rise_time_s } if rise_time_s.is_nan() || rise_time_s <= 0.0 => {
                 return Err(SweepError::BadParameter(
                     "force onset: rise time must be > 0".into(),
                 ));
@@ -265,9 +267,8 @@ impl GuettlerStudy {
         let jump = helmholtz_jump_n(inst.strings()[0].z0(), v_end, self.config.beta);
         if class == MotionClass::Helmholtz {
             // Fewer than MIN_HELMHOLTZ_PERIODS Helmholtz periods at the very end cannot
-            // happen with a window of ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS periods;
-            // guard anyway: not a success.
-            debug_assert!(ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS);
+            // happen with a window of ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS periods (a
+            // compile-time check in `motion`); guard anyway: not a success.
             class = MotionClass::Raucous;
         }
         if class != MotionClass::Decaying && jump > 0.0 && is_force_decayed(&tail, jump) {

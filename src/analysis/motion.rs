@@ -44,6 +44,7 @@ pub const BRIDGE_DROP_WINDOW_PERIODS: f64 = 0.05;
 
 /// Sawtoothness and the final classification use the last this-many periods (§6.5 [ENG]).
 pub const ANALYSIS_PERIODS: usize = 10;
+const _: () = assert!(ANALYSIS_PERIODS > MIN_HELMHOLTZ_PERIODS);
 
 /// The motion regime of a window (§6.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -695,8 +696,8 @@ mod tests {
             // S = 1 + 0.1π = 1.314.
             assert!((s2 - (1.0 + 0.1 * PI)).abs() < 2e-3, "{s2}");
             let a = harmonic_amplitudes(&f, FS, F0, 10, 3).unwrap();
-            for h in 1..=3 {
-                assert!((a[h] - 1.0 / (PI * h as f64)).abs() < 2e-3, "{h}: {}", a[h]);
+            for (h, &ah) in a.iter().enumerate().take(4).skip(1) {
+                assert!((ah - 1.0 / (PI * h as f64)).abs() < 2e-3, "{h}: {ah}");
             }
             assert!(sawtoothness(&f[..(5.0 * p) as usize], FS, F0).is_none());
         }

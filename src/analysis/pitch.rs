@@ -89,10 +89,10 @@ pub fn decay_q(x: &[f64], sample_rate_hz: f64, freq_hz: f64, window_s: f64) -> O
         let a = dtft(&x[start..start + len], sample_rate_hz, freq_hz, true).norm();
         let t = (start as f64 + len as f64 / 2.0) / sample_rate_hz;
         if a > 0.0 {
-            if let Some(&(_, first)) = pts.first() {
-                if a.ln() < first - DECAY_FIT_RANGE_DB / 20.0 * std::f64::consts::LN_10 {
-                    break;
-                }
+            if let Some(&(_, first)) = pts.first()
+                && a.ln() < first - DECAY_FIT_RANGE_DB / 20.0 * std::f64::consts::LN_10
+            {
+                break;
             }
             pts.push((t, a.ln()));
         }

@@ -144,7 +144,7 @@ mod tests {
         for c in [
             BiquadCoefficients::peaking(2500.0, 1.0, 6.0, fs),
             BiquadCoefficients::lowpass(6000.0, 0.6, fs),
-            BiquadCoefficients::highpass(80.0, 0.7071, fs),
+            BiquadCoefficients::highpass(80.0, std::f64::consts::FRAC_1_SQRT_2, fs),
         ] {
             let f = 1234.5;
             let mut bq = Biquad::new(c);

@@ -151,7 +151,9 @@ impl TorsionLine {
     /// is the extra amplitude decay rate ÷ f_s (0 = none). Never allocates.
     fn set_round_trip(&mut self, round_trip: f64, q: f64, lossless: bool, damping_per_sample: f64) {
         let round_trip = round_trip.max(MIN_TORSION_ROUND_TRIP);
-        if !((round_trip / self.design_round_trip - 1.0).abs() <= BETA_REDESIGN_TOLERANCE) {
+        // The first call meets design_round_trip = NaN: redesign.
+        let drift = (round_trip / self.design_round_trip - 1.0).abs();
+        if drift.is_nan() || drift > BETA_REDESIGN_TOLERANCE {
             self.loss = TorsionLoss::design(round_trip, q, round_trip - 1.5, lossless);
             self.design_round_trip = round_trip;
         }
@@ -724,7 +726,8 @@ impl Waveguide {
         // The bridge side's share of the loss follows x_b = βL (its target is β × the
         // loop's loss at a fixed frequency, ∝ βL). Within 0.1 % it is kept: the shelf's
         // design costs 48 bisection steps, too much per output sample while gliding.
-        if force || !((x_b / self.bridge_loss_x_b - 1.0).abs() <= BRIDGE_LOSS_RETUNE_TOLERANCE) {
+        let drift = (x_b / self.bridge_loss_x_b - 1.0).abs();
+        if force || drift.is_nan() || drift > BRIDGE_LOSS_RETUNE_TOLERANCE {
             self.bridge_loss = BridgeLoss::design(&self.spec(self.design_stopped));
             self.bridge_loss_x_b = x_b;
         }

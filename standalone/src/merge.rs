@@ -89,10 +89,10 @@ pub fn run(args: &MergeArgs) -> Result<()> {
     let mut by_key: HashMap<String, String> = HashMap::new();
     for r in rows {
         if let Some(k) = spec.row_key(&r) {
-            if let Some(old) = by_key.get(&k) {
-                if *old != r {
-                    usage_bail!("two shards disagree on cell {k}: `{old}` vs `{r}`");
-                }
+            if let Some(old) = by_key.get(&k)
+                && *old != r
+            {
+                usage_bail!("two shards disagree on cell {k}: `{old}` vs `{r}`");
             }
             by_key.insert(k, r);
         }

@@ -489,10 +489,10 @@ pub fn compute_shard<C: Sync, O: Send>(
         threads,
         |c| run(c),
         |i, o| {
-            if err.is_none() {
-                if let Err(e) = writer.push(key(todo[i]), row(todo[i], &o)) {
-                    err = Some(e);
-                }
+            if err.is_none()
+                && let Err(e) = writer.push(key(todo[i]), row(todo[i], &o))
+            {
+                err = Some(e);
             }
             bar.inc(1);
         },
