@@ -64,13 +64,7 @@ pub fn run(dir: &Path) -> Result<String> {
          and +4.02 Hz; Rosin's lower boundary lies 1.3–3× above Eq. 11, so at +6.07 Hz, where \
          [S1] shows the split, the low-β range is missing (docs/research-cli.md, T-SIM-2). \
          Data: [`{STEM}.csv`]({STEM}.csv).\n\n\
-         ```\n{}\n```",
-        std::iter::once(&"rosin schelleng".to_owned())
-            .chain(&args[1..args.len() - 2])
-            .chain([&format!("--csv {STEM}.csv"), &format!("--png {STEM}.png")])
-            .map(String::as_str)
-            .collect::<Vec<_>>()
-            .join(" ")
+         ```\nrosin schelleng {OPTIONS} --csv {STEM}.csv --png {STEM}.png\n```"
     ))
 }
 
