@@ -4,9 +4,12 @@
 //! - [`motion`]: slip onsets, the regime classifier, transient length, sawtoothness;
 //! - [`pitch`]: DTFT pitch, harmonic amplitudes, decay Q;
 //! - [`sweep`]: grids, shards, the study instrument and the parallel cell runner;
-//! - [`guettler`], [`schelleng`]: one cell of each study.
+//! - [`guettler`], [`schelleng`]: one cell of each study;
+//! - [`attacks`]: the instrument's attacks through the player, and [`loudness`] (BS.1770).
 
+pub mod attacks;
 pub mod guettler;
+pub mod loudness;
 pub mod motion;
 pub mod pitch;
 pub mod schelleng;

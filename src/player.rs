@@ -10,13 +10,22 @@ use crate::controls::MAX_STRINGS;
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::output::{Convolver, OutputConfig, OutputStage};
 use crate::performer::tuning::{CalibrationBowing, FingerTuning, calibrate};
-use crate::performer::{Performer, PerformerConfig, TimedEvent};
+use crate::performer::{NoteLevels, Performer, PerformerConfig, TimedEvent};
 
 pub use crate::performer::LiveControls;
 
 /// Longest sub-block the player hands the engine, samples (control rate ≥ 1.4 kHz at
 /// 44.1 kHz).
 pub const SUB_BLOCK: usize = 32;
+
+/// The engine's control smoothing under the player, ms (see [`PlayerConfig::new`]).
+pub const PLAYER_SMOOTHING_MS: f64 = 0.5;
+
+/// Largest level correction of one note, dB ([`even_note_levels`]).
+pub const MAX_LEVEL_CORRECTION_DB: f64 = 6.0;
+
+/// Highest note the level target averages over, semitones above the highest open string.
+const LEVEL_RANGE_ABOVE_TOP_SEMITONES: usize = 24;
 
 /// Everything fixed at prepare time.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,9 +48,13 @@ impl PlayerConfig {
             // that otherwise breaks Helmholtz motion into multiple slips ([S0]/[S1],
             // PHYSICS.md §1.2, §3.1; measured in `tests/performer.rs`). Costs the 192 kHz
             // internal rate (§5.4).
+            // The performer shapes every gesture itself (attack ramps of a few ms, 20 ms
+            // expression smoothing), so the engine only removes the steps between
+            // sub-blocks: a longer engine smoothing would delay each attack by it.
             engine: EngineConfig {
                 finger_stopped: true,
                 torsion: true,
+                smoothing_ms: PLAYER_SMOOTHING_MS,
                 ..EngineConfig::new(output_rate_hz)
             },
             performer: PerformerConfig::default(),
@@ -112,6 +125,11 @@ impl Player {
         };
         performer.set_finger_tuning(&tuning);
         let output = OutputStage::new(&config.output, rate_hz, SUB_BLOCK);
+        performer.set_note_levels(&even_note_levels(
+            &output,
+            config.engine.string_set,
+            live.beta,
+        ));
         let live = *live;
         let mut output = output;
         output.set_gain_db(config.output.gain_db + live.gain_db);
@@ -255,12 +273,70 @@ impl Player {
     }
 }
 
+/// The level correction that makes every note about equally loud through `output`
+/// [ENG]: for each string of `set` and each semitone above its open pitch, the predicted
+/// loudness of its Helmholtz motion at the same bow speed and β
+/// ([`crate::output::level::helmholtz_loudness_lkfs`], the bridge-force sawtooth of jump
+/// 2 Z_0 v_b/β through the output's own response); the correction is the difference to the
+/// mean over the instrument's range (each note on the string the performer gives it, from
+/// the lowest open string to two octaves above the highest), within
+/// ±[`MAX_LEVEL_CORRECTION_DB`]. The body keeps its timbre: only each note's bow speed (and
+/// with it its force) changes.
+pub fn even_note_levels(
+    output: &OutputStage,
+    set: &crate::string::StringSet,
+    beta: f64,
+) -> NoteLevels {
+    use crate::output::level::helmholtz_loudness_lkfs;
+    use crate::performer::mapping::REFERENCE_SPEED_MPS;
+    let strings = &set.strings[..set.strings.len().min(MAX_STRINGS)];
+    let beta = if beta.is_finite() {
+        beta.clamp(0.02, 0.3)
+    } else {
+        0.1
+    };
+    let loudness = |i: usize, semitones: f64| {
+        let s = &strings[i];
+        let f0 = s.open_freq_hz * (semitones / 12.0).exp2();
+        helmholtz_loudness_lkfs(
+            output,
+            f0,
+            2.0 * s.z0_ns_m() * REFERENCE_SPEED_MPS / beta,
+            s.z0_ns_m(),
+        )
+    };
+    let mut levels = NoteLevels::NONE;
+    let Some(lowest) = strings.first() else {
+        return levels;
+    };
+    let top = strings[strings.len() - 1].open_freq_hz;
+    let range = 12.0 * (top / lowest.open_freq_hz).log2() + LEVEL_RANGE_ABOVE_TOP_SEMITONES as f64;
+    let (mut sum, mut count) = (0.0, 0);
+    for k in 0..=range.round() as usize {
+        let f = lowest.open_freq_hz * (k as f64 / 12.0).exp2();
+        let natural = (0..strings.len())
+            .rev()
+            .find(|&i| f >= strings[i].open_freq_hz * 0.999)
+            .unwrap_or(0);
+        sum += loudness(natural, 12.0 * (f / strings[natural].open_freq_hz).log2());
+        count += 1;
+    }
+    let target = sum / f64::from(count.max(1));
+    for (i, row) in levels.db.iter_mut().enumerate().take(strings.len()) {
+        for (s, db) in row.iter_mut().enumerate() {
+            *db = (target - loudness(i, s as f64))
+                .clamp(-MAX_LEVEL_CORRECTION_DB, MAX_LEVEL_CORRECTION_DB);
+        }
+    }
+    levels
+}
+
 /// The bowing the performer gives a note at key velocity 0.5 with no controllers.
 fn default_bowing(performer: &Performer) -> CalibrationBowing {
     let live = performer.live();
     let mut force_n = [0.0; MAX_STRINGS];
     for (i, f) in force_n.iter_mut().enumerate() {
-        *f = (live.bow_force_n * performer.force_scale(i)).min(performer.config().max_force_n);
+        *f = performer.mezzo_bowing(i).0;
     }
     CalibrationBowing {
         force_n,

@@ -35,6 +35,7 @@
 pub mod biquad;
 pub mod convolver;
 pub mod impulse;
+pub mod level;
 pub mod radiation;
 pub mod resample;
 

@@ -5,70 +5,39 @@
 use crate::bow::friction::FrictionCurve;
 use crate::controls::Pluck;
 use crate::playability::{SlipSpeed, Torsion, effective_delta_mu, schelleng_max_force_n};
-use crate::string::StringParams;
 
 /// Characteristic impedance of the reference string the base bow force is given for: the
 /// cello D3 datum string of PHYSICS.md §1.6(a), Z_0 = √(P m) = 0.5474 N·s/m.
 pub const REFERENCE_Z0_NS_M: f64 = 0.547_449;
 
-/// Frequency of equal-tempered MIDI key `key` with A4 (key 69) = 440 Hz, plus `semitones`.
+/// The bowing the base bow force is given for: the reference string at this speed, m/s …
+pub const REFERENCE_SPEED_MPS: f64 = 0.1;
+
+/// … and this bow position.
+pub const REFERENCE_BETA: f64 = 0.1;
+
+/// Frequency of equal-tempered MIDI key `key` with A4 (key 69) = 440 Hz.
 pub fn key_freq_hz(key: f64) -> f64 {
     440.0 * ((key - 69.0) / 12.0).exp2()
 }
 
-/// How a string's bow force compares with the reference string's for the same playing:
-/// (Z_0 / Z_ref)^{3/2}. Schelleng's window (PHYSICS.md §7.1) runs from F_min ∝ Z_0² to
-/// F_max ∝ Z_0 at a given β and v_b, so its geometric centre scales as Z_0^{3/2}: the
-/// heavy C string needs about 4× the force of the D string, the A string about 0.8×.
-pub fn string_force_scale(params: &StringParams) -> f64 {
-    (params.z0_ns_m() / REFERENCE_Z0_NS_M).powf(1.5)
-}
-
-/// Target bow force of a stroke as a multiple of the base force, from the key velocity
-/// v ∈ [0, 1]: 0.4 + 1.2 v (0.4× at the softest, 1× at v = 0.5, 1.6× at v = 1).
-pub fn velocity_force_factor(velocity: f64) -> f64 {
-    0.4 + 1.2 * velocity.clamp(0.0, 1.0)
-}
-
-/// Target bow speed of a stroke as a multiple of the base speed, from the key velocity:
-/// 0.6 + 0.8 v (0.6× .. 1.4×, 1× at v = 0.5).
-pub fn velocity_speed_factor(velocity: f64) -> f64 {
-    0.6 + 0.8 * velocity.clamp(0.0, 1.0)
-}
-
-/// Bow acceleration of the attack, m/s², for a target force `force_n` on a string sounding
-/// `freq_hz` with impedance `z0_ns_m` at bow position `beta`: the geometric mean of
-/// Guettler's two bounds for a perfect attack from rest under Coulomb friction (PHYSICS.md
-/// §7.5; `mu_s`, `mu_d` the static and dynamic friction coefficients),
-///
-///   a_lo = β(1−β) F [3μ_s − μ_d − 2√(2μ_s² − μ_s μ_d)] / (T_1 Z_0)
-///   a_hi = β(1−β) F [(3−4β)μ_s − μ_d − 2√((1−2β)(2(1−β)μ_s² − μ_s μ_d))] / ((1−2β) T_1 Z_0),
-///
-/// clamped to `[min_mps2, max_mps2]`. The acceleration therefore follows the force, and so
-/// the key velocity (Guettler's attacks need a ∝ F at a given β). §7.5 flags the bounds as
-/// orientation only; `tests/performer.rs` checks that the resulting attacks do reach
-/// Helmholtz motion within a note.
-pub fn guettler_acceleration_mps2(
-    force_n: f64,
-    freq_hz: f64,
-    z0_ns_m: f64,
-    beta: f64,
-    mu_s: f64,
-    mu_d: f64,
-    (min_mps2, max_mps2): (f64, f64),
-) -> f64 {
-    let b = beta.clamp(0.01, 0.45);
-    let t1 = 1.0 / freq_hz.max(1.0);
-    let common = b * (1.0 - b) * force_n.max(0.0) / (t1 * z0_ns_m.max(1e-6));
-    let lo = common * (3.0 * mu_s - mu_d - 2.0 * (2.0 * mu_s * mu_s - mu_s * mu_d).max(0.0).sqrt());
-    let hi_inner = (1.0 - 2.0 * b) * (2.0 * (1.0 - b) * mu_s * mu_s - mu_s * mu_d);
-    let hi =
-        common * ((3.0 - 4.0 * b) * mu_s - mu_d - 2.0 * hi_inner.max(0.0).sqrt()) / (1.0 - 2.0 * b);
-    let a = (lo.max(0.0) * hi.max(0.0)).sqrt();
-    if a.is_finite() {
-        a.clamp(min_mps2, max_mps2)
+/// How much force a bowing needs compared with the reference bowing, for the same place
+/// in Schelleng's window: F_max(v_b, Z_0, β) / F_max(reference) of §7.1 Eq. 4 with §7.4's
+/// Δμ_eff ([`max_bow_force_n`]). F_max ∝ Z_0 v_b/β (and F_min ∝ Z_0² v_b/β², §7.1 Eq. 3),
+/// so a heavier string, a faster bow or a bow nearer the bridge is given proportionally
+/// more force: the C string at the reference speed and β takes 2.5× the D string's, the
+/// A string 0.86×; twice the speed about twice the force.
+pub fn window_force_scale(curve: &FrictionCurve, speed_mps: f64, z0_ns_m: f64, beta: f64) -> f64 {
+    let reference = max_bow_force_n(
+        curve,
+        REFERENCE_SPEED_MPS,
+        REFERENCE_Z0_NS_M,
+        REFERENCE_BETA,
+    );
+    if reference > 0.0 {
+        max_bow_force_n(curve, speed_mps, z0_ns_m, beta) / reference
     } else {
-        min_mps2
+        0.0
     }
 }
 
@@ -87,18 +56,95 @@ pub fn max_bow_force_n(curve: &FrictionCurve, bow_speed_mps: f64, z0_ns_m: f64, 
     }
 }
 
-/// Bow force of a stroke's attack, N: `fraction` × `max_force_n` (Schelleng's F_max of the
-/// stroke's bowing, [`max_bow_force_n`]), never below the sustained force `sustain_n`.
+/// Octaves of bow speed over the key-velocity range (see [`velocity_speed_factor`]).
+pub const VELOCITY_SPEED_OCTAVES: f64 = 5.0;
+
+/// Bow speed of a stroke as a multiple of the base speed, from the key velocity v ∈ [0, 1]:
+/// 2^{5 (v − ½)}, 0.18× at the softest, 1× at v = ½, 5.7× at the loudest (0.018 … 0.57
+/// m/s at the default 0.1 m/s). The Helmholtz bridge force is proportional to v_b (§6.1),
+/// so speed is the player's dynamic: 30 dB of bridge force over the velocity range
+/// (measured: 25.6 dB of loudness from velocity 1 to 127, docs/performer.md). The force
+/// follows the speed through Schelleng's window ([`window_force_scale`]).
 ///
-/// [ENG], measured (`tests/performer.rs`, the scale test's doc): from rest, the transient
-/// to Helmholtz motion is shortest with the force well up in the window: over 18 attacks
-/// (open C3 on G, open D3, open A3; 6 forces in +0…12.5 %) the median time to Helmholtz
-/// was 238, 185, 154, 120 and 143 ms at 0.3, 0.45, 0.6, 0.75 and 0.9 F_max (Eq. 4 of
-/// §7.1); steady Helmholtz motion, once there, holds down to about 2× Eq. 11's F_min.
-/// So the performer starts the note at 0.65 F_max, in the 0.6–0.75 plateau with a margin
-/// below the upper edge, and relaxes to the expression's force.
-pub fn attack_force_n(sustain_n: f64, max_force_n: f64, fraction: f64) -> f64 {
-    sustain_n.max(fraction.max(0.0) * max_force_n)
+/// [ENG], measured (`rosin attacks`, 37 notes C2–C5): a β that also moved with velocity
+/// (soft further from the bridge, ×1.32 at v = 0.08) left 0 of 37 soft notes in Helmholtz
+/// motion, against 36 of 37 with β fixed; a force that also rose within the window with
+/// velocity (×1.23 at v = 1) ended 9 of 37 loud notes raucous. So velocity moves the speed
+/// only.
+pub fn velocity_speed_factor(velocity: f64) -> f64 {
+    (VELOCITY_SPEED_OCTAVES * (velocity.clamp(0.0, 1.0) - 0.5)).exp2()
+}
+
+/// How a new stroke starts, as a function of the key velocity [ENG] (see
+/// [`plan_attack`]). Pairs are (velocity 0, velocity 1), interpolated linearly.
+///
+/// The default is a *light, quick start*: the bow is put on the string with 0.2 × F_max
+/// (Schelleng's Eq. 4 for the stroke's speed and β), brought to its speed in 2–4 ms, and
+/// after 1.5 periods its weight rises to the sustained force over 80 ms. With so little
+/// force the static friction gives way almost at once (μ_s F_b is reached after a bow
+/// travel of μ_s F_b Lβ(1−β)/P, §7.6), so the first slip comes within 4–11 ms on every
+/// string, and the Guettler diagrams of this model show Helmholtz motion from the first
+/// slip along F/a ≈ 0.03 kg at 10–24 m/s² (D3, β = 0.1). Measured through the player
+/// (`rosin attacks`, 10 notes C2–D5, BENCHMARKS.md): every gesture tried — placing the
+/// bow at 0.5–1.2 F_max and accelerating at Guettler's constant-acceleration band (F/a ≈
+/// 1.3 kg, first slip after ≈ 5 periods), quick or slow accelerations at 0.3–0.9 F_max,
+/// a bite relaxing over 20–100 ms, a force onset on a moving bow — reaches steady
+/// Helmholtz motion after a similar 80–250 ms median transient in this model; the light
+/// start is the one that also speaks at once (first slip ≤ max(15 ms, 1.5 periods) for
+/// 20 of 20 notes against 3–10 of 20 for the heavier starts).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttackShape {
+    /// Placing the bow on the string with its attack force before it moves, s.
+    pub place_s: f64,
+    /// Time the bow takes from rest to its speed (constant acceleration), s.
+    pub accel_s: (f64, f64),
+    /// Attack force as a fraction of Schelleng's F_max at the stroke's speed and β
+    /// ([`max_bow_force_n`]).
+    pub force_fraction: (f64, f64),
+    /// The attack force is held this many periods of the note after the bow is up to
+    /// speed.
+    pub hold_periods: f64,
+    /// Then it relaxes to the sustained force over this time (raised cosine), s.
+    pub relax_s: f64,
+}
+
+/// The attack of one stroke, planned at its note on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttackPlan {
+    /// Placing time, s.
+    pub place_s: f64,
+    /// Acceleration time, s.
+    pub accel_s: f64,
+    /// Attack force, N (≥ the sustained force).
+    pub force_n: f64,
+    /// The attack force is held this long from the stroke start, s.
+    pub hold_s: f64,
+    /// Relaxation time to the sustained force, s.
+    pub relax_s: f64,
+}
+
+/// Plan a stroke's attack for key velocity `velocity` ∈ [0, 1], Schelleng's maximum force
+/// `max_force_n` of the stroke's bowing and the note's period `period_s`: the bow is
+/// placed with `force_fraction` × F_max and accelerated to its speed within `accel_s`;
+/// that force is held for `hold_periods` periods once the bow is up to speed, then moves
+/// to the sustained force.
+pub fn plan_attack(
+    shape: &AttackShape,
+    velocity: f64,
+    max_force_n: f64,
+    period_s: f64,
+) -> AttackPlan {
+    let v = velocity.clamp(0.0, 1.0);
+    let lerp = |(a, b): (f64, f64)| a + (b - a) * v;
+    let accel_s = lerp(shape.accel_s).max(0.0);
+    let place_s = shape.place_s.max(0.0);
+    AttackPlan {
+        place_s,
+        accel_s,
+        force_n: lerp(shape.force_fraction).max(0.0) * max_force_n,
+        hold_s: place_s + accel_s + shape.hold_periods.max(0.0) * period_s.max(0.0),
+        relax_s: shape.relax_s.max(0.0),
+    }
 }
 
 /// The attack part of a stroke's force at `t_s` into it, 0..=1: 1 until `hold_s`, then a
@@ -167,28 +213,30 @@ mod tests {
         assert!((key_freq_hz(48.0) - 130.812_783).abs() < 1e-5);
     }
 
+    /// The reference bowing scales by 1; the C string needs about 2.5× the D string's
+    /// force, the A string 0.86×; the scale follows speed and 1/β as F_max does.
     #[test]
-    fn force_scale_follows_impedance() {
-        assert!((string_force_scale(&CELLO_D3) - 1.0).abs() < 1e-4);
-        let c = string_force_scale(&CELLO_C2);
-        assert!((3.5..4.5).contains(&c), "C2 {c}");
-        let a = string_force_scale(&CELLO_A3);
-        assert!((0.6..0.95).contains(&a), "A3 {a}");
+    fn force_scale_follows_the_window() {
+        let c = &FrictionCurve::FC_H;
+        let d = window_force_scale(c, 0.1, CELLO_D3.z0_ns_m(), 0.1);
+        assert!((d - 1.0).abs() < 1e-4, "D3 {d}");
+        let low = window_force_scale(c, 0.1, CELLO_C2.z0_ns_m(), 0.1);
+        assert!((2.2..2.8).contains(&low), "C2 {low}");
+        let a = window_force_scale(c, 0.1, CELLO_A3.z0_ns_m(), 0.1);
+        assert!((0.75..0.95).contains(&a), "A3 {a}");
+        let fast = window_force_scale(c, 0.2, CELLO_D3.z0_ns_m(), 0.1);
+        assert!((1.8..2.0).contains(&fast), "twice the speed {fast}");
+        let near = window_force_scale(c, 0.1, CELLO_D3.z0_ns_m(), 0.05);
+        assert!(near > 1.8, "half the bow distance {near}");
     }
 
-    /// §7.5's example: D3, β = 0.1, μ_s = 0.8, μ_d = 0.3, F = 1 N gives 1.46 < a ≤ 2.16.
+    /// The velocity curve: 1 at v = ½, five octaves of speed (30 dB of bridge force).
     #[test]
-    fn guettler_bounds_example() {
-        let a = guettler_acceleration_mps2(1.0, 146.8, 0.547449, 0.1, 0.8, 0.3, (0.0, 100.0));
-        let want = (1.46f64 * 2.16).sqrt();
-        assert!((a / want - 1.0).abs() < 0.02, "a = {a}, want {want}");
-        // Proportional to force, clamped.
-        let a2 = guettler_acceleration_mps2(2.0, 146.8, 0.547449, 0.1, 0.8, 0.3, (0.0, 100.0));
-        assert!((a2 / a - 2.0).abs() < 1e-9);
-        let c = guettler_acceleration_mps2(100.0, 146.8, 0.5, 0.1, 0.8, 0.3, (0.5, 10.0));
-        assert_eq!(c, 10.0);
-        let z = guettler_acceleration_mps2(0.0, 146.8, 0.5, 0.1, 0.8, 0.3, (0.5, 10.0));
-        assert_eq!(z, 0.5);
+    fn velocity_curve() {
+        assert!((velocity_speed_factor(0.5) - 1.0).abs() < 1e-12);
+        assert_eq!(velocity_speed_factor(-3.0), velocity_speed_factor(0.0));
+        let db = 20.0 * (velocity_speed_factor(1.0) / velocity_speed_factor(0.0)).log10();
+        assert!((db - 30.1).abs() < 0.1, "{db} dB");
     }
 
     /// F_max with FC-H is §7.4's closed form (2Z_0/Δμ)(v_b + βv_0)/β: 3.285 N for the
@@ -208,10 +256,21 @@ mod tests {
     }
 
     #[test]
-    fn attack_force_and_envelope() {
-        assert_eq!(attack_force_n(0.8, 3.0, 0.65), 0.65 * 3.0);
-        assert_eq!(attack_force_n(2.5, 3.0, 0.65), 2.5);
-        assert_eq!(attack_force_n(0.8, 3.0, 0.0), 0.8);
+    fn attack_plan_and_envelope() {
+        let shape = AttackShape {
+            place_s: 0.002,
+            accel_s: (0.01, 0.002),
+            force_fraction: (0.6, 1.0),
+            hold_periods: 4.0,
+            relax_s: 0.05,
+        };
+        let p = plan_attack(&shape, 0.5, 3.0, 0.005);
+        assert!((p.accel_s - 0.006).abs() < 1e-12 && p.place_s == 0.002);
+        assert!((p.force_n - 0.8 * 3.0).abs() < 1e-12);
+        assert!((p.hold_s - (0.002 + 0.006 + 0.02)).abs() < 1e-12 && p.relax_s == 0.05);
+        // Velocity clamped.
+        assert_eq!(plan_attack(&shape, 7.0, 3.0, 0.005).force_n, 3.0);
+        assert!((plan_attack(&shape, -1.0, 3.0, 0.005).force_n - 1.8).abs() < 1e-12);
         assert_eq!(attack_envelope(0.05, 0.1, 0.1), 1.0);
         assert_eq!(attack_envelope(0.1, 0.1, 0.1), 1.0);
         assert!((attack_envelope(0.15, 0.1, 0.1) - 0.5).abs() < 1e-12);
@@ -239,8 +298,6 @@ mod tests {
         assert!((timbre_beta(0.1, 0.0, r) - 0.05).abs() < 1e-12);
         assert!((timbre_beta(0.1, 1.0, r) - 0.2).abs() < 1e-12);
         assert_eq!(timbre_beta(0.2, 1.0, r), 0.3);
-        assert_eq!(velocity_force_factor(0.5), 1.0);
-        assert_eq!(velocity_speed_factor(0.5), 1.0);
     }
 
     #[test]

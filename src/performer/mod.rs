@@ -18,9 +18,8 @@ use crate::bow::friction::FrictionCurve;
 use crate::controls::{BowControls, MAX_STRINGS, Pluck};
 use crate::string::StringSet;
 use mapping::{
-    attack_force_n, breath_speed_factor, cc1_force_factor, guettler_acceleration_mps2, key_freq_hz,
-    max_bow_force_n, pizz_pluck, pressure_force_factor, string_force_scale, timbre_beta,
-    velocity_force_factor, velocity_speed_factor,
+    AttackShape, breath_speed_factor, cc1_force_factor, key_freq_hz, max_bow_force_n, pizz_pluck,
+    plan_attack, pressure_force_factor, timbre_beta, velocity_speed_factor, window_force_scale,
 };
 use tuning::FingerTuning;
 use voice::{HeldKey, NoteExpression, Stroke, Voice};
@@ -40,10 +39,11 @@ const OPEN_TOLERANCE_CENTS: f64 = 1.0;
 /// Host/live parameters, set once per block (targets; smoothed inside).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiveControls {
-    /// Base (sustained) bow force, N, for the reference (D3) string at key velocity 0.5;
-    /// velocity, CC1 and pressure scale it, and each string scales it by its impedance
-    /// ([`mapping::string_force_scale`]). A new stroke starts at the higher attack force
-    /// ([`PerformerConfig::attack_force_fraction`]) and relaxes to it.
+    /// Base (sustained) bow force, N, for the reference bowing (the cello D3 string at
+    /// 0.1 m/s, β = 0.1) at key velocity 0.5. Every other bowing gets the force at the same
+    /// place in Schelleng's window ([`mapping::window_force_scale`]: heavier strings, faster
+    /// bows and bows nearer the bridge more); velocity, CC1 and pressure scale it. A new
+    /// stroke starts at its attack force ([`PerformerConfig::attack`]) and moves to it.
     pub bow_force_n: f64,
     /// Base bow speed, m/s, at key velocity 0.5; CC2/CC11 scale it.
     pub bow_speed_mps: f64,
@@ -61,7 +61,7 @@ pub struct LiveControls {
 impl Default for LiveControls {
     fn default() -> Self {
         Self {
-            bow_force_n: 0.8,
+            bow_force_n: 2.0,
             bow_speed_mps: 0.1,
             beta: 0.1,
             sympathetic: true,
@@ -105,18 +105,9 @@ pub struct PerformerConfig {
     /// Highest note a lower string takes over when the natural string is busy, semitones
     /// above its open pitch.
     pub max_reach_semitones: f64,
-    /// Bow force onset of a stroke (placing the bow), s.
-    pub force_onset_s: f64,
-    /// Attack force of a new stroke as a fraction of Schelleng's maximum force for the
-    /// stroke's bowing (PHYSICS.md §7.1 Eq. 4 with §7.4's Δμ_eff; see
-    /// [`mapping::attack_force_n`]); the stroke sustains at the expression force after the
-    /// attack. 0 = no attack force (the stroke starts at its sustained force).
-    pub attack_force_fraction: f64,
-    /// The attack force is held this long from the stroke start (and at least until the bow
-    /// is up to speed), s.
-    pub attack_hold_s: f64,
-    /// Then it relaxes to the sustained force over this time (raised cosine), s.
-    pub attack_relax_s: f64,
+    /// How a new stroke starts ([`mapping::plan_attack`]): the bow placed with an attack
+    /// force high in Schelleng's window, a quick acceleration, a short bite.
+    pub attack: AttackShape,
     /// The friction curve the attack force is computed with (§7.4): the engine's
     /// (`Player` sets it from `EngineConfig::friction`).
     pub friction_curve: FrictionCurve,
@@ -124,12 +115,6 @@ pub struct PerformerConfig {
     pub lift_s: f64,
     /// Smoothing time constant of the live controls and of every expression controller, s.
     pub smoothing_s: f64,
-    /// Attack acceleration limits, m/s² (applied to [`mapping::guettler_acceleration_mps2`]).
-    pub accel_range_mps2: (f64, f64),
-    /// Static and dynamic friction coefficients used for the attack (§7.5; FC-H's).
-    pub mu_s: f64,
-    /// See [`Self::mu_s`].
-    pub mu_d: f64,
     /// Playable β range CC74 / timbre may move β in.
     pub beta_range: (f64, f64),
     /// Largest bow force the performer asks for, N.
@@ -149,18 +134,18 @@ impl Default for PerformerConfig {
             bend_range_semitones: 2.0,
             mpe_bend_range_semitones: 48.0,
             max_reach_semitones: 24.0,
-            force_onset_s: 0.005,
-            attack_force_fraction: 0.65,
-            attack_hold_s: 0.2,
-            attack_relax_s: 0.2,
+            attack: AttackShape {
+                place_s: 0.001,
+                accel_s: (0.004, 0.002),
+                force_fraction: (0.2, 0.2),
+                hold_periods: 1.5,
+                relax_s: 0.08,
+            },
             friction_curve: FrictionCurve::FC_H,
             lift_s: 0.03,
             smoothing_s: 0.02,
-            accel_range_mps2: (0.5, 10.0),
-            mu_s: 0.8,
-            mu_d: 0.4,
             beta_range: (0.02, 0.3),
-            max_force_n: 6.0,
+            max_force_n: 15.0,
             max_finger_damping_per_s: 100.0,
             sympathetic_off_damping_per_s: 40.0,
         }
@@ -197,7 +182,6 @@ impl Default for ChannelState {
 struct StringInfo {
     open_hz: f64,
     z0_ns_m: f64,
-    force_scale: f64,
 }
 
 /// Smoothed expression of one string.
@@ -206,6 +190,40 @@ struct Smoothed {
     force_n: f64,
     speed_mps: f64,
     beta: f64,
+}
+
+/// Semitones above each open string the level correction covers (held beyond).
+pub const LEVEL_SEMITONES: usize = 37;
+
+/// A per-note level correction [ENG]: the sustained bow speed of a note on string `i`,
+/// `s` semitones above its open pitch, is multiplied by 10^{db[i][s]/20} (interpolated
+/// linearly in s), and its force follows through Schelleng's window. The Helmholtz bridge
+/// force is proportional to the bow speed (§6.1), so this evens out the loudness the body's
+/// resonances and the strings' impedances would otherwise make jump from note to note; the
+/// player computes it from its output stage's response ([`crate::player`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoteLevels {
+    /// Correction, dB, indexed `[string_idx][semitone]`.
+    pub db: [[f64; LEVEL_SEMITONES]; MAX_STRINGS],
+}
+
+impl NoteLevels {
+    /// No correction.
+    pub const NONE: Self = Self {
+        db: [[0.0; LEVEL_SEMITONES]; MAX_STRINGS],
+    };
+
+    /// The speed factor of a note `semitones` above the open string `string`.
+    pub fn factor(&self, string: usize, semitones: f64) -> f64 {
+        let Some(row) = self.db.get(string) else {
+            return 1.0;
+        };
+        let x = finite_or(semitones, 0.0).clamp(0.0, (LEVEL_SEMITONES - 1) as f64);
+        let k = (x.floor() as usize).min(LEVEL_SEMITONES - 2);
+        let f = x - k as f64;
+        let db = row[k] + (row[k + 1] - row[k]) * f;
+        10f64.powf(db / 20.0)
+    }
 }
 
 /// The performer.
@@ -224,6 +242,8 @@ pub struct Performer {
     last_t_s: f64,
     /// The finger correction (none until [`Self::set_finger_tuning`]).
     tuning: FingerTuning,
+    /// The per-note level correction (none until [`Self::set_note_levels`]).
+    levels: NoteLevels,
 }
 
 impl Performer {
@@ -235,7 +255,6 @@ impl Performer {
             *s = StringInfo {
                 open_hz: p.open_freq_hz,
                 z0_ns_m: p.z0_ns_m(),
-                force_scale: string_force_scale(p),
             };
         }
         let mut p = Self {
@@ -251,6 +270,7 @@ impl Performer {
             sound_off: false,
             last_t_s: 0.0,
             tuning: FingerTuning::none(),
+            levels: NoteLevels::NONE,
         };
         p.reset();
         p
@@ -290,14 +310,31 @@ impl Performer {
         &self.tuning
     }
 
-    /// The bow-force scale of string `i` ([`mapping::string_force_scale`]; 0 past the
-    /// last string).
-    pub fn force_scale(&self, i: usize) -> f64 {
-        if i < self.num_strings {
-            self.strings[i].force_scale
-        } else {
-            0.0
+    /// Set the per-note level correction ([`NoteLevels`]; the player computes it from its
+    /// output stage so that every note sounds about equally loud).
+    pub fn set_note_levels(&mut self, levels: &NoteLevels) {
+        self.levels = *levels;
+    }
+
+    /// The sustained bow force and speed of string `i` at the base speed and β, key
+    /// velocity ½, no controllers and no level correction (what the finger correction is
+    /// calibrated at), N and m/s.
+    pub fn mezzo_bowing(&self, i: usize) -> (f64, f64) {
+        if i >= self.num_strings {
+            return (0.0, 0.0);
         }
+        let live = &self.live;
+        let speed = finite_or(live.bow_speed_mps, 0.0).abs();
+        let beta =
+            finite_or(live.beta, 0.1).clamp(self.config.beta_range.0, self.config.beta_range.1);
+        let force = finite_or(live.bow_force_n, 0.0).max(0.0)
+            * window_force_scale(
+                &self.config.friction_curve,
+                speed,
+                self.strings[i].z0_ns_m,
+                beta,
+            );
+        (force.min(self.config.max_force_n), speed)
     }
 
     /// The live controls last set.
@@ -533,49 +570,35 @@ impl Performer {
             self.plucks[i] = Some(pizz_pluck(velocity, self.strings[i].z0_ns_m));
             return;
         }
-        // A new stroke: the expression starts at its target (the bow is off, no click).
+        // A new stroke: the velocity sets its speed, and the expression starts at its
+        // target (the bow is off, no click).
+        self.voices[i].speed_factor = velocity_speed_factor(velocity);
         let target = self.expression_target(i);
         self.smoothed[i] = target;
-        let force_factor = velocity_force_factor(velocity);
-        let speed_factor = velocity_speed_factor(velocity);
-        let sustain_n = (target.force_n * force_factor).min(self.config.max_force_n);
-        // The attack force: high in the Schelleng window of this note's bowing (§7.1 Eq. 4
-        // at the stroke's target speed and β), never below the sustained force.
+        let sustain_n = target.force_n;
+        // The attack force: placed in the Schelleng window of this note's bowing (§7.1
+        // Eq. 4 at the stroke's target speed and β).
         let max_n = max_bow_force_n(
             &self.config.friction_curve,
-            target.speed_mps * speed_factor,
+            target.speed_mps,
             self.strings[i].z0_ns_m,
             target.beta,
         );
-        let attack_n = attack_force_n(sustain_n, max_n, self.config.attack_force_fraction)
-            .min(self.config.max_force_n);
+        let sounding_hz = if finger_hz > 0.0 { finger_hz } else { open };
+        let plan = plan_attack(&self.config.attack, velocity, max_n, 1.0 / sounding_hz);
+        let attack_n = plan.force_n.min(self.config.max_force_n);
         let attack_factor = if sustain_n > 0.0 {
-            (attack_n / sustain_n).max(1.0)
+            attack_n / sustain_n
         } else {
             1.0
         };
-        let accel = guettler_acceleration_mps2(
-            attack_n,
-            if finger_hz > 0.0 { finger_hz } else { open },
-            self.strings[i].z0_ns_m,
-            target.beta,
-            self.config.mu_s,
-            self.config.mu_d,
-            self.config.accel_range_mps2,
-        );
         self.voices[i].stroke = Stroke::Bowing {
             start_s: t_s,
-            accel_mps2: accel,
-            force_factor,
-            speed_factor,
+            place_s: plan.place_s,
+            accel_s: plan.accel_s,
             attack_factor,
-            // Held at least until the bow is up to speed.
-            attack_hold_s: self.config.attack_hold_s.max(if accel > 0.0 {
-                target.speed_mps * speed_factor / accel
-            } else {
-                0.0
-            }),
-            attack_relax_s: self.config.attack_relax_s,
+            attack_hold_s: plan.hold_s,
+            attack_relax_s: plan.relax_s,
         };
     }
 
@@ -630,12 +653,15 @@ impl Performer {
     /// Bow force and speed of string `i` at `t_s` with the current smoothed expression.
     fn bow_now(&mut self, i: usize, t_s: f64) -> (f64, f64) {
         let s = self.smoothed[i];
-        let (onset, lift) = (self.config.force_onset_s, self.config.lift_s);
-        let (f, v) = self.voices[i].bow_at(t_s, s.force_n, s.speed_mps, onset, lift);
+        let lift = self.config.lift_s;
+        let (f, v) = self.voices[i].bow_at(t_s, s.force_n, s.speed_mps, lift);
         (f.min(self.config.max_force_n), v)
     }
 
-    /// The expression targets of string `i`: live base × string scale × controllers.
+    /// The sustained bowing targets of string `i`: the live base values × the stroke's
+    /// velocity speed factor × the controllers, the speed evened by the note's level
+    /// correction ([`NoteLevels`]), and the force placed in Schelleng's window of that
+    /// speed and β ([`mapping::window_force_scale`]).
     fn expression_target(&self, i: usize) -> Smoothed {
         let v = &self.voices[i];
         let ch = v
@@ -650,14 +676,25 @@ impl Performer {
         let pressure = own.pressure.max(v.expression.pressure);
         let timbre = v.expression.timbre.unwrap_or(own.cc74);
         let live = &self.live;
+        let semitones = v.current().map_or(0.0, |h| {
+            12.0 * (key_freq_hz(f64::from(h.key)) / self.strings[i].open_hz).log2()
+        });
+        let speed = finite_or(live.bow_speed_mps, 0.0).abs()
+            * breath_speed_factor(zone.breath)
+            * v.speed_factor
+            * self.levels.factor(i, semitones);
+        let beta = timbre_beta(finite_or(live.beta, 0.1), timbre, self.config.beta_range);
         let force = finite_or(live.bow_force_n, 0.0).max(0.0)
-            * self.strings[i].force_scale
+            * window_force_scale(
+                &self.config.friction_curve,
+                speed,
+                self.strings[i].z0_ns_m,
+                beta,
+            )
             * cc1_force_factor(zone.cc1)
             * pressure_force_factor(pressure);
-        let speed = finite_or(live.bow_speed_mps, 0.0).abs() * breath_speed_factor(zone.breath);
-        let beta = timbre_beta(finite_or(live.beta, 0.1), timbre, self.config.beta_range);
         Smoothed {
-            force_n: force,
+            force_n: force.min(self.config.max_force_n),
             speed_mps: speed,
             beta,
         }

@@ -1,6 +1,7 @@
 //! Unit tests of the performer's note, string-choice and expression logic.
 
 use super::*;
+use crate::bow::friction::FrictionCurve;
 use crate::string::string_set;
 
 fn cello() -> Performer {
@@ -228,9 +229,9 @@ mod stroke {
         assert_eq!(signs, [1.0, -1.0, 1.0, -1.0]);
     }
 
-    /// The attack: force rises over the onset to the attack force, speed at the Guettler
-    /// acceleration to the velocity's target; louder notes bow harder, faster and
-    /// accelerate more.
+    /// The attack: the bow is placed with its force while still, then accelerates at a
+    /// constant rate to the velocity's target speed, quicker for louder notes; louder notes
+    /// bow harder and faster.
     #[test]
     fn attack_follows_velocity() {
         let mut soft = cello();
@@ -239,74 +240,100 @@ mod stroke {
         loud.handle(&on(50, 1.0), 0.0);
         let s = soft.controls_at(0.5).strings[2];
         let l = loud.controls_at(0.5).strings[2];
-        assert!(l.bow_force_n > 2.0 * s.bow_force_n);
-        assert!(l.bow_speed_mps > 1.5 * s.bow_speed_mps);
-        assert!((0.2..2.0).contains(&s.bow_force_n) && (0.2..2.0).contains(&l.bow_force_n));
-        assert!((0.05..0.5).contains(&s.bow_speed_mps) && (0.05..0.5).contains(&l.bow_speed_mps));
-        // Early in the attack: the speed ramps linearly (a = v/t within the ramp).
-        let s1 = soft.controls_at(0.501).strings[2];
-        assert_eq!(s1.bow_speed_mps, s.bow_speed_mps);
-        let mut p = cello();
-        p.handle(&on(50, 0.5), 1.0);
-        let a = p.controls_at(1.004).strings[2].bow_speed_mps / 0.004;
-        assert!((0.5..=10.0).contains(&a), "acceleration {a} m/s²");
-        let f = p.controls_at(1.0045).strings[2].bow_force_n;
-        let full = p.controls_at(1.006).strings[2].bow_force_n;
-        assert!(f < full && f > 0.5 * full, "onset {f} of {full}");
+        // Speed by the velocity curve (the level correction is off without a player), the
+        // force following through Schelleng's window.
+        let ratio = mapping::velocity_speed_factor(1.0) / mapping::velocity_speed_factor(0.2);
+        assert!((l.bow_speed_mps / s.bow_speed_mps - ratio).abs() < 1e-9);
+        assert!(l.bow_force_n > 0.5 * ratio * s.bow_force_n && l.bow_force_n > s.bow_force_n);
+        assert!((0.05..15.0).contains(&s.bow_force_n) && (0.05..15.0).contains(&l.bow_force_n));
+        assert!((0.01..0.6).contains(&s.bow_speed_mps) && (0.01..0.6).contains(&l.bow_speed_mps));
+        let shape = cello().config().attack;
+        let place = shape.place_s;
+        assert!(place > 0.0);
+        for (p, v, target) in [
+            (&mut soft, 0.2, s.bow_speed_mps),
+            (&mut loud, 1.0, l.bow_speed_mps),
+        ] {
+            let mut p = p.clone();
+            p.handle(&off(50), 0.6);
+            p.handle(&on(50, v), 1.0);
+            // Placing: force on, bow still.
+            let c = p.controls_at(1.0 + 0.9 * place).strings[2];
+            assert!(c.bow_force_n > 0.0 && c.bow_speed_mps == 0.0, "{c:?}");
+            // Accelerating: the speed is linear in time, at the velocity's rate.
+            let accel_s = shape.accel_s.0 + (shape.accel_s.1 - shape.accel_s.0) * v;
+            let half = p.controls_at(1.0 + place + 0.5 * accel_s).strings[2].bow_speed_mps;
+            assert!(
+                (half.abs() / target.abs() - 0.5).abs() < 1e-6,
+                "velocity {v}: {half} of {target}"
+            );
+            let full = p.controls_at(1.0 + place + accel_s + 1e-4).strings[2].bow_speed_mps;
+            assert!((full.abs() / target.abs() - 1.0).abs() < 1e-6);
+        }
+        assert!(
+            shape.accel_s.1 < shape.accel_s.0,
+            "loud notes accelerate quicker"
+        );
     }
 
-    /// A new stroke starts at the attack force, `attack_force_fraction` of Schelleng's
-    /// F_max for its bowing (PHYSICS.md §7.1 Eq. 4, §7.4), holds it, then relaxes to the
-    /// sustained force (live force × string scale × velocity) and stays there; a legato
-    /// note does not re-attack.
+    /// A new stroke starts at the attack force, the velocity's fraction of Schelleng's F_max
+    /// for its bowing (PHYSICS.md §7.1 Eq. 4, §7.4), holds it for the planned periods once
+    /// the bow is up to speed, then relaxes to the sustained force (live force × string
+    /// scale × velocity) and stays there; a legato note does not re-attack.
     #[test]
     fn attack_force_then_sustain() {
         let mut p = cello();
         p.handle(&on(50, 0.5), 0.0);
         let config = *p.config();
-        let attack = p.controls_at(0.05).strings[2].bow_force_n;
+        let shape = config.attack;
+        let place = shape.place_s;
+        let attack = p.controls_at(place + 1e-4).strings[2].bow_force_n;
+        let target = p.expression_target(2);
         let fmax = mapping::max_bow_force_n(
             &config.friction_curve,
-            LiveControls::default().bow_speed_mps,
+            target.speed_mps,
             string_set("cello").unwrap().strings[2].z0_ns_m(),
-            LiveControls::default().beta,
+            target.beta,
         );
+        let fraction = 0.5 * (shape.force_fraction.0 + shape.force_fraction.1);
         assert!(
-            (attack / (config.attack_force_fraction * fmax) - 1.0).abs() < 1e-9,
+            (attack / (fraction * fmax) - 1.0).abs() < 1e-9,
             "attack {attack} N, F_max {fmax} N"
         );
-        let sustain = LiveControls::default().bow_force_n * p.force_scale(2);
+        let sustain = target.force_n;
         assert!(
-            attack > 2.0 * sustain,
-            "attack {attack} vs sustain {sustain}"
+            attack < 0.5 * sustain,
+            "a light start: attack {attack} vs sustain {sustain}"
         );
-        // Held, then monotone down to the sustained force.
-        assert_eq!(
-            p.controls_at(config.attack_hold_s - 1e-3).strings[2].bow_force_n,
-            attack
-        );
+        // Held, then monotone up to the sustained force.
+        let period = 1.0 / 146.8;
+        let accel = 0.5 * (shape.accel_s.0 + shape.accel_s.1);
+        let hold = place + accel + shape.hold_periods * period;
+        assert_eq!(p.controls_at(hold - 1e-4).strings[2].bow_force_n, attack);
         let mut last = attack;
         for k in 1..=10 {
-            let t = config.attack_hold_s + config.attack_relax_s * k as f64 / 10.0;
+            let t = hold + shape.relax_s * k as f64 / 10.0;
             let f = p.controls_at(t).strings[2].bow_force_n;
-            assert!(f <= last + 1e-12, "rose in the relaxation: {f} > {last}");
+            assert!(
+                f >= last - 1e-12,
+                "fell on the way to the sustain: {f} < {last}"
+            );
             last = f;
         }
-        let end = config.attack_hold_s + config.attack_relax_s;
+        let end = hold + shape.relax_s;
         let after = p.controls_at(end + 0.01).strings[2].bow_force_n;
         assert!((after - sustain).abs() < 1e-9, "{after} vs {sustain}");
         // Legato: no new attack.
         p.handle(&on(52, 0.5), end + 0.1);
         assert!((p.controls_at(end + 0.15).strings[2].bow_force_n - sustain).abs() < 1e-9);
-        // A force asked above the attack force is not lowered.
+        // The attack force is the window's, whatever sustained force is asked.
         let mut q = cello();
         q.set_live(&LiveControls {
             bow_force_n: 4.0,
             ..LiveControls::default()
         });
         q.handle(&on(50, 0.5), 0.0);
-        let asked = 4.0 * q.force_scale(2);
-        assert!((q.controls_at(0.05).strings[2].bow_force_n - asked).abs() < 1e-9);
+        assert!((q.controls_at(place + 1e-4).strings[2].bow_force_n - attack).abs() < 1e-9);
     }
 
     /// Note off lifts the bow: the force falls linearly to zero over the lift time and
@@ -464,8 +491,15 @@ mod expression {
             },
             7.0,
         );
+        // CC1 × 2 and pressure × 2, and the force follows β (now doubled) through
+        // Schelleng's window.
         let c = p.controls_at(8.0).strings[2];
-        assert!((c.bow_force_n / base.bow_force_n - 4.0).abs() < 1e-3);
+        let z0 = string_set("cello").unwrap().strings[2].z0_ns_m();
+        let w = |s: &crate::controls::StringControls| {
+            mapping::window_force_scale(&FrictionCurve::FC_H, s.bow_speed_mps, z0, s.beta)
+        };
+        let want = 4.0 * w(&c) / w(&base);
+        assert!((c.bow_force_n / base.bow_force_n / want - 1.0).abs() < 1e-3);
     }
 }
 

@@ -36,24 +36,27 @@ impl HeldKey {
 pub enum Stroke {
     /// Bow off the string.
     Idle,
-    /// A bowed stroke since `start_s`: the force rises to its attack value over the onset
-    /// time, is held there, then relaxes to its sustained target; the speed rises at
-    /// `accel_mps2` to its target. The targets are multiples of the (smoothed) expression
-    /// values, set by the key velocity; the attack force a multiple of the sustained one.
+    /// A bowed stroke since `start_s` (the attack planned by
+    /// [`plan_attack`](crate::performer::mapping::plan_attack)): the bow is placed on the
+    /// string with its attack force over `place_s` before it moves, then accelerates to its
+    /// speed over `accel_s` (constant acceleration); the attack force is held for
+    /// `attack_hold_s` from the stroke start, then moves to the sustained force over
+    /// `attack_relax_s`. The sustained force and speed are the (smoothed) expression
+    /// targets, which include the key velocity's speed factor; the attack force is a
+    /// multiple of the sustained one.
     Bowing {
         /// Stroke start, s.
         start_s: f64,
-        /// Attack acceleration, m/s² (> 0).
-        accel_mps2: f64,
-        /// Force target as a multiple of the expression force.
-        force_factor: f64,
-        /// Speed target as a multiple of the expression speed.
-        speed_factor: f64,
+        /// Placing the bow: the force rises linearly over this time while the bow is
+        /// still, s (≥ 0).
+        place_s: f64,
+        /// Then the bow speed rises linearly to its target over this time, s (≥ 0).
+        accel_s: f64,
         /// Attack force as a multiple of the sustained force (≥ 1).
         attack_factor: f64,
         /// Time from the stroke start the attack force is held, s.
         attack_hold_s: f64,
-        /// Relaxation time constant of the attack force to the sustained force, s.
+        /// Relaxation time of the attack force to the sustained force (raised cosine), s.
         attack_relax_s: f64,
     },
     /// The bow lifting since `start_s`: force ramps linearly from `force_n` to zero over
@@ -163,6 +166,9 @@ pub struct Voice {
     pub direction: f64,
     /// Per-note expression.
     pub expression: NoteExpression,
+    /// Bow speed of the current (or last) stroke as a multiple of the base speed, from its
+    /// key velocity ([`velocity_speed_factor`](crate::performer::mapping::velocity_speed_factor)).
+    pub speed_factor: f64,
     /// When the string last stopped sounding a held note (bow lifted or pizz key
     /// released), s; `None` while a note is held or before the first note.
     pub released_s: Option<f64>,
@@ -183,6 +189,7 @@ impl Default for Voice {
             // The first stroke flips this to a down-bow.
             direction: -1.0,
             expression: NoteExpression::default(),
+            speed_factor: 1.0,
             released_s: None,
         }
     }
@@ -224,35 +231,34 @@ impl Voice {
     }
 
     /// Bow force and signed bow speed at `t_s` for the expression force `force_n` and
-    /// speed `speed_mps`; a finished lift becomes [`Stroke::Idle`]. `onset_s` is the force
-    /// onset time, `lift_s` the lift time.
-    pub fn bow_at(
-        &mut self,
-        t_s: f64,
-        force_n: f64,
-        speed_mps: f64,
-        onset_s: f64,
-        lift_s: f64,
-    ) -> (f64, f64) {
+    /// speed `speed_mps`; a finished lift becomes [`Stroke::Idle`]. `lift_s` is the lift
+    /// time.
+    pub fn bow_at(&mut self, t_s: f64, force_n: f64, speed_mps: f64, lift_s: f64) -> (f64, f64) {
         match self.stroke {
             Stroke::Idle | Stroke::Pizz => (0.0, 0.0),
             Stroke::Bowing {
                 start_s,
-                accel_mps2,
-                force_factor,
-                speed_factor,
+                place_s,
+                accel_s,
                 attack_factor,
                 attack_hold_s,
                 attack_relax_s,
             } => {
                 let dt = (t_s - start_s).max(0.0);
-                let onset = if onset_s > 0.0 {
-                    (dt / onset_s).min(1.0)
-                } else {
-                    1.0
+                let ramp = |x: f64, len: f64| {
+                    if len > 0.0 {
+                        (x / len).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    }
                 };
-                let target = speed_mps * speed_factor;
-                let speed = (accel_mps2 * dt).min(target);
+                let placed = ramp(dt, place_s);
+                let moving = if dt < place_s {
+                    0.0
+                } else {
+                    ramp(dt - place_s, accel_s)
+                };
+                let speed = speed_mps * moving;
                 let m = 1.0
                     + (attack_factor - 1.0)
                         * crate::performer::mapping::attack_envelope(
@@ -260,7 +266,7 @@ impl Voice {
                             attack_hold_s,
                             attack_relax_s,
                         );
-                (force_n * force_factor * m * onset, self.direction * speed)
+                (force_n * m * placed, self.direction * speed)
             }
             Stroke::Lifting {
                 start_s,
@@ -331,27 +337,38 @@ mod tests {
             direction: 1.0,
             stroke: Stroke::Bowing {
                 start_s: 1.0,
-                accel_mps2: 2.0,
-                force_factor: 1.5,
-                speed_factor: 1.0,
-                attack_factor: 1.0,
-                attack_hold_s: 0.0,
-                attack_relax_s: 0.0,
+                place_s: 0.002,
+                accel_s: 0.01,
+                attack_factor: 2.0,
+                attack_hold_s: 0.1,
+                attack_relax_s: 0.1,
             },
             ..Voice::default()
         };
-        let (f, s) = v.bow_at(1.0025, 1.0, 0.1, 0.005, 0.03);
-        assert!((f - 0.75).abs() < 1e-12 && (s - 0.005).abs() < 1e-12);
-        let (f, s) = v.bow_at(1.5, 1.0, 0.1, 0.005, 0.03);
+        // Placing: the force rises while the bow is still.
+        let (f, s) = v.bow_at(1.001, 1.5, 0.1, 0.03);
+        assert!((f - 1.5).abs() < 1e-12 && s == 0.0, "{f} {s}");
+        // Then the bow accelerates linearly at the attack force.
+        let (f, s) = v.bow_at(1.007, 1.5, 0.1, 0.03);
+        assert!(
+            (f - 3.0).abs() < 1e-12 && (s - 0.05).abs() < 1e-12,
+            "{f} {s}"
+        );
+        let (f, s) = v.bow_at(1.05, 1.5, 0.1, 0.03);
+        assert!((f - 3.0).abs() < 1e-12 && (s - 0.1).abs() < 1e-12);
+        // Half-way through the relaxation, then sustained.
+        let (f, _) = v.bow_at(1.15, 1.5, 0.1, 0.03);
+        assert!((f - 2.25).abs() < 1e-12, "{f}");
+        let (f, s) = v.bow_at(1.5, 1.5, 0.1, 0.03);
         assert!((f - 1.5).abs() < 1e-12 && (s - 0.1).abs() < 1e-12);
         v.stroke = Stroke::Lifting {
             start_s: 2.0,
             force_n: 1.5,
             speed_mps: -0.1,
         };
-        let (f, s) = v.bow_at(2.015, 1.0, 0.1, 0.005, 0.03);
+        let (f, s) = v.bow_at(2.015, 1.0, 0.1, 0.03);
         assert!((f - 0.75).abs() < 1e-12 && s == -0.1);
-        assert_eq!(v.bow_at(2.031, 1.0, 0.1, 0.005, 0.03), (0.0, 0.0));
+        assert_eq!(v.bow_at(2.031, 1.0, 0.1, 0.03), (0.0, 0.0));
         assert_eq!(v.stroke, Stroke::Idle);
     }
 }

@@ -1,6 +1,6 @@
 //! The `rosin` command: offline rendering, the analytic research tools (`minforce`,
 //! `admittance`, `qfactors`, `figures`) and the simulation studies (`guettler`,
-//! `schelleng`, `merge`); live play (`play`) slots in as one more module and [`Command`]
+//! `schelleng`, `attacks`, `merge`); live play (`play`) slots in as one more module and [`Command`]
 //! variant.
 //!
 //! Exit codes: 0 on success, 2 for a malformed score, body file or command line (the
@@ -8,6 +8,7 @@
 //! failed render).
 
 mod admittance;
+mod attacks;
 mod bodyfile;
 mod figures;
 mod gallery;
@@ -57,6 +58,9 @@ enum Command {
     Guettler(Box<guettler::GuettlerArgs>),
     /// Schelleng diagram: steady bowing over log β × log bow force from primed Helmholtz motion.
     Schelleng(Box<schelleng::SchellengArgs>),
+    /// The instrument's attacks through the player: first-slip latency, time to steady
+    /// Helmholtz motion, final class and loudness per note (CSV, PNG).
+    Attacks(Box<attacks::AttacksArgs>),
     /// Join the shard CSVs of one study into the full result (and plot).
     Merge(merge::MergeArgs),
     /// Play live: nice-plug's standalone host (JACK / ALSA / dummy) with MIDI input; all
@@ -80,6 +84,7 @@ fn main() -> ExitCode {
         Command::Figures(args) => figures::run(args),
         Command::Guettler(args) => guettler::run(args),
         Command::Schelleng(args) => schelleng::run(args),
+        Command::Attacks(args) => attacks::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Play(args) => play::run(args),
     };
