@@ -7,7 +7,9 @@
 //! the engine inside each block, so piecewise-linear lanes are followed exactly at the
 //! breakpoints and to within a block elsewhere. No extra smoothing is applied: the score's
 //! lanes are the gesture. During a note its string is stopped at the note's pitch and bowed
-//! with the lanes; outside notes every bow is lifted (F_b = 0) and the strings ring.
+//! with the lanes; outside notes every bow is lifted (F_b = 0) and the strings ring. The
+//! audio is the bridge force through the output stage's bridge-force mode (DC blocked,
+//! [`crate::output`]); the probes keep the raw bridge force.
 //!
 //! Performed scores and MIDI files take the other path, [`render_performance`]: their
 //! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
@@ -16,6 +18,7 @@
 
 use crate::controls::{BowControls, MAX_STRINGS};
 use crate::engine::{Engine, EngineConfig, Probe};
+use crate::output::{OutputConfig, OutputStage};
 use crate::performer::{Event, TimedEvent};
 use crate::score::{InstrumentSpec, OutputSpec, Score};
 
@@ -42,9 +45,10 @@ pub struct Probes {
 pub struct Rendered {
     /// Output sample rate, Hz.
     pub sample_rate_hz: f64,
-    /// Mono audio: the bridge force × [`crate::engine::OUTPUT_GAIN_PER_N`].
+    /// Mono audio: the bridge force × [`crate::engine::OUTPUT_GAIN_PER_N`] through the
+    /// output stage's DC blocker ([`crate::output::DC_BLOCKER_HZ`]).
     pub audio: Vec<f32>,
-    /// Probe channels.
+    /// Probe channels (the raw bridge force, with its static part).
     pub probes: Probes,
     /// Decimation latency of the audio and bridge-force probe, samples.
     pub latency_samples: usize,
@@ -110,7 +114,7 @@ pub fn render(score: &Score) -> Rendered {
         .collect();
     events.sort_unstable();
     events.dedup();
-    let mut audio = vec![0.0f32; total];
+    let mut force_n = vec![0.0f64; total];
     let mut probes = vec![Probe::default(); total];
     let mut pitches = [0.0; MAX_STRINGS];
     let mut pos = 0;
@@ -124,9 +128,14 @@ pub fn render(score: &Score) -> Rendered {
         // Targets at the block's last sample; the engine ramps to them.
         let t = (end - 1) as f64 / fs;
         let controls = controls_at(score, t, &mut pitches);
-        engine.process_with_probes(&controls, &mut audio[pos..end], &mut probes[pos..end]);
+        engine.process_force_with_probes(&controls, &mut force_n[pos..end], &mut probes[pos..end]);
         pos = end;
     }
+    // The audio: the output stage's bridge-force mode (no DC), mono.
+    let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
+    let mut audio = vec![0.0f32; total];
+    let mut right = vec![0.0f32; total]; // the same signal: the bridge-force mode is mono
+    stage.process(&force_n, &mut audio, &mut right);
     Rendered {
         sample_rate_hz: fs,
         audio,

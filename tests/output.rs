@@ -1,7 +1,7 @@
 //! The output stage (PHYSICS.md §2.5, issue 6 item 3): body velocity against Eq. 12, the
 //! radiated response's DC and stereo properties, partitioned convolution against direct
-//! convolution, the resampler's accuracy, WAV errors, and the levels of a forte and a piano
-//! note of the real engine in every mode.
+//! convolution, the resampler's accuracy, WAV errors, the levels of a forte and a piano
+//! note of the real engine in every mode, and no DC in any mode (issue 20 item 4).
 
 use rosin::body::{admittance, body_preset};
 use rosin::controls::BowControls;
@@ -83,11 +83,13 @@ fn body_velocity_matches_modal_admittance() {
     }
 }
 
-/// Radiated: the designed response is zero at DC and tiny at 1 Hz; a force with a 1.5 N DC
-/// offset gives an output mean below 10⁻⁵ full scale (the bridge-force mode's mean is
-/// 0.375) once the onset transient has died away.
+/// No mode passes DC: the radiated response is zero at DC and tiny at 1 Hz; a force with a
+/// 1.5 N DC offset gives an output mean below 10⁻⁵ full scale in every mode, on the cello
+/// body and on a rigid one (body velocity then falls back to the bridge force), once the
+/// onset transient has died away. Without the DC blocker the bridge-force mean would be
+/// 1.5 N × 0.25 = 0.375.
 #[test]
-fn radiated_has_no_dc() {
+fn no_mode_passes_dc() {
     let stage = OutputStage::new(&config(OutputMode::Radiated), FS, 64);
     for c in 0..2 {
         assert!(stage.radiation().response(c, 0.0).norm() < 1e-12);
@@ -97,19 +99,90 @@ fn radiated_has_no_dc() {
     let force: Vec<f64> = (0..144_000)
         .map(|n| 1.5 + 0.5 * (w * n as f64).sin())
         .collect();
-    for (mode, expected_mean) in [
-        (OutputMode::BridgeForce, 0.375),
-        (OutputMode::Radiated, 0.0),
-    ] {
-        let mut stage = OutputStage::new(&config(mode), FS, 64);
-        let (l, r) = run(&mut stage, &force, 64);
-        for y in [&l, &r] {
-            let tail = &y[48_000..];
-            let mean = tail.iter().sum::<f64>() / tail.len() as f64;
-            let rms = (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt();
-            println!("{mode:?}: mean {mean:.3e}, rms {rms:.3e}");
-            assert!((mean - expected_mean).abs() < 1e-5, "{mode:?}: mean {mean}");
-            assert!(rms > 1e-3);
+    for rigid in [false, true] {
+        for mode in OutputMode::ALL {
+            let cfg = OutputConfig {
+                body_modes: if rigid { Vec::new() } else { cello_modes() },
+                ..config(mode)
+            };
+            let mut stage = OutputStage::new(&cfg, FS, 64);
+            let (l, r) = run(&mut stage, &force, 64);
+            for y in [&l, &r] {
+                let tail = &y[48_000..];
+                let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+                let rms = (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt();
+                println!("{mode:?} (rigid {rigid}): mean {mean:.3e}, rms {rms:.3e}");
+                assert!(mean.abs() < 1e-5, "{mode:?} (rigid {rigid}): mean {mean}");
+                assert!(rms > 1e-3);
+            }
+        }
+    }
+}
+
+/// The bridge-force mode is the calibrated bridge force above the DC blocker's corner: a
+/// 1 N sine at 1 kHz comes out at 0.25 full scale (within 10⁻⁴, the blocker's −0.0001 dB
+/// and f32), and its phase within 0.3° (the blocker's 0.29° lead).
+#[test]
+fn bridge_force_mode_is_calibrated_above_the_dc_blocker() {
+    let w = 2.0 * PI * 1000.0 / FS;
+    let force: Vec<f64> = (0..48_000).map(|n| (w * n as f64).sin()).collect();
+    let mut stage = OutputStage::new(&OutputConfig::default(), FS, 64);
+    let (l, r) = run(&mut stage, &force, 64);
+    assert_eq!(l, r);
+    let (a, b) = fit_sine(&l, w, 24_000..48_000);
+    let gain = a.hypot(b) / f64::from(OUTPUT_GAIN_PER_N);
+    let phase_deg = b.atan2(a).to_degrees();
+    println!("1 kHz: gain {gain:.6}, phase {phase_deg:+.3} deg");
+    assert!((gain - 1.0).abs() < 1e-4, "{gain}");
+    assert!(phase_deg > 0.0 && phase_deg < 0.3, "{phase_deg}");
+}
+
+/// DC through the real engine and the output stage, every mode, on the cello body and a
+/// rigid one: the open D string bowed steadily (1 N, 0.15 m/s, β = 0.1) for 2 s. The raw
+/// bridge force has a large static part (its mean × 0.25 is above 0.02 full scale); the
+/// audio's mean over the sustained second half is below 10⁻³ full scale in every channel,
+/// while its RMS is above 0.01.
+#[test]
+fn a_sustained_note_has_no_dc_in_any_mode() {
+    for rigid in [false, true] {
+        let mut cfg = EngineConfig::new(FS);
+        cfg.max_block = 64;
+        if rigid {
+            cfg.body_modes.clear();
+        }
+        let mut engine = Engine::new(&cfg);
+        let mut controls = BowControls::default();
+        controls.strings[2].bow_force_n = 1.0;
+        controls.strings[2].bow_speed_mps = 0.15;
+        controls.strings[2].beta = 0.1;
+        let mut force = vec![0.0; 96_000];
+        for block in force.chunks_mut(64) {
+            engine.process_force(&controls, block);
+        }
+        assert_eq!(engine.reset_events(), 0);
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        let raw_mean = mean(&force[48_000..]) * f64::from(OUTPUT_GAIN_PER_N);
+        println!("rigid {rigid}: raw bridge-force mean {raw_mean:+.4} full scale");
+        assert!(raw_mean.abs() > 0.02, "rigid {rigid}: raw mean {raw_mean}");
+        for mode in OutputMode::ALL {
+            let out_cfg = OutputConfig {
+                mode,
+                gain_db: 0.0,
+                body_modes: cfg.body_modes.clone(),
+            };
+            let mut stage = OutputStage::new(&out_cfg, FS, 64);
+            let (l, r) = run(&mut stage, &force, 64);
+            for (side, y) in [("left", &l), ("right", &r)] {
+                let y = &y[48_000..];
+                let m = mean(y);
+                let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+                println!(
+                    "rigid {rigid}, {} {side}: mean {m:+.2e}, rms {rms:.3}",
+                    mode.name()
+                );
+                assert!(m.abs() < 1e-3, "rigid {rigid}, {mode:?} {side}: mean {m}");
+                assert!(rms > 0.01, "rigid {rigid}, {mode:?} {side}: rms {rms}");
+            }
         }
     }
 }
@@ -478,33 +551,42 @@ fn finite_output_and_reset() {
     }
 }
 
-/// `set_gain_db` is smoothed: −20 dB on a constant 1 N bridge force moves the output by at
-/// most 1 % of its level per sample and reaches the target within 0.1 % after 100 ms.
+/// `set_gain_db` is smoothed: −20 dB moves the gain by at most 1 % of the level per sample
+/// and reaches the target within 0.1 % after 100 ms. The gain is read as the ratio of the
+/// output to that of an identical stage left at 0 dB (the gain is applied after every
+/// filter, so the ratio is the gain itself), on a 1 N, 1 kHz sine where it is above 0.05.
 #[test]
 fn gain_is_smoothed() {
+    let w = 2.0 * PI * 1000.0 / FS;
+    let force: Vec<f64> = (0..64 * 81).map(|n| (w * n as f64).sin()).collect();
+    let mut reference = OutputStage::new(&OutputConfig::default(), FS, 64);
     let mut stage = OutputStage::new(&OutputConfig::default(), FS, 64);
-    let force = vec![1.0; 64];
-    let (mut l, mut r) = ([0.0f32; 64], [0.0f32; 64]);
-    stage.process(&force, &mut l, &mut r);
-    assert_eq!(l[63], 0.25);
+    let (first_ref, _) = run(&mut reference, &force[..64], 64);
+    let (first, _) = run(&mut stage, &force[..64], 64);
+    assert_eq!(first, first_ref, "0 dB: identical stages");
     stage.set_gain_db(-20.0);
     assert_eq!(stage.config().gain_db, -20.0);
-    let mut prev = 0.25f32;
-    let mut out = Vec::new();
-    for _ in 0..80 {
-        stage.process(&force, &mut l, &mut r);
-        for &v in &l {
-            assert!((prev - v).abs() <= 0.01 * 0.25, "step {prev} -> {v}");
-            prev = v;
-            out.push(v);
-        }
+    let (reference_out, _) = run(&mut reference, &force[64..], 64);
+    let (out, _) = run(&mut stage, &force[64..], 64);
+    // (sample index, gain) where the reference is large enough to divide by.
+    let gains: Vec<(usize, f64)> = out
+        .iter()
+        .zip(&reference_out)
+        .enumerate()
+        .filter(|(_, (_, r))| r.abs() > 0.05)
+        .map(|(i, (y, r))| (i, y / r))
+        .collect();
+    let mut prev = (0, 1.0);
+    for &(i, g) in &gains {
+        let allowed = 0.01 * (i + 1 - prev.0) as f64;
+        assert!((g - prev.1).abs() <= allowed, "step {prev:?} -> ({i}, {g})");
+        assert!((0.1 * (1.0 - 1e-6)..=1.0 + 1e-6).contains(&g), "{i}: {g}");
+        prev = (i, g);
     }
-    assert!(
-        (out[4800] - 0.025).abs() < 0.001 * 0.025 + 1e-7,
-        "{}",
-        out[4800]
-    );
-    assert!(out[0] < 0.25 && out[0] > 0.24);
+    let (i0, g0) = gains[0];
+    assert!(i0 < 3 && g0 < 1.0 && g0 > 0.96, "first: ({i0}, {g0})");
+    let settled = gains.iter().find(|&&(i, _)| i >= 4800).unwrap();
+    assert!((settled.1 - 0.1).abs() < 0.001 * 0.1, "{settled:?}");
 }
 
 /// Names for UIs and CLIs round-trip; the default configuration is the research

@@ -1,5 +1,6 @@
 //! A second-order section (transposed direct form II) and the few designs the output stage
-//! needs: RBJ-cookbook peaking, low-pass and high-pass, pre-warped by the bilinear transform.
+//! needs: RBJ-cookbook peaking, low-pass and high-pass, pre-warped by the bilinear transform,
+//! and a first-order high-pass (the output stage's DC blocker).
 //!
 //! Based on R. Bristow-Johnson, "Cookbook formulae for audio EQ biquad filter
 //! coefficients" (<https://www.w3.org/TR/audio-eq-cookbook/>).
@@ -67,6 +68,16 @@ impl BiquadCoefficients {
             [(1.0 + c) / 2.0, -(1.0 + c), (1.0 + c) / 2.0],
             [1.0 + alpha, -2.0 * c, 1.0 - alpha],
         )
+    }
+
+    /// First-order high-pass at `freq_hz` (−3 dB there): the bilinear transform of
+    /// s/(s + ω_c), pre-warped at the corner, H(z) = g (1 − z⁻¹)/(1 + a_1 z⁻¹) with
+    /// K = tan(π f_c/f_s), g = 1/(1 + K), a_1 = −(1 − K)/(1 + K). A single zero at DC
+    /// (a constant input decays to exactly zero, with time constant ≈ 1/(2π f_c)) and unit
+    /// gain at Nyquist. Held below 0.49 × the rate.
+    pub fn highpass_first_order(freq_hz: f64, rate_hz: f64) -> Self {
+        let k = (PI * freq_hz.min(0.49 * rate_hz) / rate_hz).tan();
+        Self::normalise([1.0, -1.0, 0.0], [1.0 + k, k - 1.0, 0.0])
     }
 
     fn normalise(b: [f64; 3], a: [f64; 3]) -> Self {
@@ -145,6 +156,7 @@ mod tests {
             BiquadCoefficients::peaking(2500.0, 1.0, 6.0, fs),
             BiquadCoefficients::lowpass(6000.0, 0.6, fs),
             BiquadCoefficients::highpass(80.0, std::f64::consts::FRAC_1_SQRT_2, fs),
+            BiquadCoefficients::highpass_first_order(5.0, fs),
         ] {
             let f = 1234.5;
             let mut bq = Biquad::new(c);
@@ -173,5 +185,26 @@ mod tests {
         let g = 20.0 * c.response(2500.0, 48_000.0).norm().log10();
         assert!((g - 6.0).abs() < 1e-9, "{g}");
         assert!((c.response(0.0, 48_000.0).norm() - 1.0).abs() < 1e-12);
+    }
+
+    /// The first-order high-pass is −3 dB at its corner, exactly zero at DC, unity at
+    /// Nyquist, and a constant input decays to zero (below 10⁻⁶ after 15 time constants).
+    #[test]
+    fn first_order_highpass() {
+        let fs = 48_000.0;
+        let c = BiquadCoefficients::highpass_first_order(5.0, fs);
+        assert_eq!((c.b2, c.a2), (0.0, 0.0));
+        let g = 20.0 * c.response(5.0, fs).norm().log10();
+        assert!((g + 10.0 * 2f64.log10()).abs() < 1e-9, "{g}");
+        assert_eq!(c.response(0.0, fs).norm(), 0.0);
+        assert!((c.response(fs / 2.0, fs).norm() - 1.0).abs() < 1e-12);
+        let mut bq = Biquad::new(c);
+        let tau = fs / (2.0 * PI * 5.0);
+        let n = (15.0 * tau) as usize;
+        let mut y = 0.0;
+        for _ in 0..n {
+            y = bq.tick(1.0);
+        }
+        assert!(y.abs() < 1e-6 && y > 0.0, "{y}");
     }
 }

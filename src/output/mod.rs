@@ -2,13 +2,13 @@
 //!
 //! Runs at the output rate on the engine's anti-aliased bridge force, after the physics,
 //! so the output mode never changes what the string does. Three modes ([`OutputMode`]):
-//! - `bridge-force` (research default): F_br × [`OUTPUT_GAIN_PER_N`], the same in both
-//!   channels — what [`crate::engine::Engine::process`] writes.
+//! - `bridge-force` (research): F_br × [`OUTPUT_GAIN_PER_N`] through the DC blocker (below),
+//!   the same in both channels.
 //! - `body-velocity`: the bridge velocity v_br = Y(ω)·F_br of the body's modal admittance
 //!   (§2.1 Eq. 12, pre-warped bilinear modes of §2.3 at the output rate), ×
 //!   [`OutputStage::velocity_gain_per_mps`] (the body's loudness normalisation, below),
 //!   both channels. A rigid body (no modes) does not move; it falls back to the
-//!   bridge-force signal.
+//!   bridge-force signal (DC blocked too).
 //! - `radiated` (musicians' default): the bridge force through the body radiation
 //!   response of [`radiation`] (modal, zero at DC, bridge hill, roll-off; two decorrelated
 //!   channels), or through a user impulse response ([`Convolver`], which then *replaces*
@@ -26,6 +26,27 @@
 //! The levels measured with the real engine (cello C string, `tests/output.rs`) are in
 //! `docs/output.md`: a forte note (F_b = 2 N) peaks well below 0 dBFS in every mode and a
 //! piano one (0.2 N) is clearly audible.
+//!
+//! # No DC in any mode
+//! The bridge force of a bowed string has a static part: the mean friction force of the bow
+//! displaces the string sideways and pulls the bridge with its share (1 − β) of it, for as
+//! long as the string is bowed (a DC offset of 0.15 full scale in the example phrase at the
+//! plugin's former bridge-force default). A DAW user must never receive it. Each mode
+//! removes it:
+//! - bridge force (and the rigid body-velocity fallback): a first-order high-pass at
+//!   [`DC_BLOCKER_HZ`] ([`biquad::BiquadCoefficients::highpass_first_order`]), f64 state,
+//!   flushed of denormals per block and cleared by [`OutputStage::reset`]. A step of static
+//!   force decays with τ = 1/(2π · 5 Hz) ≈ 32 ms; at the lowest string (C2, 65.4 Hz) it
+//!   costs 0.03 dB and 4.4° of phase.
+//! - body velocity: the modes' velocity response s/(M(s² + …)) is zero at DC (a static force
+//!   moves the bridge to a new rest position, at zero velocity), kept exactly by the
+//!   bilinear transform's (1 − z⁻²).
+//! - radiated: the radiation response has a double zero at DC ([`radiation`]); a user IR is
+//!   fed through a 20 Hz high-pass ([`IR_HIGHPASS_HZ`]).
+//!
+//! The blocker is not applied to the two filtered modes: they need none, and a high-pass at
+//! 5 Hz would shift their low modes' phase (body velocity matches Eq. 12 within 2 % at 60 Hz).
+//! The probes keep the raw bridge force (the physics); only the audio is DC-free.
 //!
 //! # Safety of the output
 //! The input force is clamped to ±[`MAX_FORCE_N`] (NaN → 0), states are flushed of
@@ -45,6 +66,11 @@ pub use radiation::Radiation;
 use crate::body::Mode;
 use crate::body::mode_bank::ModeBank;
 pub use crate::engine::OUTPUT_GAIN_PER_N;
+
+/// Corner of the DC blocker of the bridge-force signal, Hz [ENG]: far below the lowest
+/// string (C2, 65.4 Hz; 0.03 dB and 4.4° there) and fast enough that a note's static force
+/// has gone within about 0.15 s (5 τ, τ = 1/(2π f_c) ≈ 32 ms).
+pub const DC_BLOCKER_HZ: f64 = 5.0;
 
 /// Extra gain of the radiated mode over the loudness-matched response [ENG]: resonant
 /// responses raise the crest factor, so the radiated mode keeps some headroom.
@@ -71,7 +97,7 @@ const CHUNK: usize = 64;
 /// What the audio output is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OutputMode {
-    /// The bridge force itself, × [`OUTPUT_GAIN_PER_N`] (research).
+    /// The bridge force itself, × [`OUTPUT_GAIN_PER_N`], DC blocked (research).
     #[default]
     BridgeForce,
     /// The bridge velocity Y(ω)·F_br (§2.1 Eq. 12).
@@ -114,7 +140,7 @@ pub struct OutputConfig {
 }
 
 impl Default for OutputConfig {
-    /// Bridge force, 0 dB, no body modes (the research default: renders are unchanged).
+    /// Bridge force, 0 dB, no body modes (the research output of `rosin::render::render`).
     fn default() -> Self {
         Self {
             mode: OutputMode::default(),
@@ -155,6 +181,8 @@ pub struct OutputStage {
     convolver: Option<Convolver>,
     /// DC-blocking high-pass before a user IR (§ docs: 20 Hz, Butterworth).
     ir_highpass: biquad::Biquad,
+    /// DC blocker of the unfiltered bridge-force signal ([`DC_BLOCKER_HZ`], first order).
+    dc_blocker: biquad::Biquad,
     rate_hz: f64,
 }
 
@@ -180,6 +208,10 @@ impl OutputStage {
             ir_highpass: biquad::Biquad::new(biquad::BiquadCoefficients::highpass(
                 IR_HIGHPASS_HZ,
                 std::f64::consts::FRAC_1_SQRT_2,
+                output_rate_hz,
+            )),
+            dc_blocker: biquad::Biquad::new(biquad::BiquadCoefficients::highpass_first_order(
+                DC_BLOCKER_HZ,
                 output_rate_hz,
             )),
             rate_hz: output_rate_hz,
@@ -255,7 +287,10 @@ impl OutputStage {
         {
             self.process_chunk(f, l, r);
         }
-        let ok = self.velocity.is_finite() && self.radiation.flush() && self.ir_highpass.flush();
+        let ok = self.velocity.is_finite()
+            && self.radiation.flush()
+            && self.ir_highpass.flush()
+            && self.dc_blocker.flush();
         self.velocity.flush_denormals();
         if !ok {
             self.reset();
@@ -281,7 +316,7 @@ impl OutputStage {
         match self.config.mode {
             OutputMode::BridgeForce => {
                 for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
-                    *l = x * g;
+                    *l = self.dc_blocker.tick(x) * g;
                     *r = *l;
                 }
             }
@@ -297,7 +332,7 @@ impl OutputStage {
             // Rigid body: the bridge does not move; documented fallback to the force.
             OutputMode::BodyVelocity => {
                 for ((l, r), &x) in l.iter_mut().zip(r.iter_mut()).zip(x) {
-                    *l = x * g;
+                    *l = self.dc_blocker.tick(x) * g;
                     *r = *l;
                 }
             }
@@ -331,6 +366,7 @@ impl OutputStage {
         self.velocity.reset();
         self.radiation.reset();
         self.ir_highpass.reset();
+        self.dc_blocker.reset();
         if let Some(c) = self.convolver.as_mut() {
             c.reset();
         }
