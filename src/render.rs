@@ -11,6 +11,10 @@
 //! audio is the bridge force through the output stage's bridge-force mode (DC blocked,
 //! [`crate::output`]); the probes keep the raw bridge force.
 //!
+//! Every render lasts [`Score::render_duration_s`] (a research score without `tail_s`:
+//! exactly `duration_s`) and ends with a [`END_FADE_S`] raised-cosine fade
+//! ([`fade_out_end`]), so no render ends in a click.
+//!
 //! Performed scores and MIDI files take the other path, [`render_performance`]: their
 //! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
 //! played by a [`PerformanceSink`] (the `Player`: performer, engine and output stage) to
@@ -24,6 +28,23 @@ use crate::score::{InstrumentSpec, OutputSpec, Score};
 
 /// Longest block the renderer hands the engine, samples.
 pub const RENDER_BLOCK: usize = 32;
+
+/// Length of the raised-cosine fade that ends every offline render, s [ENG]: 50 ms turns
+/// the cut at the end into a smooth release (no click: the fade's spectrum falls off like
+/// a 20 Hz-wide window's), short enough to leave a ringing tail's sound alone.
+pub const END_FADE_S: f64 = 0.05;
+
+/// Fade the end of `samples` out: the last [`END_FADE_S`] (all of a shorter render) are
+/// multiplied by the raised cosine w_k = ½(1 + cos(π (k + 1)/N)), k = 0..N − 1, which
+/// falls smoothly from 1 and makes the last sample exactly 0.
+pub fn fade_out_end(samples: &mut [f32], sample_rate_hz: f64) {
+    let n = ((END_FADE_S * sample_rate_hz).round() as usize).min(samples.len());
+    let start = samples.len() - n;
+    for (k, x) in samples[start..].iter_mut().enumerate() {
+        let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / n as f64).cos());
+        *x = (f64::from(*x) * w) as f32;
+    }
+}
 
 /// Probe channels at the audio rate, one entry per output sample.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -46,7 +67,8 @@ pub struct Rendered {
     /// Output sample rate, Hz.
     pub sample_rate_hz: f64,
     /// Mono audio: the bridge force × [`crate::engine::OUTPUT_GAIN_PER_N`] through the
-    /// output stage's DC blocker ([`crate::output::DC_BLOCKER_HZ`]).
+    /// output stage's DC blocker ([`crate::output::DC_BLOCKER_HZ`]), faded out over the
+    /// last [`END_FADE_S`].
     pub audio: Vec<f32>,
     /// Probe channels (the raw bridge force, with its static part).
     pub probes: Probes,
@@ -94,12 +116,13 @@ fn controls_at(score: &Score, t_s: f64, pitches: &mut [f64; MAX_STRINGS]) -> Bow
     c
 }
 
-/// Render `score`. Deterministic: the same score gives bit-identical output.
+/// Render `score` for [`Score::render_duration_s`]. Deterministic: the same score gives
+/// bit-identical output.
 pub fn render(score: &Score) -> Rendered {
     let config = engine_config(score);
     let mut engine = Engine::new(&config);
     let fs = score.sample_rate_hz;
-    let total = (score.duration_s * fs).round() as usize;
+    let total = (score.render_duration_s() * fs).round() as usize;
     // Sample indices where something starts or stops.
     let mut events: Vec<usize> = score
         .notes
@@ -131,11 +154,12 @@ pub fn render(score: &Score) -> Rendered {
         engine.process_force_with_probes(&controls, &mut force_n[pos..end], &mut probes[pos..end]);
         pos = end;
     }
-    // The audio: the output stage's bridge-force mode (no DC), mono.
+    // The audio: the output stage's bridge-force mode (no DC), mono, then the end fade.
     let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
     let mut audio = vec![0.0f32; total];
     let mut right = vec![0.0f32; total]; // the same signal: the bridge-force mode is mono
     stage.process(&force_n, &mut audio, &mut right);
+    fade_out_end(&mut audio, fs);
     Rendered {
         sample_rate_hz: fs,
         audio,
@@ -227,7 +251,8 @@ impl PerformanceSetup {
     }
 }
 
-/// A rendered performance.
+/// A rendered performance ([`render_performance`] leaves the end as played; `rosin render`
+/// fades it out with [`RenderedPerformance::fade_out_end`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RenderedPerformance {
     /// Output sample rate, Hz.
@@ -242,6 +267,14 @@ pub struct RenderedPerformance {
     pub latency_samples: usize,
     /// Events at or after the end of the render, left out.
     pub dropped_events: usize,
+}
+
+impl RenderedPerformance {
+    /// Fade both channels out over the last [`END_FADE_S`] ([`fade_out_end`]).
+    pub fn fade_out_end(&mut self) {
+        fade_out_end(&mut self.left, self.sample_rate_hz);
+        fade_out_end(&mut self.right, self.sample_rate_hz);
+    }
 }
 
 /// The output sample of an event at `time_s`: round(time × rate), negative times at 0.

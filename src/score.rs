@@ -133,8 +133,13 @@ pub struct InstrumentSpec {
 pub struct Score {
     /// Output sample rate, Hz.
     pub sample_rate_hz: f64,
-    /// Length of the render, s.
+    /// The score's length, s: the end of its lanes; the render lasts
+    /// [`Self::render_duration_s`].
     pub duration_s: f64,
+    /// Release rendered after the score's end, s (`tail_s`; [`DEFAULT_TAIL_S`] in a
+    /// performed score). `None` only in a research score without the key: its render is
+    /// then exactly `duration_s` long.
+    pub tail_s: Option<f64>,
     /// The instrument.
     pub instrument: InstrumentSpec,
     /// The notes, sorted by start time.
@@ -147,6 +152,23 @@ pub struct Score {
     pub expression: ExpressionLanes,
     /// The `[output]` table of a performed score (defaults for a research one).
     pub output: OutputSpec,
+}
+
+impl Score {
+    /// Length of the render, s: `duration_s` or, when the last note ends later, that end,
+    /// plus [`Self::tail_s`] — max(`duration_s`, last note end) + `tail_s`, as a MIDI file
+    /// renders to its last event plus `--tail-s`. A research score without `tail_s`
+    /// renders exactly `duration_s` (notes running past it are cut off), as a study
+    /// expects. Every render ends with a short fade ([`crate::render::END_FADE_S`]).
+    pub fn render_duration_s(&self) -> f64 {
+        match self.tail_s {
+            None => self.duration_s,
+            Some(tail_s) => {
+                let last_end = self.notes.iter().map(|n| n.end_s).fold(0.0, f64::max);
+                self.duration_s.max(last_end) + tail_s
+            }
+        }
+    }
 }
 
 /// A score error, naming the file, line and key.
@@ -186,8 +208,12 @@ impl std::error::Error for ScoreError {}
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 48_000.0;
 /// Accepted output sample rates, Hz.
 pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (8_000.0, 384_000.0);
-/// Longest render, s.
+/// Longest score (`duration_s`, and the last note's end when a tail follows it), s.
 pub const MAX_DURATION_S: f64 = 600.0;
+/// Default `tail_s` of a performed score (and of `rosin render FILE.mid --tail-s`), s.
+pub const DEFAULT_TAIL_S: f64 = 2.0;
+/// Longest `tail_s` (and `--tail-s`), s.
+pub const MAX_TAIL_S: f64 = 60.0;
 /// Default string set.
 pub const DEFAULT_STRINGS: &str = "cello";
 /// Default body preset.
@@ -364,6 +390,11 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     };
 
     let kind = performance::score_kind(&cx, &raw)?;
+    let tail_s = match &raw.tail_s {
+        Some(v) => Some(cx.number_in(v, "tail_s", (0.0, MAX_TAIL_S), false, " s")?),
+        None if kind == ScoreKind::Performed => Some(DEFAULT_TAIL_S),
+        None => None,
+    };
     let mut instrument = parse_instrument(&cx, raw.instrument.as_ref())?;
     instrument.friction.contact = parse_contact(&cx, raw.contact.as_ref())?;
     let notes = parse_notes(
@@ -372,6 +403,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         instrument.strings,
         duration_s,
         kind,
+        tail_s.is_some(),
     )?;
     let controls = parse_controls(&cx, raw.controls.as_ref().map(Spanned::get_ref))?;
     let expression = performance::parse_expression(&cx, raw.expression.as_ref())?;
@@ -380,6 +412,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     Ok(Score {
         sample_rate_hz,
         duration_s,
+        tail_s,
         instrument,
         notes,
         kind,
@@ -523,12 +556,15 @@ fn describe_pitch(raw: &RawPitch, hz: f64) -> String {
     }
 }
 
+/// The notes; with `ends_extend_render` (a tail follows the last note,
+/// [`Score::render_duration_s`]) a note must also end by [`MAX_DURATION_S`].
 fn parse_notes(
     cx: &Ctx<'_>,
     raw: &[Spanned<RawNote>],
     set: &'static StringSet,
     duration_s: f64,
     kind: ScoreKind,
+    ends_extend_render: bool,
 ) -> Result<Vec<Note>, ScoreError> {
     // (note, index in the file, span of the note's table) for the overlap check.
     let mut notes: Vec<(Note, usize, Range<usize>)> = Vec::with_capacity(raw.len());
@@ -560,6 +596,15 @@ fn parse_notes(
                 Some(end.span()),
                 key("end_s"),
                 format!("{end_s} s must be after the note's start ({start_s} s)"),
+            ));
+        }
+        if ends_extend_render && end_s > MAX_DURATION_S {
+            return Err(cx.err(
+                Some(end.span()),
+                key("end_s"),
+                format!(
+                    "{end_s} s is out of range: the render runs to the last note's end plus                      `tail_s`, and a note must end by {MAX_DURATION_S} s"
+                ),
             ));
         }
 

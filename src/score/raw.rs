@@ -14,6 +14,7 @@ use toml::Spanned;
 pub(super) struct RawScore {
     pub(super) sample_rate: Option<Spanned<f64>>,
     pub(super) duration_s: Option<Spanned<f64>>,
+    pub(super) tail_s: Option<Spanned<f64>>,
     pub(super) instrument: Option<RawInstrument>,
     pub(super) contact: Option<RawContact>,
     pub(super) notes: Option<Vec<Spanned<RawNote>>>,

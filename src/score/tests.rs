@@ -102,6 +102,29 @@ mod parse_score {
         assert_eq!(s.controls.beta, Lane::constant(0.1));
     }
 
+    /// `tail_s`: 2 s by default in a performed score, none in a research score unless given;
+    /// the render lasts max(duration_s, last note end) + tail_s, or exactly duration_s.
+    #[test]
+    fn tail_and_render_duration() {
+        let note = "[[notes]]\nstart_s = 0.5\nend_s = 3.0\npitch = \"D3\"\n";
+        let performed = |top: &str| parse(&format!("duration_s = 2.0\n{top}{note}")).unwrap();
+        let research =
+            |top: &str| parse(&format!("duration_s = 2.0\n{top}{note}[controls]\n")).unwrap();
+        let s = performed("");
+        assert_eq!(s.tail_s, Some(DEFAULT_TAIL_S));
+        assert_eq!(s.render_duration_s(), 3.0 + DEFAULT_TAIL_S);
+        assert_eq!(performed("tail_s = 0.5\n").render_duration_s(), 3.5);
+        assert_eq!(performed("tail_s = 0\n").render_duration_s(), 3.0);
+        // The score's end rules when it is later than the last note.
+        let long = parse("duration_s = 10.0\ntail_s = 1.5\n").unwrap();
+        assert_eq!(long.render_duration_s(), 11.5);
+        // Research: exactly duration_s (the note past it is cut off) unless tail_s is given.
+        let s = research("");
+        assert_eq!((s.kind, s.tail_s), (ScoreKind::Research, None));
+        assert_eq!(s.render_duration_s(), 2.0);
+        assert_eq!(research("tail_s = 1.0\n").render_duration_s(), 4.0);
+    }
+
     #[test]
     fn string_choice_is_highest_at_or_below() {
         let note = |p: &str| format!("{MIN}[[notes]]\nstart_s = 0\nend_s = 1\npitch = {p}\n");
@@ -508,6 +531,28 @@ mod errors {
         expect_err(&n("2.0", "2.5"), 3, "notes[0].start_s");
         // A note may run past the end of the score (it is cut off).
         assert!(parse(&n("1.0", "3.0")).is_ok());
+    }
+
+    #[test]
+    fn bad_tail() {
+        for v in ["-0.1", "60.5", "nan", "inf", "-inf"] {
+            let e = expect_err(&format!("duration_s = 1.0\ntail_s = {v}\n"), 2, "tail_s");
+            assert!(e.message.contains("out of range"), "{v}: {e}");
+            assert!(e.message.contains("at most 60 s"), "{v}: {e}");
+        }
+        expect_err("duration_s = 1.0\ntail_s = \"long\"\n", 2, "tail_s");
+        assert!(parse("duration_s = 1.0\ntail_s = 60\n").is_ok());
+        // With a tail, a note ends the render, so its end is bounded like duration_s.
+        let late = |top: &str, controls: &str| {
+            format!(
+                "duration_s = 1.0\n{top}[[notes]]\nstart_s = 0.0\nend_s = 700.0\npitch = 50\n{controls}"
+            )
+        };
+        let e = expect_err(&late("", ""), 4, "notes[0].end_s");
+        assert!(e.message.contains("600 s"), "{e}");
+        expect_err(&late("tail_s = 1\n", "[controls]\n"), 5, "notes[0].end_s");
+        // A research score without a tail cuts the note off: no limit.
+        assert!(parse(&late("", "[controls]\n")).is_ok());
     }
 
     #[test]

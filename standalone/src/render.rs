@@ -7,6 +7,10 @@
 //! (`.mid`/`.midi`, by extension) become an event list played by the Player through
 //! [`rosin::render::render_performance`] to a stereo WAV.
 //!
+//! A score renders for [`Score::render_duration_s`] (its `tail_s` after the last note; a
+//! research score without `tail_s`: exactly `duration_s`), a MIDI file to its last event
+//! plus `--tail-s`; every render ends with the [`rosin::render::END_FADE_S`] fade.
+//!
 //! Nothing is written unless the score is valid, and each output file appears whole or
 //! not at all (see [`crate::output`]).
 
@@ -19,8 +23,8 @@ use rosin::output::{Convolver, ImpulseResponse};
 use rosin::performer::Event;
 use rosin::render::{PerformanceSetup, PerformanceSink, Probes, RenderedPerformance};
 use rosin::score::{
-    InstrumentSpec, MAX_DURATION_S, OutputSpec, SAMPLE_RATE_RANGE_HZ, Score, ScoreError, ScoreKind,
-    parse_score,
+    DEFAULT_TAIL_S, InstrumentSpec, MAX_DURATION_S, MAX_TAIL_S, OutputSpec, SAMPLE_RATE_RANGE_HZ,
+    Score, ScoreError, ScoreKind, parse_score,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -40,8 +44,9 @@ pub const MIDI_DEFAULT_BODY: &str = "cello";
 pub const MIDI_DEFAULT_FRICTION: &str = "friction-curve";
 /// Default `--sample-rate` of a MIDI file, Hz.
 pub const MIDI_DEFAULT_SAMPLE_RATE: u32 = 48_000;
-/// Default `--tail-s` of a MIDI file: rendered past its last event, s.
-pub const MIDI_DEFAULT_TAIL_S: f64 = 2.0;
+/// Default `--tail-s` of a MIDI file: rendered past its last event, s (a performed score's
+/// default `tail_s`).
+pub const MIDI_DEFAULT_TAIL_S: f64 = DEFAULT_TAIL_S;
 
 /// Arguments of `rosin render`.
 #[derive(Debug, Args)]
@@ -102,8 +107,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if score.kind == ScoreKind::Performed {
         let events = rosin::score::performance_events(&score);
         let setup = PerformanceSetup::from_score(&score);
-        return run_performance(args, &setup, &events, score.duration_s);
+        return run_performance(args, &setup, &events, score.render_duration_s());
     }
+    // Research: the bridge force (DC blocked) through `render`, which also fades the end.
     let rendered = rosin::render::render(&score);
 
     let mut audio = rendered.audio.clone();
@@ -132,7 +138,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         pending.commit(writer)?;
     }
 
-    report(args, score.duration_s, sample_rate, &audio);
+    report(args, score.render_duration_s(), sample_rate, &audio);
     Ok(())
 }
 
@@ -265,9 +271,9 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
     let setup = midi_setup(args)?;
     let tail_s = args.tail_s.unwrap_or(MIDI_DEFAULT_TAIL_S);
     crate::input::ensure_option(
-        tail_s.is_finite() && (0.0..=60.0).contains(&tail_s),
+        tail_s.is_finite() && (0.0..=MAX_TAIL_S).contains(&tail_s),
         "--tail-s",
-        || format!("must be 0..=60 s, got {tail_s}"),
+        || format!("must be 0..={MAX_TAIL_S} s, got {tail_s}"),
     )?;
     let bytes = std::fs::read(&args.score)
         .with_context(|| format!("cannot read the MIDI file `{}`", args.score.display()))?;
@@ -301,7 +307,8 @@ fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
     Ok(Box::new(player))
 }
 
-/// Play `events` for `duration_s` and write the stereo WAV (and probes).
+/// Play `events` for `duration_s`, fade the end out, and write the stereo WAV (and
+/// probes).
 fn run_performance(
     args: &RenderArgs,
     setup: &PerformanceSetup,
@@ -309,13 +316,14 @@ fn run_performance(
     duration_s: f64,
 ) -> Result<()> {
     let mut sink = player(setup)?;
-    let rendered: RenderedPerformance = rosin::render::render_performance(
+    let mut rendered: RenderedPerformance = rosin::render::render_performance(
         sink.as_mut(),
         events,
         setup.sample_rate_hz,
         duration_s,
         args.probes.is_some(),
     );
+    rendered.fade_out_end();
     let (mut left, mut right) = (rendered.left, rendered.right);
     if let Some(i) = left.iter().chain(&right).position(|x| !x.is_finite()) {
         bail!("the render produced a non-finite sample at index {i}; nothing written");

@@ -105,9 +105,10 @@ fn good_score_writes_wav_and_probes() {
 }
 
 #[test]
-fn wav_length_is_duration_times_rate() {
-    // helmholtz_d3: 1 s at 48 kHz; demo: 4.2 s at 48 kHz.
-    for (name, len) in [("helmholtz_d3.toml", 48_000), ("demo.toml", 201_600)] {
+fn wav_length_is_the_render_duration_times_rate() {
+    // helmholtz_d3: a research score without `tail_s`, exactly its 1 s at 48 kHz; demo: its
+    // last note ends at 4.2 s, + `tail_s = 2.0` (issue 20: a release) = 6.2 s.
+    for (name, len) in [("helmholtz_d3.toml", 48_000), ("demo.toml", 297_600)] {
         let dir = scratch(&format!("len-{name}"));
         let out = render(&dir, &example(name), &[]);
         assert!(
@@ -476,8 +477,9 @@ fn good_midi_renders_a_stereo_wav() {
 
 #[test]
 fn the_example_phrase_renders_from_toml_and_midi() {
-    // 15 s at 48 kHz from the TOML; the MIDI file ends at 15 s too, + 2 s tail.
-    for (name, frames) in [("phrase.toml", 720_000), ("phrase.mid", 816_000)] {
+    // 15 s + the 2 s `tail_s` at 48 kHz from the TOML; the MIDI file ends at 15 s too, + the
+    // 2 s `--tail-s`: the same 17 s.
+    for (name, frames) in [("phrase.toml", 816_000), ("phrase.mid", 816_000)] {
         let dir = scratch(&format!("phrase-{name}"));
         let out = render(&dir, &example(name), &[]);
         assert!(
@@ -486,6 +488,8 @@ fn the_example_phrase_renders_from_toml_and_midi() {
             String::from_utf8_lossy(&out.stderr)
         );
         let (left, right) = check_stereo_wav(&dir.join("out.wav"), 48_000, frames);
+        // Issue 20: the render ends with the fade, not in a click.
+        assert_eq!((left[frames - 1], right[frames - 1]), (0.0, 0.0), "{name}");
         // Issue 6: the radiated output (the phrase's mode) peaks below 0 dBFS, is clearly
         // audible, and has no DC: the mean is below 0.1 % of the RMS in each channel.
         for (side, x) in [("left", &left), ("right", &right)] {
@@ -535,9 +539,10 @@ fn impulse_response_from_wav() {
     write_ir(&dir.join("near.wav"), 48_000, 100);
     write_ir(&dir.join("far.wav"), 48_000, 300);
     write_ir(&dir.join("room.wav"), 44_100, 100);
+    // No tail (the 0.6 s of the score): this test is about the IR.
     let score = |ir: Option<&str>| {
         format!(
-            "duration_s = 0.6\n[[notes]]\nstart_s = 0.0\nend_s = 0.4\npitch = \"D3\"\nvelocity = 0.7\n[output]\nmode = \"radiated\"\n{}",
+            "duration_s = 0.6\ntail_s = 0.0\n[[notes]]\nstart_s = 0.0\nend_s = 0.4\npitch = \"D3\"\nvelocity = 0.7\n[output]\nmode = \"radiated\"\n{}",
             ir.map(|f| format!("impulse_response = \"{f}\"\n"))
                 .unwrap_or_default()
         )
@@ -557,10 +562,11 @@ fn impulse_response_from_wav() {
     let (near, near_r) = read("near.toml", Some("near.wav"));
     let (far, _) = read("far.toml", Some("far.wav"));
     // The same IR 200 samples later gives the same output 200 samples later (the IR
-    // replaces the built-in response, so the result is a plain convolution).
+    // replaces the built-in response, so the result is a plain convolution), up to the
+    // end fade (the last 50 ms, 2400 samples, at the same place in both renders).
     let peak = near.iter().fold(0.0f32, |m, v| m.max(v.abs()));
     assert!(peak > 1e-2 && peak < 1.0, "peak {peak}");
-    let err = (0..near.len() - 200)
+    let err = (0..near.len() - 200 - 2400)
         .map(|i| (far[i + 200] - near[i]).abs())
         .fold(0.0f32, f32::max);
     assert!(err < 1e-5 * peak, "shifted IR: error {err}, peak {peak}");
@@ -575,7 +581,7 @@ fn impulse_response_from_wav() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("missing.toml:9:") && err.contains("output.impulse_response"),
+        err.contains("missing.toml:10:") && err.contains("output.impulse_response"),
         "{err}"
     );
     assert!(err.contains("nowhere.wav"), "{err}");
@@ -598,4 +604,182 @@ fn impulse_response_from_wav() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("bad.wav"), "{err}");
     assert!(!dir.join("out.wav").exists());
+}
+
+// ---------------------------------------------------------------------------------------
+// Issue 20: renders end cleanly and carry no DC
+// ---------------------------------------------------------------------------------------
+
+/// The `bridge_force_n` column of a probe CSV.
+fn probe_bridge_force(path: &Path) -> Vec<f64> {
+    fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|row| row.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+fn mean(x: &[f32]) -> f64 {
+    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len() as f64
+}
+
+/// The mean of `x` under a Hann window: the DC of a signal, with the leakage of its
+/// periodic part (a window that is not a whole number of periods) suppressed.
+fn hann_mean(x: &[f32]) -> f64 {
+    let n = x.len() as f64;
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n).cos();
+        sum += w * f64::from(v);
+        weight += w;
+    }
+    sum / weight
+}
+
+fn rms(x: &[f32]) -> f64 {
+    (x.iter().map(|&v| f64::from(v).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Samples of the end fade at 48 kHz (50 ms).
+const FADE_48K: usize = 2400;
+
+/// Render `text` as `name` in `dir` (with probes); returns the WAV's frames (mono: the
+/// second vector is empty).
+fn render_score(dir: &Path, name: &str, text: &str, stereo: bool) -> (Vec<f32>, Vec<f32>) {
+    let score = dir.join(name);
+    fs::write(&score, text).unwrap();
+    let out = render(dir, &score, &[]);
+    assert!(
+        out.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let reader = hound::WavReader::open(dir.join("out.wav")).unwrap();
+    let channels = usize::from(reader.spec().channels);
+    assert_eq!(channels, if stereo { 2 } else { 1 }, "{name}");
+    let samples: Vec<f32> = reader.into_samples::<f32>().map(|s| s.unwrap()).collect();
+    assert!(samples.iter().all(|x| x.is_finite()), "{name}");
+    if stereo {
+        let left = samples.iter().step_by(2).copied().collect();
+        let right = samples.iter().skip(1).step_by(2).copied().collect();
+        (left, right)
+    } else {
+        (samples, Vec::new())
+    }
+}
+
+/// Check that `short` (a render with the shorter tail) is `long` (the same score with a
+/// longer tail) up to its last [`FADE_48K`] samples, and there `long` × the raised cosine
+/// ½(1 + cos(π (k + 1)/N)): the fade is 50 ms long, has that shape, and ends at exactly 0.
+fn assert_faded_end(short: &[f32], long: &[f32], what: &str) {
+    let n = short.len();
+    assert!(
+        long.len() > n + FADE_48K,
+        "{what}: lengths {n}, {}",
+        long.len()
+    );
+    let level = rms(&long[n - FADE_48K..n]);
+    assert!(level > 1e-4, "{what}: the end is not ringing (rms {level})");
+    for i in 0..n - FADE_48K {
+        assert_eq!(short[i], long[i], "{what}: sample {i} before the fade");
+    }
+    for k in 0..FADE_48K {
+        let i = n - FADE_48K + k;
+        let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / FADE_48K as f64).cos());
+        let want = f64::from(long[i]) * w;
+        assert!(
+            (f64::from(short[i]) - want).abs() <= 1e-6 * level.max(f64::from(long[i].abs())),
+            "{what}: fade sample {k}: {} vs {want}",
+            short[i]
+        );
+    }
+    assert_eq!(short[n - 1], 0.0, "{what}: the last sample");
+}
+
+/// A research score: its `tail_s` lengthens the render past the last note, the WAV ends
+/// with the 50 ms raised-cosine fade (compared with the same score and a longer tail), and
+/// the WAV has no DC (mean over the sustained half of the note, 0.5–1 s, below 10⁻³ full
+/// scale; measured 6·10⁻⁵) while the probe CSV keeps the raw bridge force, whose mean ×
+/// 0.25 is the large static part (> 0.02; measured 0.107). Without `tail_s` the length is
+/// exactly `duration_s`.
+#[test]
+fn research_render_has_its_tail_a_faded_end_and_no_dc() {
+    let dir = scratch("research-tail");
+    let score = |tail: &str| {
+        format!(
+            "duration_s = 1.0\n{tail}[[notes]]\nstart_s = 0.0\nend_s = 1.0\npitch = \"D3\"\n\
+             [controls]\nbow_force_n = 1.0\nbow_speed_mps = 0.15\n"
+        )
+    };
+    let (short, _) = render_score(&dir, "short.toml", &score("tail_s = 0.3\n"), false);
+    assert_eq!(short.len(), 62_400, "1 s + 0.3 s tail");
+    let force = probe_bridge_force(&dir.join("out.csv"));
+    assert_eq!(force.len(), short.len());
+    let (long, _) = render_score(&dir, "long.toml", &score("tail_s = 0.6\n"), false);
+    assert_eq!(long.len(), 76_800);
+    assert_faded_end(&short, &long, "research");
+    let bowed = 24_000..48_000; // 0.5..1 s: after the attack's transient
+    let raw: Vec<f32> = force[bowed.clone()].iter().map(|&f| f as f32).collect();
+    let raw_mean = hann_mean(&raw) * 0.25;
+    let audio_mean = hann_mean(&short[bowed.clone()]);
+    println!("research: raw bridge-force mean {raw_mean:+.4}, audio mean {audio_mean:+.2e}");
+    assert!(raw_mean.abs() > 0.02, "raw mean {raw_mean}");
+    assert!(audio_mean.abs() < 1e-3, "audio mean {audio_mean}");
+    assert!(rms(&short[bowed]) > 0.01);
+    let (exact, _) = render_score(&dir, "exact.toml", &score(""), false);
+    assert_eq!(exact.len(), 48_000, "no tail_s: exactly duration_s");
+    assert_eq!(exact[exact.len() - 1], 0.0, "cut while bowed, but faded");
+}
+
+/// A performed score renders its default 2 s `tail_s` after the last note (and a given one),
+/// ends with the fade, and its radiated stereo default has no DC: |mean| below 10⁻³ of the
+/// RMS in each channel, the channels different.
+#[test]
+fn performed_render_has_the_default_tail_a_faded_end_and_no_dc() {
+    let dir = scratch("performed-tail");
+    let score = |tail: &str| {
+        format!(
+            "duration_s = 0.3\n{tail}[[notes]]\nstart_s = 0.0\nend_s = 0.5\npitch = \"D3\"\n\
+             velocity = 0.8\n"
+        )
+    };
+    let (left, right) = render_score(&dir, "default.toml", &score(""), true);
+    assert_eq!(
+        left.len(),
+        120_000,
+        "the note's end (0.5 s) + the default 2 s tail"
+    );
+    let (short_l, short_r) = render_score(&dir, "short.toml", &score("tail_s = 0.25\n"), true);
+    assert_eq!(short_l.len(), 36_000);
+    assert_faded_end(&short_l, &left, "performed left");
+    assert_faded_end(&short_r, &right, "performed right");
+    for (side, x) in [("left", &left), ("right", &right)] {
+        let (m, r) = (mean(x), rms(x));
+        println!("performed {side}: mean {m:+.2e}, rms {r:.3e}");
+        assert!(r > 1e-3 && m.abs() < 1e-3 * r, "{side}: mean {m}, rms {r}");
+    }
+    assert!(left != right, "radiated stereo: the channels differ");
+}
+
+/// A MIDI file: the render is its last event + `--tail-s` and ends with the fade.
+#[test]
+fn midi_render_ends_with_the_fade() {
+    let dir = scratch("midi-fade");
+    let file = dir.join("two.mid");
+    fs::write(&file, good_midi()).unwrap();
+    let tail = |s: &str| {
+        let out = render(&dir, &file, &["--tail-s", s]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let frames = (48_000.0 * (1.0 + s.parse::<f64>().unwrap())).round() as usize;
+        check_stereo_wav(&dir.join("out.wav"), 48_000, frames)
+    };
+    let (short_l, short_r) = tail("0.2");
+    let (long_l, long_r) = tail("0.5");
+    assert_faded_end(&short_l, &long_l, "midi left");
+    assert_faded_end(&short_r, &long_r, "midi right");
 }
