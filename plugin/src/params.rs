@@ -198,7 +198,7 @@ impl StringSetChoice {
 /// What the audio output is (`rosin::output`, PHYSICS.md §2.5).
 #[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputModeChoice {
-    /// The bridge force (research).
+    /// The bridge force (research), DC blocked, mono.
     #[id = "bridge-force"]
     #[name = "Bridge force"]
     BridgeForce,
@@ -206,7 +206,7 @@ pub enum OutputModeChoice {
     #[id = "body-velocity"]
     #[name = "Body velocity"]
     BodyVelocity,
-    /// The radiated sound (body impulse response).
+    /// The radiated sound (body radiation response), stereo: the default.
     #[id = "radiated"]
     #[name = "Radiated"]
     Radiated,
@@ -385,7 +385,9 @@ impl Default for RosinParams {
                 FloatRange::Linear { min: 0.0, max: 1.0 },
             )
             .with_value_to_string(formatters::v2s_f32_rounded(3)),
-            output_mode: EnumParam::new("Output", OutputModeChoice::BridgeForce),
+            // Radiated by default: the body's sound, stereo, no DC (issue 20); the bridge
+            // force (research) stays a choice.
+            output_mode: EnumParam::new("Output", OutputModeChoice::Radiated),
             bend_range_st: IntParam::new("Bend range", 2, IntRange::Linear { min: 0, max: 24 })
                 .with_unit(" st"),
             mpe: switch("MPE", false),

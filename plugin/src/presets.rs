@@ -9,6 +9,9 @@
 //! tests use one that sets the parameters directly. Nothing is applied when a preset has an
 //! error ([`PresetError`]).
 //!
+//! Every preset plays through the default output, the radiated stereo sound (the bridge
+//! force, a research signal, is a choice in the Output parameter).
+//!
 //! The study presets reproduce the seed papers' datum cases (PHYSICS.md §1.1 (a), §2.2):
 //! the cello D3 string at β = 0.0899 ≈ 1/11 with the enhanced thermal model [S0], and the C
 //! string on the single-mode "extreme wolf" body [S1 §2]. Play the note named in the
@@ -84,7 +87,6 @@ pub const PRESETS: &[Preset] = &[
             ("beta", Float(0.0899)),
             ("torsion", Bool(true)),
             ("stiffness", Bool(true)),
-            ("output_mode", Enum("bridge-force")),
             ("cc_force", Bool(false)),
             ("cc_speed", Bool(false)),
             ("cc_beta", Bool(false)),
@@ -103,7 +105,6 @@ pub const PRESETS: &[Preset] = &[
             ("bow_speed", Float(0.1)),
             ("beta", Float(0.0899)),
             ("torsion", Bool(false)),
-            ("output_mode", Enum("bridge-force")),
             ("velocity_curve", Enum("fixed")),
         ],
     },

@@ -443,6 +443,108 @@ fn invalid_state_blobs_are_rejected_cleanly() {
     assert!(instance.load_state(&good), "the good state still loads");
 }
 
+/// The mean of `x` under a Hann window: its DC, with the leakage of the periodic part (a
+/// window that is not a whole number of periods) suppressed.
+fn hann_mean(x: &[f32]) -> f64 {
+    let n = x.len() as f64;
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n).cos();
+        sum += w * f64::from(v);
+        weight += w;
+    }
+    sum / weight
+}
+
+fn peak(x: &[f32]) -> f32 {
+    x.iter().fold(0.0f32, |m, s| m.max(s.abs()))
+}
+
+/// Issue 20: the plugin's default output is the radiated stereo sound. At the defaults a
+/// default note (D3, velocity 0.8) held for 2.4 s at 48 kHz is finite, peaks below full
+/// scale, has different left and right channels, and no DC: over its sustained part
+/// (0.5–2.4 s) the (Hann-weighted) mean is below 10⁻³ of the RMS in each channel.
+#[test]
+fn the_default_output_is_radiated_stereo_without_dc_and_below_full_scale() {
+    let entry = load_entry();
+    let mut instance = Instance::new(&entry);
+    let mode_id = clap_param_id("output_mode");
+    let mode = instance
+        .params()
+        .into_iter()
+        .find(|p| p.id == mode_id)
+        .expect("the output_mode parameter");
+    // nice-plug's CLAP value of an enum is its variant index: radiated is the third.
+    assert_eq!(mode.default, 2.0, "{mode:?}");
+    assert_eq!(instance.value(mode_id), Some(2.0));
+    let mut active = instance.activate(48_000.0, 512);
+    let out = active.render(&blocks_of(512, 115_200), &[(0, note_on(50))], true);
+    instance.deactivate(active);
+    assert_sane(&out, "default output");
+    let (left, right) = (&out[0], &out[1]);
+    for (side, x) in [("left", left), ("right", right)] {
+        let sustained = &x[24_000..];
+        let (m, r, p) = (hann_mean(sustained), rms(sustained), peak(x));
+        println!(
+            "default {side}: peak {:.1} dBFS, mean {m:+.2e}, rms {r:.3e}",
+            20.0 * p.log10()
+        );
+        assert!(p < 1.0, "{side}: peak {p}");
+        assert!(r > 1e-3, "{side}: rms {r}");
+        assert!(m.abs() < 1e-3 * r, "{side}: mean {m}, rms {r}");
+    }
+    let difference = rms(&left
+        .iter()
+        .zip(right)
+        .map(|(l, r)| l - r)
+        .collect::<Vec<_>>());
+    assert!(
+        difference > 0.05 * rms(left),
+        "left and right are (nearly) the same: rms of L - R {difference:e}"
+    );
+}
+
+/// Issue 20: bridge force stays a choice and carries no DC either. A state with
+/// output_mode = bridge-force (set through the host, saved, loaded into a fresh instance
+/// so the instance starts in that mode) plays the default note (2.4 s) in mono whose
+/// (Hann-weighted) mean over the sustained part (0.5–2.4 s) is below 10⁻³ full scale; the
+/// bow's static force on the bridge would otherwise put it near 0.1.
+#[test]
+fn bridge_force_output_is_mono_without_dc() {
+    let entry = load_entry();
+    let mode_id = clap_param_id("output_mode");
+    let saved = {
+        let mut instance = Instance::new(&entry);
+        let mut active = instance.activate(48_000.0, 256);
+        active.render(
+            &[256],
+            &[(
+                0,
+                Ev::Param {
+                    id: mode_id,
+                    value: 0.0,
+                },
+            )],
+            true,
+        );
+        instance.deactivate(active);
+        instance.save_state()
+    };
+    let mut instance = Instance::new(&entry);
+    assert!(instance.load_state(&saved));
+    assert_eq!(instance.value(mode_id), Some(0.0), "bridge-force");
+    let mut active = instance.activate(48_000.0, 512);
+    let out = active.render(&blocks_of(512, 115_200), &[(0, note_on(50))], true);
+    instance.deactivate(active);
+    assert_sane(&out, "bridge-force output");
+    assert!(first_difference(&out[0], &out[1]).is_none(), "mono");
+    let sustained = &out[0][24_000..];
+    let (m, r) = (hann_mean(sustained), rms(sustained));
+    println!("bridge-force: mean {m:+.2e}, rms {r:.3e}");
+    assert!(r > 1e-3, "rms {r}");
+    assert!(m.abs() < 1e-3, "mean {m}");
+}
+
 /// A factory preset loaded through the host's parameter path (what the editor's preset
 /// selector sends), then saved and loaded into a fresh instance: every parameter holds the
 /// preset's value there.

@@ -116,7 +116,8 @@ fn the_study_preset_sets_the_datum_structure() {
     let s = params.structure();
     assert_eq!(s.friction, FrictionChoice::ThermalEnhanced);
     assert_eq!(s.body, BodyChoice::Cello);
-    assert_eq!(s.output_mode, OutputModeChoice::BridgeForce);
+    // Issue 20: radiated, the default (the study presets no longer pick bridge force).
+    assert_eq!(s.output_mode, OutputModeChoice::Radiated);
     assert_eq!(s.velocity_curve, VelocityCurve::Fixed);
     assert!(s.torsion && s.stiffness && !s.cc_force && !s.cc_speed && !s.cc_beta);
     assert!((params.beta.value() - 0.0899).abs() < 1e-6);
@@ -127,4 +128,30 @@ fn the_study_preset_sets_the_datum_structure() {
         rosin_plugin::params::DEFAULT_GAIN_DB
     );
     assert!(params.sympathetic.value());
+}
+
+/// Issue 20: radiated stereo is the default output and every factory preset's, from any
+/// previous state; bridge force is still a choice of the Output parameter.
+#[test]
+fn the_default_output_and_every_presets_is_radiated() {
+    use rosin_plugin::params::OutputModeChoice;
+    assert_eq!(
+        RosinParams::default().structure().output_mode,
+        OutputModeChoice::Radiated
+    );
+    for preset in PRESETS {
+        let params = scrambled();
+        presets::apply(preset, &params, &mut Recorder::default()).unwrap();
+        assert_eq!(
+            params.structure().output_mode,
+            OutputModeChoice::Radiated,
+            "{}",
+            preset.name
+        );
+    }
+    assert!(
+        enum_variant_ids("output_mode")
+            .unwrap()
+            .contains(&"bridge-force")
+    );
 }

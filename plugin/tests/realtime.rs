@@ -133,11 +133,14 @@ fn process_never_allocates_and_writes_finite_samples() {
                 events.push(note(false, (len - 1) as u32, key));
             }
             let [left, right] = process_block(&mut plugin, len, events);
-            assert!(
-                left.iter().all(|s| s.is_finite()),
-                "{sample_rate} Hz, block {block_idx}"
-            );
-            assert_eq!(left, right, "the mono engine output goes to both channels");
+            // Both channels: the default output is radiated stereo (issue 20), so they
+            // differ (`clap_host.rs` checks that); each must be finite.
+            for (side, channel) in [("left", &left), ("right", &right)] {
+                assert!(
+                    channel.iter().all(|s| s.is_finite()),
+                    "{sample_rate} Hz, block {block_idx}, {side}"
+                );
+            }
         }
     }
 }
