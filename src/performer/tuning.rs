@@ -88,7 +88,8 @@ pub struct CalibrationBowing {
 
 /// Measure the bowed pitch of `string` stopped at `pitch_hz` (0 = open) with `bowing` on
 /// `engine` (reset before and after): cents from `pitch_hz` (or the open pitch), or
-/// `None` if fewer than 3 reversing slips are found. Allocates (the probe buffer).
+/// `None` if fewer than 3 reversing slips are found. The period is measured on the second
+/// half of the `run_s` run. Allocates (the probe buffer).
 pub fn measure_bowed_cents(
     engine: &mut Engine,
     string: usize,
@@ -97,67 +98,141 @@ pub fn measure_bowed_cents(
     run_s: f64,
 ) -> Option<f64> {
     let fs = engine.config().output_rate_hz;
-    let open = engine.instrument().strings()[string].params().open_freq_hz;
-    let target = if pitch_hz > 0.0 {
-        pitch_hz.max(open)
-    } else {
-        open
-    };
-    let mut controls = BowControls::default();
-    controls.strings[string] = StringControls {
-        pitch_hz,
-        bow_force_n: bowing.force_n[string],
-        bow_speed_mps: bowing.speed_mps,
-        beta: bowing.beta,
-        damping_per_s: 0.0,
-    };
-    engine.reset();
-    let mut force = [0.0f64; CALIBRATION_BLOCK];
-    let mut probe = [Probe::default(); CALIBRATION_BLOCK];
-    // One sample to stop the string and set the bow (the first block applies the controls
-    // at once), then the ideal Helmholtz state at the bow speed.
-    engine.process_force_with_probes(&controls, &mut force[..1], &mut probe[..1]);
-    engine.instrument_mut().strings_mut()[string].set_helmholtz_state(bowing.speed_mps);
     let n = (run_s * fs).round() as usize;
-    let mut stuck = Vec::with_capacity(n);
-    let mut vel = Vec::with_capacity(n);
-    let mut done = 0;
-    while done < n {
-        let len = CALIBRATION_BLOCK.min(n - done);
-        engine.process_force_with_probes(&controls, &mut force[..len], &mut probe[..len]);
-        for p in &probe[..len] {
-            stuck.push(p.stuck);
-            vel.push(p.bow_velocity_mps);
-        }
-        done += len;
-    }
+    measure_bowed_cents_after(engine, string, pitch_hz, bowing, n / 2, n)
+}
+
+/// As [`measure_bowed_cents`], with the run's first `settle` output samples left out and
+/// the period measured on the rest of a run of `total` samples.
+fn measure_bowed_cents_after(
+    engine: &mut Engine,
+    string: usize,
+    pitch_hz: f64,
+    bowing: &CalibrationBowing,
+    settle: usize,
+    total: usize,
+) -> Option<f64> {
+    let mut run = CalibrationRun::start(engine, string, pitch_hz, bowing);
+    run.bow(engine, total);
+    let c = run.cents_after(settle);
     engine.reset();
-    // The settled second half. The period is the mean of the intervals between
-    // reversing slip onsets within 3 % (≈ 50 cents) of the nominal period: an occasional
-    // secondary slip splits one period into a short and a long interval (seen: 29 + 295
-    // samples for a 327-sample period), both left out.
-    let a = n / 2;
-    let onsets = reversing_slip_onsets(&stuck[a..], &vel[a..], &vec![bowing.speed_mps; n - a]);
-    let period = fs / target;
-    let good: Vec<f64> = onsets
-        .windows(2)
-        .map(|w| (w[1] - w[0]) as f64)
-        .filter(|&iv| (iv / period - 1.0).abs() < INTERVAL_TOLERANCE)
-        .collect();
-    // Fewer than half the periods clean: not Helmholtz motion, no calibration from it.
-    let expected = (n - a) as f64 / period;
-    if good.len() < 3 || (good.len() as f64) < 0.5 * expected - 1.0 {
-        return None;
+    c
+}
+
+/// A calibration run: one string bowed from ideal Helmholtz motion, its stick state and
+/// bow-point velocity recorded per output sample.
+struct CalibrationRun {
+    controls: BowControls,
+    string: usize,
+    /// The pitch whose length the string is stopped at (the engine's clamp applied), Hz.
+    target_hz: f64,
+    speed_mps: f64,
+    fs: f64,
+    stuck: Vec<bool>,
+    vel: Vec<f64>,
+}
+
+impl CalibrationRun {
+    /// Reset `engine`, stop `string` at `pitch_hz` (0 = open) with `bowing`, and put it
+    /// into ideal Helmholtz motion at the bow speed.
+    fn start(
+        engine: &mut Engine,
+        string: usize,
+        pitch_hz: f64,
+        bowing: &CalibrationBowing,
+    ) -> Self {
+        let mut controls = BowControls::default();
+        controls.strings[string] = StringControls {
+            pitch_hz,
+            bow_force_n: bowing.force_n[string],
+            bow_speed_mps: bowing.speed_mps,
+            beta: bowing.beta,
+            damping_per_s: 0.0,
+        };
+        let mut run = Self {
+            controls,
+            string,
+            target_hz: 0.0,
+            speed_mps: bowing.speed_mps,
+            fs: engine.config().output_rate_hz,
+            stuck: Vec::new(),
+            vel: Vec::new(),
+        };
+        run.target_hz = run.sounding_length_hz(engine, pitch_hz);
+        engine.reset();
+        // One sample to stop the string and set the bow (the first block applies the
+        // controls at once), then the ideal Helmholtz state at the bow speed.
+        run.bow(engine, 1);
+        engine.instrument_mut().strings_mut()[string].set_helmholtz_state(bowing.speed_mps);
+        run.stuck.clear();
+        run.vel.clear();
+        run
     }
-    let mean = good.iter().sum::<f64>() / good.len() as f64;
-    // The periods must agree: a wandering period (seen on the C string stopped high: 409
-    // to 420 samples for 412) is not a steady pitch to calibrate on.
-    let var = good.iter().map(|iv| (iv - mean).powi(2)).sum::<f64>() / good.len() as f64;
-    if var.sqrt() > MAX_PERIOD_SPREAD * period + 1.0 {
-        return None;
+
+    /// The pitch whose length the engine stops the string at for `pitch_hz`: at or above
+    /// the open string tuned down by its pegs (the engine's clamp), the open pitch for 0.
+    fn sounding_length_hz(&self, engine: &Engine, pitch_hz: f64) -> f64 {
+        let s = &engine.instrument().strings()[self.string];
+        if pitch_hz > 0.0 {
+            pitch_hz.max(s.lowest_pitch_hz())
+        } else {
+            s.params().open_freq_hz
+        }
     }
-    let c = cents(fs / mean, target);
-    (c.abs() <= MAX_OFFSET_CENTS).then_some(c)
+
+    /// Bow on for `samples` output samples, recording.
+    fn bow(&mut self, engine: &mut Engine, samples: usize) {
+        let mut force = [0.0f64; CALIBRATION_BLOCK];
+        let mut probe = [Probe::default(); CALIBRATION_BLOCK];
+        self.stuck.reserve(samples);
+        self.vel.reserve(samples);
+        let mut done = 0;
+        while done < samples {
+            let len = CALIBRATION_BLOCK.min(samples - done);
+            engine.process_force_with_probes(&self.controls, &mut force[..len], &mut probe[..len]);
+            for p in &probe[..len] {
+                self.stuck.push(p.stuck);
+                self.vel.push(p.bow_velocity_mps);
+            }
+            done += len;
+        }
+    }
+
+    /// The bowed pitch over the recorded samples from `from` on, cents from the stopped
+    /// length's pitch, or `None` when that part is not steady Helmholtz motion.
+    fn cents_after(&self, from: usize) -> Option<f64> {
+        let n = self.stuck.len();
+        let a = from.min(n);
+        // The period is the mean of the intervals between reversing slip onsets within 3 %
+        // (≈ 50 cents) of the nominal period: an occasional secondary slip splits one
+        // period into a short and a long interval (seen: 29 + 295 samples for a
+        // 327-sample period), both left out.
+        let onsets = reversing_slip_onsets(
+            &self.stuck[a..],
+            &self.vel[a..],
+            &vec![self.speed_mps; n - a],
+        );
+        let period = self.fs / self.target_hz;
+        let good: Vec<f64> = onsets
+            .windows(2)
+            .map(|w| (w[1] - w[0]) as f64)
+            .filter(|&iv| (iv / period - 1.0).abs() < INTERVAL_TOLERANCE)
+            .collect();
+        // Fewer than half the periods clean: not Helmholtz motion, no calibration from it.
+        let expected = (n - a) as f64 / period;
+        if good.len() < 3 || (good.len() as f64) < 0.5 * expected - 1.0 {
+            return None;
+        }
+        let mean = good.iter().sum::<f64>() / good.len() as f64;
+        // The periods must agree: a wandering period (seen on the C string stopped high:
+        // 409 to 420 samples for 412) is not a steady pitch to calibrate on.
+        let var = good.iter().map(|iv| (iv - mean).powi(2)).sum::<f64>() / good.len() as f64;
+        if var.sqrt() > MAX_PERIOD_SPREAD * period + 1.0 {
+            return None;
+        }
+        let c = cents(self.fs / mean, self.target_hz);
+        (c.abs() <= MAX_OFFSET_CENTS).then_some(c)
+    }
 }
 
 /// Calibrate every string of `engine` at [`CALIBRATION_POINTS`] with `bowing`
