@@ -180,8 +180,9 @@ struct Smoothed {
     glided: (f64, f64),
 }
 
-/// The engine.
-#[derive(Debug)]
+/// The engine. `Clone` copies its whole state, allocating (off the audio thread: offline
+/// calibrations run on copies of a prepared engine, `performer::tuning`).
+#[derive(Debug, Clone)]
 pub struct Engine {
     config: EngineConfig,
     factor: usize,

@@ -13,11 +13,23 @@
 //!
 //! The open-string offset tunes the open string down by its pegs (the engine allows
 //! [`crate::string::waveguide::PEG_RANGE_CENTS`] below the nominal open pitch).
+//!
+//! Held notes of a research score are corrected one by one instead
+//! ([`held_note_correction_cents`], [`held_note_corrections`]; used by
+//! `crate::render::written_pitch`): the sharpening is not smooth enough over the stopped
+//! position and the bowing to interpolate. Measured on the cello body with torsion (FC-H,
+//! 0.1 m/s, β 0.1): 4–7 cents on the open strings, up to 19 cents an octave and a fifth
+//! up, positions two semitones apart differing by up to 6 cents (A4 and B4 on the A
+//! string at 0.8 N: +9.7 and +3.4), and E5 on the A string +12 cents at 1.0 N but −1 cent
+//! at 1.5 N.
 
 use crate::analysis::motion::reversing_slip_onsets;
 use crate::analysis::pitch::cents;
 use crate::controls::{BowControls, MAX_STRINGS, StringControls};
 use crate::engine::{Engine, Probe};
+use rayon::prelude::*;
+use std::collections::{HashMap, HashSet};
+use std::sync::{LazyLock, Mutex};
 
 /// Stopped positions calibrated, semitones above the open string.
 pub const CALIBRATION_POINTS: [f64; 3] = [0.0, 5.0, 10.0];
@@ -180,6 +192,13 @@ impl CalibrationRun {
         }
     }
 
+    /// Move the finger to `pitch_hz` (the engine glides to it within one block, the bow
+    /// keeps bowing); later periods are measured against it.
+    fn move_finger(&mut self, engine: &Engine, pitch_hz: f64) {
+        self.controls.strings[self.string].pitch_hz = pitch_hz;
+        self.target_hz = self.sounding_length_hz(engine, pitch_hz);
+    }
+
     /// Bow on for `samples` output samples, recording.
     fn bow(&mut self, engine: &mut Engine, samples: usize) {
         let mut force = [0.0f64; CALIBRATION_BLOCK];
@@ -262,6 +281,155 @@ pub fn calibrate(engine: &mut Engine, bowing: &CalibrationBowing) -> FingerTunin
     FingerTuning::from_offsets(offsets)
 }
 
+// ---------------------------------------------------------------------------------------
+// Held notes of a research score (docs/score-format.md "The written pitch")
+// ---------------------------------------------------------------------------------------
+
+/// Settling time of a held note's first calibration phase, s: the run starts in ideal
+/// Helmholtz motion, whose sharp corner rounds and whose period drifts for a few tenths
+/// of a second (measured on the open strings: about 1 cent over 0.1–0.5 s).
+pub const NOTE_SETTLE_S: f64 = 0.15;
+/// Length of the first phase's measured part, s.
+pub const NOTE_MEASURE_S: f64 = 0.15;
+/// Settling time after the finger has moved to the first phase's correction, s.
+pub const NOTE_RESETTLE_S: f64 = 0.1;
+/// Length of the second phase's measured part, s.
+pub const NOTE_REMEASURE_S: f64 = 0.15;
+
+/// One held note to calibrate: a string stopped at a pitch, bowed steadily.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldNote {
+    /// Index of the string.
+    pub string: usize,
+    /// The pitch the note must sound, Hz.
+    pub pitch_hz: f64,
+    /// Bow force, N.
+    pub force_n: f64,
+    /// Bow speed (magnitude), m/s.
+    pub speed_mps: f64,
+    /// Bow position β.
+    pub beta: f64,
+}
+
+/// The finger correction of a held note, cents (positive = the string sounds sharp of the
+/// pitch its length gives, so the finger goes lower by it), as a cellist finds it: the
+/// string stopped at `note.pitch_hz` is started in ideal Helmholtz motion and bowed at the
+/// note's bowing; after [`NOTE_SETTLE_S`] the period over [`NOTE_MEASURE_S`] gives a first
+/// correction c₁, the finger moves lower by c₁ (the bow goes on), and after
+/// [`NOTE_RESETTLE_S`] the period over [`NOTE_REMEASURE_S`] gives the sharpening c₂ of the
+/// string stopped there, which is the correction returned (one fixed-point step: the
+/// sharpening changes with the stopped length, by up to 1 cent per 10 cents at the top of
+/// a string, measured). Periods as in [`measure_bowed_cents`]. `None` when the bowing
+/// does not keep Helmholtz motion with a steady period in either phase (there is no pitch
+/// to correct). Leaves `engine` reset. Allocates.
+pub fn held_note_correction_cents(engine: &mut Engine, note: &HeldNote) -> Option<f64> {
+    if note.string >= engine.instrument().num_strings() {
+        return None;
+    }
+    let fs = engine.config().output_rate_hz;
+    let samples = |s: f64| (s * fs).round() as usize;
+    let bowing = CalibrationBowing {
+        force_n: [note.force_n; MAX_STRINGS],
+        speed_mps: note.speed_mps.abs(),
+        beta: note.beta,
+    };
+    let mut run = CalibrationRun::start(engine, note.string, note.pitch_hz, &bowing);
+    run.bow(engine, samples(NOTE_SETTLE_S + NOTE_MEASURE_S));
+    let correction = run.cents_after(samples(NOTE_SETTLE_S)).and_then(|first| {
+        let moved_at = run.stuck.len();
+        run.move_finger(engine, note.pitch_hz * (-first / 1200.0).exp2());
+        run.bow(engine, samples(NOTE_RESETTLE_S + NOTE_REMEASURE_S));
+        run.cents_after(moved_at + samples(NOTE_RESETTLE_S))
+    });
+    engine.reset();
+    correction
+}
+
+/// Most held-note corrections kept by [`held_note_corrections`] (about 50 bytes each);
+/// beyond it the cache starts again empty.
+pub const MAX_CACHED_NOTES: usize = 1 << 16;
+
+/// A held note's cache key: string, and the bit patterns of pitch, force, speed and β.
+type NoteKey = [u64; 5];
+
+fn note_key(n: &HeldNote) -> NoteKey {
+    [
+        n.string as u64,
+        n.pitch_hz.to_bits(),
+        n.force_n.to_bits(),
+        n.speed_mps.abs().to_bits(),
+        n.beta.to_bits(),
+    ]
+}
+
+/// The corrections of one engine configuration, by note.
+type NoteCorrections = HashMap<NoteKey, Option<f64>>;
+
+/// Corrections measured in this process: by engine configuration (its `Debug` text, which
+/// spells out every setting: strings, body modes, friction, switches, rates), then by note.
+static HELD_NOTE_CACHE: LazyLock<Mutex<HashMap<String, NoteCorrections>>> =
+    LazyLock::new(|| Mutex::new(HashMap::new()));
+
+/// [`held_note_correction_cents`] for each of `notes` on the configuration of
+/// `prototype` (a prepared engine that has not run yet, as [`Engine::new`] returns it; it
+/// is cloned for each run and left untouched): each
+/// distinct note is measured once per process (cached by configuration and note, since a
+/// calibration is deterministic), the missing ones in parallel. Allocates; off the audio
+/// thread only.
+pub fn held_note_corrections(prototype: &Engine, notes: &[HeldNote]) -> Vec<Option<f64>> {
+    if notes.is_empty() {
+        return Vec::new();
+    }
+    let config = format!("{:?}", prototype.config());
+    let lock = || {
+        HELD_NOTE_CACHE
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    };
+    // What this call answers from: the cached notes, then the ones measured now.
+    let mut found = NoteCorrections::new();
+    let mut missing: Vec<(NoteKey, HeldNote)> = Vec::new();
+    {
+        let cache = lock();
+        let known = cache.get(&config);
+        let mut seen = HashSet::with_capacity(notes.len());
+        for n in notes {
+            let key = note_key(n);
+            if !seen.insert(key) {
+                continue;
+            }
+            match known.and_then(|k| k.get(&key)) {
+                Some(&c) => {
+                    found.insert(key, c);
+                }
+                None => missing.push((key, *n)),
+            }
+        }
+    }
+    // The lock is not held while measuring: another thread may measure the same note at
+    // the same time; both store the same value.
+    let measured: Vec<(NoteKey, Option<f64>)> = missing
+        .par_iter()
+        .map(|(key, n)| {
+            let mut engine = prototype.clone();
+            (*key, held_note_correction_cents(&mut engine, n))
+        })
+        .collect();
+    if !measured.is_empty() {
+        let mut cache = lock();
+        let total: usize = cache.values().map(HashMap::len).sum();
+        if total + measured.len() > MAX_CACHED_NOTES {
+            cache.clear();
+        }
+        cache
+            .entry(config)
+            .or_default()
+            .extend(measured.iter().copied());
+    }
+    found.extend(measured);
+    notes.iter().map(|n| found[&note_key(n)]).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,5 +476,88 @@ mod tests {
             sounding.abs() < 2.0,
             "raw {raw:+.2} c, corrected {sounding:+.2} c"
         );
+    }
+
+    /// A held note's correction brings it within 1 cent of its pitch (measured again the
+    /// same way at the corrected finger), for the D string an octave up on the cello body
+    /// with torsion at 0.6 N, where the string alone sounds more than 4 cents sharp.
+    #[test]
+    fn held_note_correction_tunes_the_note() {
+        let config = EngineConfig {
+            torsion: true,
+            ..EngineConfig::new(48_000.0)
+        };
+        let mut engine = Engine::new(&config);
+        let d4 = 293.66;
+        let note = HeldNote {
+            string: 2,
+            pitch_hz: d4,
+            force_n: 0.6,
+            speed_mps: 0.1,
+            beta: 0.1,
+        };
+        let c = held_note_correction_cents(&mut engine, &note).expect("Helmholtz");
+        assert!(c > 4.0, "uncorrected D4 {c:+.2} c");
+        let finger = d4 * (-c / 1200.0).exp2();
+        let again = held_note_correction_cents(
+            &mut engine,
+            &HeldNote {
+                pitch_hz: finger,
+                ..note
+            },
+        )
+        .expect("Helmholtz");
+        // `again` is relative to the corrected finger; the sounding pitch vs D4:
+        let sounding = again + cents(finger, d4);
+        assert!(
+            sounding.abs() < 1.0,
+            "correction {c:+.2} c, sounding {sounding:+.2} c"
+        );
+    }
+
+    /// No Helmholtz motion, no correction: the bow lifted (force 0), or a string the
+    /// engine does not have.
+    #[test]
+    fn held_note_without_helmholtz_motion_has_no_correction() {
+        let mut engine = Engine::new(&EngineConfig::new(48_000.0));
+        let note = HeldNote {
+            string: 2,
+            pitch_hz: 220.0,
+            force_n: 0.0,
+            speed_mps: 0.1,
+            beta: 0.1,
+        };
+        assert_eq!(held_note_correction_cents(&mut engine, &note), None);
+        let missing = HeldNote {
+            string: MAX_STRINGS,
+            force_n: 0.6,
+            ..note
+        };
+        assert_eq!(held_note_correction_cents(&mut engine, &missing), None);
+    }
+
+    /// The cached corrections are the direct ones, repeated notes get one value, and a
+    /// second call answers the same (from the cache).
+    #[test]
+    fn held_note_corrections_match_direct_measurement() {
+        let engine = Engine::new(&EngineConfig::new(48_000.0));
+        let a = HeldNote {
+            string: 2,
+            pitch_hz: 196.0,
+            force_n: 0.6,
+            speed_mps: 0.1,
+            beta: 0.1,
+        };
+        let b = HeldNote { string: 1, ..a };
+        let got = held_note_corrections(&engine, &[a, b, a]);
+        let direct =
+            [a, b].map(|n| held_note_correction_cents(&mut Engine::new(engine.config()), &n));
+        assert_eq!(got, vec![direct[0], direct[1], direct[0]]);
+        assert!(direct[0].is_some() && direct[1].is_some(), "{direct:?}");
+        assert_eq!(
+            held_note_corrections(&engine, &[b, a]),
+            vec![direct[1], direct[0]]
+        );
+        assert!(held_note_corrections(&engine, &[]).is_empty());
     }
 }
