@@ -30,6 +30,7 @@ use toml::Spanned;
 
 mod locate;
 mod performance;
+mod pitch_tuning;
 mod raw;
 
 use locate::{Ctx, line_of, unit_suffix};
@@ -40,6 +41,7 @@ pub use performance::{
     CC_TIMBRE, CONTROL_RATE_HZ, DEFAULT_VELOCITY, ExpressionLanes, GAIN_RANGE_DB, KEYSWITCH_ARCO,
     KEYSWITCH_PIZZ, OutputSpec, ScoreKind, performance_events,
 };
+pub use pitch_tuning::{PITCH_TUNINGS, PitchTuning};
 
 /// A piecewise-linear control lane: (time s, value) points, sorted by time; constant
 /// before the first and after the last point.
@@ -147,6 +149,9 @@ pub struct Score {
     pub expression: ExpressionLanes,
     /// The `[output]` table of a performed score (defaults for a research one).
     pub output: OutputSpec,
+    /// How a research score's notes are stopped: sounding their pitch (the default) or at
+    /// the free string's length for it (`tuning = "exact-length"`).
+    pub tuning: PitchTuning,
 }
 
 /// A score error, naming the file, line and key.
@@ -376,6 +381,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     let controls = parse_controls(&cx, raw.controls.as_ref().map(Spanned::get_ref))?;
     let expression = performance::parse_expression(&cx, raw.expression.as_ref())?;
     let output = performance::parse_output(&cx, raw.output.as_ref(), sample_rate_hz)?;
+    let tuning = pitch_tuning::parse_tuning(&cx, raw.tuning.as_ref(), kind)?;
 
     Ok(Score {
         sample_rate_hz,
@@ -386,6 +392,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
         controls,
         expression,
         output,
+        tuning,
     })
 }
 

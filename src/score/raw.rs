@@ -20,6 +20,7 @@ pub(super) struct RawScore {
     pub(super) controls: Option<Spanned<RawControls>>,
     pub(super) expression: Option<Spanned<RawExpression>>,
     pub(super) output: Option<Spanned<RawOutput>>,
+    pub(super) tuning: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
