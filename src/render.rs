@@ -6,8 +6,10 @@
 //! split at every note start and end so notes are sample-accurate) and ramped linearly by
 //! the engine inside each block, so piecewise-linear lanes are followed exactly at the
 //! breakpoints and to within a block elsewhere. No extra smoothing is applied: the score's
-//! lanes are the gesture. During a note its string is stopped at the note's pitch and bowed
-//! with the lanes; outside notes every bow is lifted (F_b = 0) and the strings ring.
+//! lanes are the gesture. During a note its string is stopped where the bowed note sounds
+//! its pitch ([`written_pitch`]; at the length the pitch gives with `tuning =
+//! "exact-length"`) and bowed with the lanes; outside notes every bow is lifted (F_b = 0)
+//! and the strings ring.
 //!
 //! Performed scores and MIDI files take the other path, [`render_performance`]: their
 //! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
@@ -18,6 +20,8 @@ use crate::controls::{BowControls, MAX_STRINGS};
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::performer::{Event, TimedEvent};
 use crate::score::{InstrumentSpec, OutputSpec, Score};
+
+pub mod written_pitch;
 
 /// Longest block the renderer hands the engine, samples.
 pub const RENDER_BLOCK: usize = 32;
@@ -70,19 +74,25 @@ pub fn engine_config(score: &Score) -> EngineConfig {
 }
 
 /// The controls at time `t_s`: lanes for the strings with an active note, bows lifted
-/// elsewhere; `pitches` keeps each string's last stopped pitch.
-fn controls_at(score: &Score, t_s: f64, pitches: &mut [f64; MAX_STRINGS]) -> BowControls {
+/// elsewhere; a note's string is stopped at its `finger_hz` (parallel to `score.notes`),
+/// and `pitches` keeps each string's last stopped pitch.
+fn controls_at(
+    score: &Score,
+    finger_hz: &[f64],
+    t_s: f64,
+    pitches: &mut [f64; MAX_STRINGS],
+) -> BowControls {
     let mut c = BowControls::default();
     let lanes = &score.controls;
     for (i, s) in c.strings.iter_mut().enumerate() {
         s.beta = lanes.beta.value_at(t_s);
         s.pitch_hz = pitches[i];
     }
-    for note in &score.notes {
+    for (note, &finger) in score.notes.iter().zip(finger_hz) {
         if note.start_s <= t_s && t_s < note.end_s {
             let s = &mut c.strings[note.string_idx];
-            pitches[note.string_idx] = note.pitch_hz;
-            s.pitch_hz = note.pitch_hz;
+            pitches[note.string_idx] = finger;
+            s.pitch_hz = finger;
             s.bow_force_n = lanes.bow_force_n.value_at(t_s);
             s.bow_speed_mps = lanes.bow_speed_mps.value_at(t_s);
         }
@@ -90,10 +100,13 @@ fn controls_at(score: &Score, t_s: f64, pitches: &mut [f64; MAX_STRINGS]) -> Bow
     c
 }
 
-/// Render `score`. Deterministic: the same score gives bit-identical output.
+/// Render `score`. Deterministic: the same score gives bit-identical output. The notes
+/// sound their written pitch ([`written_pitch`]) unless the score says `tuning =
+/// "exact-length"`.
 pub fn render(score: &Score) -> Rendered {
     let config = engine_config(score);
     let mut engine = Engine::new(&config);
+    let finger_hz = written_pitch::finger_pitches(score, &engine);
     let fs = score.sample_rate_hz;
     let total = (score.duration_s * fs).round() as usize;
     // Sample indices where something starts or stops.
@@ -123,7 +136,7 @@ pub fn render(score: &Score) -> Rendered {
         let end = (pos + RENDER_BLOCK).min(next_event).min(total);
         // Targets at the block's last sample; the engine ramps to them.
         let t = (end - 1) as f64 / fs;
-        let controls = controls_at(score, t, &mut pitches);
+        let controls = controls_at(score, &finger_hz, t, &mut pitches);
         engine.process_with_probes(&controls, &mut audio[pos..end], &mut probes[pos..end]);
         pos = end;
     }

@@ -8,12 +8,15 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 /// The T-SIM-1 setup as a score: D3 open, β = 0.1, v_b = 0.1 m/s from t = 0, F_b = 0.7 N,
-/// FC-H, rigid bridge, no torsion.
+/// FC-H, rigid bridge, no torsion. The raw model (`tuning = "exact-length"`: the string
+/// stopped at the length its pitch gives, no finger correction), whose periods PHYSICS.md
+/// §9.5 states.
 fn helmholtz_score(sample_rate: u32, stiffness: bool, duration_s: f64) -> String {
     format!(
         r#"
 sample_rate = {sample_rate}
 duration_s = {duration_s}
+tuning = "exact-length"
 [instrument]
 strings = "cello"
 body = "rigid"

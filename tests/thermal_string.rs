@@ -18,12 +18,15 @@ use rosin::score::parse_score;
 use rosin::string::presets::CELLO_D3;
 use std::path::Path;
 
-/// The score of the setup above.
+/// The score of the setup above: the raw model (`tuning = "exact-length"`), so every case
+/// bows the same string length (torsion on and off, the forces and models compared) and
+/// its own pitch is what is measured.
 fn score(friction: &str, torsion: bool, force_n: f64, sample_rate: u32, duration_s: f64) -> String {
     format!(
         r#"
 sample_rate = {sample_rate}
 duration_s = {duration_s}
+tuning = "exact-length"
 [instrument]
 strings = "cello"
 body = "cello"
