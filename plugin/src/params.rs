@@ -46,7 +46,7 @@ pub const PARAM_IDS: &[&str] = &[
 ];
 
 /// Default normal bow force, N.
-pub const DEFAULT_BOW_FORCE_N: f32 = 0.8;
+pub const DEFAULT_BOW_FORCE_N: f32 = 2.0;
 /// Default bow speed, m/s.
 pub const DEFAULT_BOW_SPEED_MPS: f32 = 0.15;
 /// Default bow position β = x_b/L.

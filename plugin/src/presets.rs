@@ -46,12 +46,13 @@ use PresetValue::{Bool, Enum, Float};
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "Cello",
-        description: "cello strings on the generic cello body, friction curve, torsion on, 0.8 N, 0.15 m/s",
+        description: "cello strings on the generic cello body, friction curve, torsion on, 2 N at \
+                      the reference bowing, 0.15 m/s",
         values: &[
             ("string_set", Enum("cello")),
             ("body", Enum("cello")),
             ("friction", Enum("curve")),
-            ("bow_force", Float(0.8)),
+            ("bow_force", Float(2.0)),
             ("bow_speed", Float(0.15)),
             ("beta", Float(0.1)),
             ("stiffness", Bool(true)),
@@ -65,15 +66,17 @@ pub const PRESETS: &[Preset] = &[
             ("string_set", Enum("violin")),
             ("body", Enum("cello")),
             ("friction", Enum("curve")),
-            ("bow_force", Float(0.5)),
+            ("bow_force", Float(1.2)),
             ("bow_speed", Float(0.2)),
             ("beta", Float(0.08)),
         ],
     },
     Preset {
         name: "Study: D3 datum (enhanced thermal)",
-        description: "[S0] datum: play D3 (MIDI 50, open D string), beta 0.0899, 1 N, \
-                      0.1 m/s, cello body, enhanced thermal, torsion on",
+        description: "[S0] datum: play D3 (MIDI 50, open D string), beta 0.0899, 1 N \
+                      (the bow-force parameter 0.914 N at the reference beta 0.1 scales to \
+                      1.000 N at beta 0.0899), 0.1 m/s, cello body, enhanced thermal, \
+                      torsion on",
         values: &[
             ("string_set", Enum("cello")),
             ("body", Enum("cello")),
@@ -82,7 +85,7 @@ pub const PRESETS: &[Preset] = &[
             ("contact_area", Float(1.0)),
             ("aspect_ratio", Float(1.0)),
             ("rosin_thickness", Float(1.0)),
-            ("bow_force", Float(1.0)),
+            ("bow_force", Float(0.914)),
             ("bow_speed", Float(0.1)),
             ("beta", Float(0.0899)),
             ("torsion", Bool(true)),

@@ -1,8 +1,7 @@
 //! Issue 20 item 4, the peak target: the example phrase (`examples/phrase.toml`, double stops
 //! included) at the plugin's defaults with every note at velocity 127 should stay below
-//! −1 dBFS. The per-note levels belong to the performer, which is being reworked, so the
-//! check is `#[ignore]`d until that lands; run it with
-//! `cargo test -p rosin-plugin --test phrase_level -- --ignored --nocapture` to measure.
+//! −1 dBFS (`cargo test -p rosin-plugin --test phrase_level -- --nocapture` prints the
+//! peaks per section).
 //!
 //! The phrase is played by the core Player built exactly as the plugin builds its voice
 //! (`rosin_plugin::voice_config` of the default parameters, their live controls; the
@@ -80,7 +79,6 @@ fn db(x: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "the issue-20 target; per-note levels are the performer's (being reworked)"]
 fn the_phrase_at_velocity_127_peaks_below_minus_1_dbfs_at_the_defaults() {
     let radiated = play_phrase(OutputModeChoice::Radiated);
     let peak = |x: &[f32]| x.iter().fold(0.0f32, |m, v| m.max(v.abs()));

@@ -57,7 +57,7 @@ pub fn max_bow_force_n(curve: &FrictionCurve, bow_speed_mps: f64, z0_ns_m: f64, 
 }
 
 /// Octaves of bow speed over the key-velocity range (see [`velocity_speed_factor`]).
-pub const VELOCITY_SPEED_OCTAVES: f64 = 5.0;
+pub const VELOCITY_SPEED_OCTAVES: f64 = 5.2;
 
 /// Bow speed of a stroke as a multiple of the base speed, from the key velocity v ∈ [0, 1]:
 /// 2^{5 (v − ½)}, 0.18× at the softest, 1× at v = ½, 5.7× at the loudest (0.018 … 0.57
