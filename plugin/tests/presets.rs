@@ -121,7 +121,18 @@ fn the_study_preset_sets_the_datum_structure() {
     assert_eq!(s.velocity_curve, VelocityCurve::Fixed);
     assert!(s.torsion && s.stiffness && !s.cc_force && !s.cc_speed && !s.cc_beta);
     assert!((params.beta.value() - 0.0899).abs() < 1e-6);
-    assert!((params.bow_force_n.value() - 1.0).abs() < 1e-5);
+    // 0.914 N at the reference bowing (β 0.1) is 1.000 N at the datum's β (the performer
+    // keeps the force's place in Schelleng's window, docs/performer.md "The stroke").
+    assert!((params.bow_force_n.value() - 0.914).abs() < 1e-5);
+    let d3 = rosin::string::string_set("cello").unwrap().strings[2];
+    let at_datum = f64::from(params.bow_force_n.value())
+        * rosin::performer::mapping::window_force_scale(
+            &rosin::bow::friction::FrictionCurve::FC_H,
+            0.1,
+            d3.z0_ns_m(),
+            0.0899,
+        );
+    assert!((at_datum - 1.0).abs() < 1e-3, "{at_datum} N at the datum");
     // Unlisted: back to the defaults.
     assert_eq!(
         params.gain_db.value(),

@@ -131,14 +131,23 @@ fn a_friction_switch_keeps_the_controllers_and_the_articulation() {
             "string {i}: after the switch (pitch, force, speed, β) = {g:?}, want {w:?}"
         );
     }
-    // CC1 = 0.1 lowers the force below the controller-free base (factor 4^-0.4 = 0.57).
+    // CC1 = 0.1 lowers the force below the controller-free base (factor 4^-0.4 = 0.57); the
+    // slower bow (CC11) and the β of CC74 move it through Schelleng's window as well
+    // (docs/performer.md "The stroke").
     let mut plain = slot(thermal);
     render(&mut plain, &[at(0, d3_on())], blocks);
-    let free = targets(&plain)[2].1;
+    let free = targets(&plain)[2];
+    let curve = plain.voice().performer().config().friction_curve;
+    let z0 = rosin::string::string_set("cello").unwrap().strings[2].z0_ns_m();
+    let window = |t: &(f64, f64, f64, f64)| {
+        rosin::performer::mapping::window_force_scale(&curve, t.2, z0, t.3)
+    };
+    let want = 0.25f64.powf(0.4) * window(&got[2]) / window(&free);
     assert!(
-        (got[2].1 / free - 0.25f64.powf(0.4)).abs() < 1e-6,
-        "force {} vs {free} without CC1",
-        got[2].1
+        (got[2].1 / free.1 / want - 1.0).abs() < 1e-6,
+        "force {} vs {} without the controllers, want the ratio {want}",
+        got[2].1,
+        free.1
     );
 
     // Pizzicato chosen by CC20 stays chosen across a switch back.

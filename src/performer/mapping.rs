@@ -60,10 +60,10 @@ pub fn max_bow_force_n(curve: &FrictionCurve, bow_speed_mps: f64, z0_ns_m: f64, 
 pub const VELOCITY_SPEED_OCTAVES: f64 = 5.2;
 
 /// Bow speed of a stroke as a multiple of the base speed, from the key velocity v ∈ [0, 1]:
-/// 2^{5 (v − ½)}, 0.18× at the softest, 1× at v = ½, 5.7× at the loudest (0.018 … 0.57
+/// 2^{5.2 (v − ½)}, 0.17× at the softest, 1× at v = ½, 6.1× at the loudest (0.017 … 0.61
 /// m/s at the default 0.1 m/s). The Helmholtz bridge force is proportional to v_b (§6.1),
-/// so speed is the player's dynamic: 30 dB of bridge force over the velocity range
-/// (measured: 25.6 dB of loudness from velocity 1 to 127, docs/performer.md). The force
+/// so speed is the player's dynamic: 31 dB of bridge force over the velocity range
+/// (measured: 25.4 dB of loudness from velocity 1 to 127, `tests/attacks.rs`). The force
 /// follows the speed through Schelleng's window ([`window_force_scale`]).
 ///
 /// [ENG], measured (`rosin attacks`, 37 notes C2–C5): a β that also moved with velocity
@@ -230,13 +230,13 @@ mod tests {
         assert!(near > 1.8, "half the bow distance {near}");
     }
 
-    /// The velocity curve: 1 at v = ½, five octaves of speed (30 dB of bridge force).
+    /// The velocity curve: 1 at v = ½, 5.2 octaves of speed (31.3 dB of bridge force).
     #[test]
     fn velocity_curve() {
         assert!((velocity_speed_factor(0.5) - 1.0).abs() < 1e-12);
         assert_eq!(velocity_speed_factor(-3.0), velocity_speed_factor(0.0));
         let db = 20.0 * (velocity_speed_factor(1.0) / velocity_speed_factor(0.0)).log10();
-        assert!((db - 30.1).abs() < 0.1, "{db} dB");
+        assert!((db - 31.3).abs() < 0.1, "{db} dB");
     }
 
     /// F_max with FC-H is §7.4's closed form (2Z_0/Δμ)(v_b + βv_0)/β: 3.285 N for the

@@ -246,7 +246,7 @@ mod stroke {
         assert!((l.bow_speed_mps / s.bow_speed_mps - ratio).abs() < 1e-9);
         assert!(l.bow_force_n > 0.5 * ratio * s.bow_force_n && l.bow_force_n > s.bow_force_n);
         assert!((0.05..15.0).contains(&s.bow_force_n) && (0.05..15.0).contains(&l.bow_force_n));
-        assert!((0.01..0.6).contains(&s.bow_speed_mps) && (0.01..0.6).contains(&l.bow_speed_mps));
+        assert!((0.01..0.7).contains(&s.bow_speed_mps) && (0.01..0.7).contains(&l.bow_speed_mps));
         let shape = cello().config().attack;
         let place = shape.place_s;
         assert!(place > 0.0);

@@ -1,7 +1,8 @@
 //! `rosin attacks`: the instrument's attacks (`rosin::analysis::attacks`): notes played
 //! through the player exactly as the plugin plays them, each measured for the latency of
 //! its first slip, the time to steady Helmholtz motion, the class it ends in and its
-//! sustained loudness; CSV (resumable, shardable like the other studies) and PNG.
+//! sustained loudness; CSV (resumable like the other studies; `--shard K/N` computes a
+//! part, which `rosin merge` does not join yet) and PNG.
 
 use crate::plot::{Axis, Chart, LegendAt, Line, Marker, Series};
 use crate::sweep_io::{RunArgs, StudySpec, key_value, require, shard, usage, usage_bail};
@@ -156,12 +157,31 @@ impl AttacksArgs {
         config.player.output.body_modes = body.modes.to_vec();
         config.note_s = self.note_s;
         config.lead_s = self.lead_s;
+        // The loudness window: the last 0.4 s, or the note's second half when shorter.
+        config.loudness_window_s = config.loudness_window_s.min(0.5 * self.note_s);
         config.check().map_err(usage)?;
         let vel01: Vec<f64> = velocities.iter().map(|&v| f64::from(v) / 127.0).collect();
         let cases = AttackStudy::grid(&keys, &vel01, &betas, &transitions);
         require(cases.len() <= 100_000, "at most 100 000 cases")?;
         let study = AttackStudy::new(config).map_err(usage)?;
+        let join = |v: Vec<String>| v.join(",");
         let params = vec![
+            (
+                "notes".to_owned(),
+                join(keys.iter().map(|k| k.to_string()).collect()),
+            ),
+            (
+                "velocities".to_owned(),
+                join(velocities.iter().map(|v| v.to_string()).collect()),
+            ),
+            (
+                "betas".to_owned(),
+                join(betas.iter().map(|&b| key_value(b)).collect()),
+            ),
+            (
+                "transitions".to_owned(),
+                join(transitions.iter().map(|t| t.name().to_owned()).collect()),
+            ),
             ("strings".to_owned(), set.name.to_owned()),
             ("body".to_owned(), self.body.to_ascii_lowercase()),
             ("rate".to_owned(), key_value(self.rate)),

@@ -1,0 +1,103 @@
+//! `rosin attacks` end to end: a small study through the built binary writes the CSV
+//! (one row per case, the targets beside each), both PNGs and the summary; a resumed run
+//! recomputes nothing; malformed options exit 2 and write nothing.
+
+use std::fs;
+use std::path::PathBuf;
+
+mod support;
+use support::{files_in, rosin};
+
+fn scratch(name: &str) -> PathBuf {
+    support::scratch("attacks_cli", name)
+}
+
+#[test]
+fn a_small_study_writes_csv_plots_and_summary() {
+    let dir = scratch("small");
+    let csv = dir.join("a.csv");
+    let png = dir.join("a.png");
+    let args = [
+        "attacks",
+        "--notes",
+        "D3,A3",
+        "--velocities",
+        "90",
+        "--transitions",
+        "detached,bow-change",
+        "--note-s",
+        "0.4",
+        "--lead-s",
+        "0.3",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+    ];
+    let out = rosin(&args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        stdout,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("detached: first slip within max(15 ms, 1.5 T)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("bow-change:"), "{stdout}");
+    let text = fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(
+        lines[0].starts_with("# rosin attacks notes=50,57 velocities=90"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(
+        lines[1],
+        "transition,key,velocity,beta,note,string,freq_hz,first_slip_ms,steady_ms,class,\
+         loudness_lkfs,peak_dbfs,first_slip_target_ms,steady_target_ms"
+    );
+    assert_eq!(lines.len(), 2 + 4, "{text}");
+    // The open D speaks on the D string; its first slip is a number within the note.
+    let d3: Vec<&str> = lines[2].split(',').collect();
+    assert_eq!(&d3[..6], ["detached", "50", "90", "0.1", "D3", "D"]);
+    let first: f64 = d3[7].parse().unwrap();
+    assert!(first > 0.0 && first < 400.0, "{first}");
+    assert_eq!(d3[12], "15.00");
+    for p in [&png, &dir.join("a-loudness.png")] {
+        let b = fs::read(p).unwrap();
+        assert_eq!(
+            &b[..8],
+            b"\x89PNG\r\n\x1a\n",
+            "{} is not a PNG",
+            p.display()
+        );
+    }
+    // Resumed: the same file, nothing recomputed (the rows are kept as they are).
+    let again = rosin(&args);
+    assert!(again.status.success());
+    assert_eq!(fs::read_to_string(&csv).unwrap(), text);
+}
+
+#[test]
+fn bad_options_exit_2_and_write_nothing() {
+    for (what, bad) in [
+        ("velocity", ["--velocities", "0"]),
+        ("note", ["--notes", "H9"]),
+        ("transition", ["--transitions", "spiccato"]),
+        ("beta", ["--betas", "0.6"]),
+        ("body", ["--body", "guitar"]),
+    ] {
+        let dir = scratch(what);
+        let csv = dir.join("a.csv");
+        let mut args = vec!["attacks", "--csv", csv.to_str().unwrap()];
+        args.extend(bad);
+        let out = rosin(&args);
+        assert_eq!(out.status.code(), Some(2), "{what}: {:?}", out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(bad[0]), "{what}: {err}");
+        assert!(files_in(&dir).is_empty(), "{what}: {:?}", files_in(&dir));
+    }
+}
