@@ -443,19 +443,6 @@ fn invalid_state_blobs_are_rejected_cleanly() {
     assert!(instance.load_state(&good), "the good state still loads");
 }
 
-/// The mean of `x` under a Hann window: its DC, with the leakage of the periodic part (a
-/// window that is not a whole number of periods) suppressed.
-fn hann_mean(x: &[f32]) -> f64 {
-    let n = x.len() as f64;
-    let (mut sum, mut weight) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n).cos();
-        sum += w * f64::from(v);
-        weight += w;
-    }
-    sum / weight
-}
-
 fn peak(x: &[f32]) -> f32 {
     x.iter().fold(0.0f32, |m, s| m.max(s.abs()))
 }
@@ -484,7 +471,11 @@ fn the_default_output_is_radiated_stereo_without_dc_and_below_full_scale() {
     let (left, right) = (&out[0], &out[1]);
     for (side, x) in [("left", left), ("right", right)] {
         let sustained = &x[24_000..];
-        let (m, r, p) = (hann_mean(sustained), rms(sustained), peak(x));
+        let (m, r, p) = (
+            rosin::analysis::loudness::hann_mean(sustained),
+            rms(sustained),
+            peak(x),
+        );
         println!(
             "default {side}: peak {:.1} dBFS, mean {m:+.2e}, rms {r:.3e}",
             20.0 * p.log10()
@@ -539,7 +530,10 @@ fn bridge_force_output_is_mono_without_dc() {
     assert_sane(&out, "bridge-force output");
     assert!(first_difference(&out[0], &out[1]).is_none(), "mono");
     let sustained = &out[0][24_000..];
-    let (m, r) = (hann_mean(sustained), rms(sustained));
+    let (m, r) = (
+        rosin::analysis::loudness::hann_mean(sustained),
+        rms(sustained),
+    );
     println!("bridge-force: mean {m:+.2e}, rms {r:.3e}");
     assert!(r > 1e-3, "rms {r}");
     assert!(m.abs() < 1e-3, "mean {m}");

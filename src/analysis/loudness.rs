@@ -75,6 +75,19 @@ pub fn loudness_lkfs(left: &[f32], right: &[f32], rate_hz: f64, skip: usize) -> 
     }
 }
 
+/// The mean of `x` under a Hann window: the DC of a signal, with the leakage of its
+/// periodic part (a window that is not a whole number of periods) suppressed.
+pub fn hann_mean(x: &[f32]) -> f64 {
+    let n = x.len() as f64;
+    let (mut sum, mut weight) = (0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let w = 0.5 - 0.5 * (2.0 * PI * (i as f64 + 0.5) / n).cos();
+        sum += w * f64::from(v);
+        weight += w;
+    }
+    if weight > 0.0 { sum / weight } else { 0.0 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,5 +133,16 @@ mod tests {
             assert!(loudness_lkfs(&dc, &dc, rate, n / 4) < -60.0);
         }
         assert_eq!(loudness_lkfs(&[0.0; 100], &[0.0; 100], 48_000.0, 0), -200.0);
+    }
+
+    /// A sine of 10.3 periods on a DC of 0.01: the Hann mean finds the DC to 1e-4, the
+    /// plain mean is off by the unfinished period.
+    #[test]
+    fn hann_mean_finds_dc_under_a_sine() {
+        let x: Vec<f32> = (0..1000)
+            .map(|i| (0.01 + (2.0 * PI * 10.3 * i as f64 / 1000.0).sin()) as f32)
+            .collect();
+        assert!((hann_mean(&x) - 0.01).abs() < 1e-4, "{}", hann_mean(&x));
+        assert_eq!(hann_mean(&[]), 0.0);
     }
 }

@@ -84,6 +84,23 @@ fn parse_key(s: &str) -> Result<u8> {
     Ok(key as u8)
 }
 
+/// `s` as a number within `range`, or a usage error naming the option `what`.
+fn number_in<T>(what: &str, s: &str, range: std::ops::RangeInclusive<T>) -> Result<T>
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display,
+{
+    let s = s.trim();
+    match s.parse::<T>() {
+        Ok(v) if range.contains(&v) => Ok(v),
+        _ => usage_bail!(
+            "--{}: `{s}` is not a number within {}..={}",
+            what.trim_start_matches('-'),
+            range.start(),
+            range.end()
+        ),
+    }
+}
+
 fn parse_list<T>(what: &str, s: &str, item: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
     let v = s
         .split(',')
@@ -111,24 +128,10 @@ impl AttacksArgs {
             None => DEFAULT_KEYS.to_vec(),
         };
         let velocities = parse_list("--velocities", &self.velocities, |s| {
-            let v: u8 = s.trim().parse().map_err(|_| {
-                crate::sweep_io::UsageError(format!("--velocities: `{}` is not 1..=127", s.trim()))
-            })?;
-            require(
-                (1..=127).contains(&v),
-                format!("--velocities: `{v}` is not 1..=127"),
-            )?;
-            Ok(v)
+            number_in("--velocities", s, 1u8..=127)
         })?;
         let betas = parse_list("--betas", &self.betas, |s| {
-            let b: f64 = s.trim().parse().map_err(|_| {
-                crate::sweep_io::UsageError(format!("--betas: `{}` is not a number", s.trim()))
-            })?;
-            require(
-                (0.02..=0.3).contains(&b),
-                format!("--betas: {b} is outside 0.02..=0.3"),
-            )?;
-            Ok(b)
+            number_in("--betas", s, 0.02..=0.3)
         })?;
         let transitions = parse_list("--transitions", &self.transitions, |s| {
             Transition::by_name(s.trim()).ok_or_else(|| {
@@ -434,38 +437,34 @@ impl Results {
                     .filter(|r| r.velocity == v && r.transition == t)
                     .collect()
             };
-            for t in Transition::ALL {
-                let rows = of(t.name());
-                if rows.is_empty() {
-                    continue;
-                }
-                let label = format!("velocity {v} {}", t.name());
-                let pts = |get: fn(&ResultRow) -> Option<f64>| {
-                    rows.iter()
-                        .filter_map(|r| get(r).map(|x| (r.freq_hz, x.max(1.0))))
-                        .collect::<Vec<_>>()
-                };
-                times.series.push(Series::markers(
-                    format!("{label}: first slip"),
-                    pts(|r| r.first_slip_ms),
-                    c,
-                    Marker::Circle,
-                ));
-                times.series.push(Series::markers(
-                    format!("{label}: steady"),
-                    pts(|r| r.steady_ms),
-                    c,
-                    Marker::Square,
-                ));
-                if t == Transition::Detached {
-                    let mut l: Vec<(f64, f64)> =
-                        rows.iter().map(|r| (r.freq_hz, r.loudness_lkfs)).collect();
-                    l.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    loud.series.push(Series {
-                        marker: Marker::Circle,
-                        ..Series::line(format!("velocity {v}"), l, c)
-                    });
-                }
+            let rows: Vec<&ResultRow> = self.rows.iter().filter(|r| r.velocity == v).collect();
+            let pts = |get: fn(&ResultRow) -> Option<f64>| {
+                rows.iter()
+                    .filter_map(|r| get(r).map(|x| (r.freq_hz, x.max(1.0))))
+                    .collect::<Vec<_>>()
+            };
+            times.series.push(Series::markers(
+                format!("velocity {v}: first slip"),
+                pts(|r| r.first_slip_ms),
+                c,
+                Marker::Circle,
+            ));
+            times.series.push(Series::markers(
+                format!("velocity {v}: steady"),
+                pts(|r| r.steady_ms),
+                c,
+                Marker::Square,
+            ));
+            let mut l: Vec<(f64, f64)> = of(Transition::Detached.name())
+                .iter()
+                .map(|r| (r.freq_hz, r.loudness_lkfs))
+                .collect();
+            if !l.is_empty() {
+                l.sort_by(|a, b| a.0.total_cmp(&b.0));
+                loud.series.push(Series {
+                    marker: Marker::Circle,
+                    ..Series::line(format!("velocity {v}"), l, c)
+                });
             }
         }
         times.series.push(

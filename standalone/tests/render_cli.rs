@@ -624,19 +624,6 @@ fn mean(x: &[f32]) -> f64 {
     x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len() as f64
 }
 
-/// The mean of `x` under a Hann window: the DC of a signal, with the leakage of its
-/// periodic part (a window that is not a whole number of periods) suppressed.
-fn hann_mean(x: &[f32]) -> f64 {
-    let n = x.len() as f64;
-    let (mut sum, mut weight) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n).cos();
-        sum += w * f64::from(v);
-        weight += w;
-    }
-    sum / weight
-}
-
 fn rms(x: &[f32]) -> f64 {
     (x.iter().map(|&v| f64::from(v).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
 }
@@ -721,8 +708,8 @@ fn research_render_has_its_tail_a_faded_end_and_no_dc() {
     assert_faded_end(&short, &long, "research");
     let bowed = 24_000..48_000; // 0.5..1 s: after the attack's transient
     let raw: Vec<f32> = force[bowed.clone()].iter().map(|&f| f as f32).collect();
-    let raw_mean = hann_mean(&raw) * 0.25;
-    let audio_mean = hann_mean(&short[bowed.clone()]);
+    let raw_mean = rosin::analysis::loudness::hann_mean(&raw) * 0.25;
+    let audio_mean = rosin::analysis::loudness::hann_mean(&short[bowed.clone()]);
     println!("research: raw bridge-force mean {raw_mean:+.4}, audio mean {audio_mean:+.2e}");
     assert!(raw_mean.abs() > 0.02, "raw mean {raw_mean}");
     assert!(audio_mean.abs() < 1e-3, "audio mean {audio_mean}");
