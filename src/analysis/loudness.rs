@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 /// Stage 1 of the K-weighting: the high shelf (BS.1770 "pre-filter"), at `rate_hz`.
 pub fn k_shelf(rate_hz: f64) -> BiquadCoefficients {
     // The prototype's parameters, fitted to the standard's 48 kHz coefficients.
-    let f0 = 1681.974_450_955_533;
+    let f0 = 1_681.974_450_955_533;
     let gain_db = 3.999_843_853_973_347;
     let q = 0.707_175_236_955_419_6;
     let k = (PI * f0 / rate_hz).tan();
