@@ -9,35 +9,13 @@
 //! mode (radiated) and, for the DC figures, in bridge-force mode, whose raw probe force
 //! gives the DC the audio would carry without the DC blocker.
 
-use rosin::engine::Probe;
-use rosin::performer::{PerformerConfig, TimedEvent};
+use rosin::performer::PerformerConfig;
 use rosin::player::{Player, PlayerConfig};
-use rosin::render::{PerformanceSink, RenderedPerformance, render_performance};
+use rosin::render::{RenderedPerformance, render_performance};
 use rosin::score::{ScoreKind, load_score, performance_events};
 use rosin_plugin::params::{OutputModeChoice, RosinParams, VelocityCurve};
 use rosin_plugin::voice_config;
 use std::path::Path;
-
-/// The Player as the plugin's voice plays it.
-struct PluginVoice(Player);
-
-impl PerformanceSink for PluginVoice {
-    fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]) {
-        self.0.process(events, left, right);
-    }
-    fn process_with_probes(
-        &mut self,
-        events: &[TimedEvent],
-        left: &mut [f32],
-        right: &mut [f32],
-        probes: &mut [Probe],
-    ) {
-        self.0.process_with_probes(events, left, right, probes);
-    }
-    fn latency_samples(&self) -> usize {
-        self.0.latency_samples()
-    }
-}
 
 /// The phrase at velocity 127, played at the plugin defaults in `mode`.
 fn play_phrase(mode: OutputModeChoice) -> RenderedPerformance {
@@ -63,9 +41,13 @@ fn play_phrase(mode: OutputModeChoice) -> RenderedPerformance {
         output: voice.output,
     });
     player.set_live(&params.live());
-    let mut sink = PluginVoice(player);
-    let mut rendered =
-        render_performance(&mut sink, &events, rate_hz, score.render_duration_s(), true);
+    let mut rendered = render_performance(
+        &mut player,
+        &events,
+        rate_hz,
+        score.render_duration_s(),
+        true,
+    );
     rendered.fade_out_end();
     rendered
 }
