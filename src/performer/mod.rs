@@ -105,8 +105,9 @@ pub struct PerformerConfig {
     /// Highest note a lower string takes over when the natural string is busy, semitones
     /// above its open pitch.
     pub max_reach_semitones: f64,
-    /// How a new stroke starts ([`mapping::plan_attack`]): the bow placed with an attack
-    /// force high in Schelleng's window, a quick acceleration, a short bite.
+    /// How a new stroke starts ([`mapping::plan_attack`]): by default a light, quick start
+    /// (the bow placed with 0.2 F_max, up to speed in 2–4 ms, its weight rising to the
+    /// sustained force after 1.5 periods; [`AttackShape`] gives the measurements).
     pub attack: AttackShape,
     /// The friction curve the attack force is computed with (§7.4): the engine's
     /// (`Player` sets it from `EngineConfig::friction`).
