@@ -50,6 +50,18 @@ pub fn admittance(modes: &[Mode], freq_hz: f64) -> Complex<f64> {
     modes.iter().map(|m| m.admittance(freq_hz)).sum()
 }
 
+/// The modes of `modes` a filter at `sample_rate_hz` can represent: those below 0.45 × the
+/// rate (as [`mode_bank::ModeBank`] keeps them).
+///
+/// - Allocates: the returned list.
+pub fn representable_modes(modes: &[Mode], sample_rate_hz: f64) -> Vec<Mode> {
+    modes
+        .iter()
+        .copied()
+        .filter(|m| m.freq_hz < 0.45 * sample_rate_hz)
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

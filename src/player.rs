@@ -316,7 +316,7 @@ pub fn even_note_levels(
         let f = lowest.open_freq_hz * (k as f64 / 12.0).exp2();
         let natural = (0..strings.len())
             .rev()
-            .find(|&i| f >= strings[i].open_freq_hz * 0.999)
+            .find(|&i| crate::performer::reaches_open(strings[i].open_freq_hz, f))
             .unwrap_or(0);
         sum += loudness(natural, 12.0 * (f / strings[natural].open_freq_hz).log2());
         count += 1;

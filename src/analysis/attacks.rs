@@ -28,7 +28,7 @@ use crate::analysis::sweep::{SweepError, run_cells};
 use crate::engine::Probe;
 use crate::performer::mapping::key_freq_hz;
 use crate::performer::tuning::FingerTuning;
-use crate::performer::{Event, TimedEvent};
+use crate::performer::{Event, TimedEvent, reaches_open};
 use crate::player::{LiveControls, Player, PlayerConfig};
 
 /// Host block the study plays in, samples (a DAW's buffer; the player splits it further).
@@ -297,8 +297,6 @@ impl AttackStudy {
         let mut left = vec![0.0f32; total];
         let mut right = vec![0.0f32; total];
         let mut probes = vec![Probe::default(); total];
-        // The bow's direction per sample: the first stroke is a down-bow (+), a bow change
-        // reverses it.
         let mut string = None;
         let mut pos = 0;
         let mut block_events = Vec::with_capacity(8);
@@ -323,6 +321,7 @@ impl AttackStudy {
             }
             pos = stop;
         }
+        // The bow's direction: the first stroke is a down-bow (+), a bow change reverses it.
         let direction_after = match case.transition {
             Transition::BowChange => -1.0,
             _ => 1.0,
@@ -376,15 +375,15 @@ impl AttackStudy {
 fn legato_neighbour(config: &PlayerConfig, key: u8) -> u8 {
     let f = key_freq_hz(f64::from(key));
     let strings = config.engine.string_set.strings;
-    // The performer's string: the highest whose open pitch is at or below the note.
+    // The performer's string: the highest the note reaches.
     let open = strings
         .iter()
         .rev()
         .map(|s| s.open_freq_hz)
-        .find(|&o| f >= o * (-1.0f64 / 1200.0).exp2())
+        .find(|&o| reaches_open(o, f))
         .unwrap_or(f);
     let below = key.saturating_sub(2);
-    if key_freq_hz(f64::from(below)) >= open * (-1.0f64 / 1200.0).exp2() {
+    if reaches_open(open, key_freq_hz(f64::from(below))) {
         below
     } else {
         key + 2

@@ -10,10 +10,11 @@
 //!   L = −0.691 + 10 log₁₀ Σ_c Σ_n ½ |K(n f_0) H_c(n f_0) F_n|²   (LKFS)
 //!
 //! The real bridge force departs from the sawtooth (rounded corners, body coupling), so the
-//! prediction is checked against rendered notes (`tests/levels.rs`).
+//! prediction is checked against rendered notes (`tests/attacks.rs`, the chromatic run).
 
 use super::{OUTPUT_GAIN_PER_N, OutputMode, OutputStage, RADIATED_TRIM};
 use crate::analysis::loudness::{k_highpass, k_shelf};
+use crate::body::Mode;
 use nalgebra::Complex;
 
 /// Harmonics summed, at most (and none above 0.45 × the output rate).
@@ -22,19 +23,25 @@ const MAX_HARMONICS: usize = 200;
 /// The stage's linear response from bridge force (N) to output channel `channel` (0 left,
 /// 1 right) at `freq_hz`, full scale per N, without the user gain (a user impulse response
 /// is not included: the built-in response stands in for it).
+///
+/// - Allocates: the body's representable modes (use [`helmholtz_loudness_lkfs`] for sums).
 pub fn response(stage: &OutputStage, channel: usize, freq_hz: f64) -> Complex<f64> {
+    let modes = crate::body::representable_modes(&stage.config().body_modes, stage.rate_hz());
+    response_with(stage, &modes, channel, freq_hz)
+}
+
+/// [`response`] with the stage's representable body modes `modes` given.
+fn response_with(
+    stage: &OutputStage,
+    modes: &[Mode],
+    channel: usize,
+    freq_hz: f64,
+) -> Complex<f64> {
     let g = f64::from(OUTPUT_GAIN_PER_N);
-    let config = stage.config();
-    match config.mode {
+    match stage.config().mode {
         OutputMode::BridgeForce => Complex::new(g, 0.0),
         OutputMode::BodyVelocity if stage.velocity_gain_per_mps() > 0.0 => {
-            let modes: Vec<_> = config
-                .body_modes
-                .iter()
-                .copied()
-                .filter(|m| m.freq_hz < 0.45 * stage.rate_hz())
-                .collect();
-            crate::body::admittance(&modes, freq_hz) * stage.velocity_gain_per_mps()
+            crate::body::admittance(modes, freq_hz) * stage.velocity_gain_per_mps()
         }
         OutputMode::BodyVelocity => Complex::new(g, 0.0),
         OutputMode::Radiated => stage.radiation().response(channel, freq_hz) * (g * RADIATED_TRIM),
@@ -46,15 +53,11 @@ pub fn response(stage: &OutputStage, channel: usize, freq_hz: f64) -> Complex<f6
 /// impedance `z0_ns_m`, through `stage` (module docs). The body's admittance Y lowers each
 /// harmonic of the force on it by |1 + Z_0 Y(f)| (the string's velocity wave meets the
 /// bridge impedance 1/Y: F = 2 Z_0 v_in/(1 + Z_0 Y), PHYSICS.md §2.4).
+///
+/// - Allocates: the body's representable modes, once.
 pub fn helmholtz_loudness_lkfs(stage: &OutputStage, f0_hz: f64, jump_n: f64, z0_ns_m: f64) -> f64 {
     let rate = stage.rate_hz();
-    let modes: Vec<_> = stage
-        .config()
-        .body_modes
-        .iter()
-        .copied()
-        .filter(|m| m.freq_hz < 0.45 * rate)
-        .collect();
+    let modes = crate::body::representable_modes(&stage.config().body_modes, rate);
     let shelf = k_shelf(rate);
     let hp = k_highpass(rate);
     let mut ms = 0.0;
@@ -64,14 +67,11 @@ pub fn helmholtz_loudness_lkfs(stage: &OutputStage, f0_hz: f64, jump_n: f64, z0_
             break;
         }
         let k = (shelf.response(f, rate) * hp.response(f, rate)).norm_sqr();
-        let termination = if modes.is_empty() {
-            1.0
-        } else {
-            (crate::body::admittance(&modes, f) * z0_ns_m + 1.0).norm_sqr()
-        };
+        let y = crate::body::admittance(&modes, f);
+        let termination = (y * z0_ns_m + 1.0).norm_sqr();
         let amp = jump_n / (std::f64::consts::PI * n as f64) / termination.sqrt();
         for c in 0..2 {
-            ms += 0.5 * amp * amp * k * response(stage, c, f).norm_sqr();
+            ms += 0.5 * amp * amp * k * response_with(stage, &modes, c, f).norm_sqr();
         }
     }
     if ms > 0.0 {

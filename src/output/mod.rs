@@ -380,11 +380,7 @@ impl OutputStage {
 
 /// [`OUTPUT_GAIN_PER_N`] / √(sawtooth loudness of Y(ω), Eq. 12) of `modes`; 0 if rigid.
 fn velocity_gain_per_mps(modes: &[Mode], rate_hz: f64) -> f64 {
-    let modes: Vec<Mode> = modes
-        .iter()
-        .copied()
-        .filter(|m| m.freq_hz < 0.45 * rate_hz)
-        .collect();
+    let modes = crate::body::representable_modes(modes, rate_hz);
     if modes.is_empty() {
         return 0.0;
     }

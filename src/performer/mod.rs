@@ -34,7 +34,7 @@ pub const CC_PIZZ: u8 = 20;
 const NUM_CHANNELS: usize = 16;
 /// A note counts as at or above a string's open pitch within this many cents (rounding of
 /// scores written in Hz).
-const OPEN_TOLERANCE_CENTS: f64 = 1.0;
+pub const OPEN_TOLERANCE_CENTS: f64 = 1.0;
 
 /// Host/live parameters, set once per block (targets; smoothed inside).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -475,7 +475,7 @@ impl Performer {
 
     /// Whether `freq_hz` is at or above the open pitch of string `i`.
     fn reaches(&self, i: usize, freq_hz: f64) -> bool {
-        freq_hz >= self.strings[i].open_hz * (-OPEN_TOLERANCE_CENTS / 1200.0).exp2()
+        reaches_open(self.strings[i].open_hz, freq_hz)
     }
 
     /// Choose the string for a note: `(string, legato)`, or `None` (not playable).
@@ -783,6 +783,13 @@ impl Performer {
         }
         c
     }
+}
+
+/// Whether a note of `freq_hz` can be played on a string whose open pitch is `open_hz`: at
+/// or above it, within [`OPEN_TOLERANCE_CENTS`] (rounding of scores written in Hz). The
+/// performer gives a note the highest string it reaches.
+pub fn reaches_open(open_hz: f64, freq_hz: f64) -> bool {
+    freq_hz >= open_hz * (-OPEN_TOLERANCE_CENTS / 1200.0).exp2()
 }
 
 /// `x` if finite, else `default`.
