@@ -9,8 +9,11 @@
 use crate::controls::MAX_STRINGS;
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::output::{Convolver, OutputConfig, OutputStage};
-use crate::performer::tuning::{CalibrationBowing, FingerTuning, calibrate};
+use crate::performer::tuning::{CalibrationBowing, FingerTuning};
 use crate::performer::{NoteLevels, Performer, PerformerConfig, TimedEvent};
+
+pub mod finger_table;
+mod finger_table_data;
 
 pub use crate::performer::LiveControls;
 
@@ -109,19 +112,14 @@ impl Player {
 
     fn build(config: &PlayerConfig, live: &LiveControls, tuning: Option<&FingerTuning>) -> Self {
         let rate_hz = config.engine.output_rate_hz;
-        let mut engine = Engine::new(&config.engine);
-        // The attack force is placed in the Schelleng window of the engine's friction curve.
-        let performer_config = PerformerConfig {
-            friction_curve: config.engine.friction.curve,
-            ..config.performer
-        };
-        let mut performer = Performer::new(&performer_config, config.engine.string_set);
+        let (mut engine, mut performer) = engine_and_performer(config);
         performer.set_live(live);
         // The player listens, as a cellist does: the finger correction at the bowing it
-        // starts with (`performer::tuning`).
+        // starts with (`performer::tuning`), from the committed table or the process's
+        // cache when they hold it (`finger_table`).
         let tuning = match tuning {
             Some(t) => *t,
-            None => calibrate(&mut engine, &default_bowing(&performer)),
+            None => finger_table::finger_tuning(&mut engine, &default_bowing(&performer)).0,
         };
         performer.set_finger_tuning(&tuning);
         let output = OutputStage::new(&config.output, rate_hz, SUB_BLOCK);
@@ -329,6 +327,26 @@ pub fn even_note_levels(
         }
     }
     levels
+}
+
+/// The engine and the performer of `config` (the performer's attack force placed in the
+/// Schelleng window of the engine's friction curve), before any live controls.
+fn engine_and_performer(config: &PlayerConfig) -> (Engine, Performer) {
+    let engine = Engine::new(&config.engine);
+    let performer_config = PerformerConfig {
+        friction_curve: config.engine.friction.curve,
+        ..config.performer
+    };
+    let performer = Performer::new(&performer_config, config.engine.string_set);
+    (engine, performer)
+}
+
+/// The engine of `config` and the bowing its finger correction is calibrated at with the
+/// default live controls ([`finger_table::measure_entry`]).
+fn engine_and_default_bowing(config: &PlayerConfig) -> (Engine, CalibrationBowing) {
+    let (engine, mut performer) = engine_and_performer(config);
+    performer.set_live(&LiveControls::default());
+    (engine, default_bowing(&performer))
 }
 
 /// The bowing the performer gives a note at key velocity 0.5 with no controllers.

@@ -9,6 +9,7 @@
 //! cargo xtask demo                           setup, build, bundle, render examples/demo.toml
 //!                                            (and the phrase, once the Player is in)
 //! cargo xtask phrase-midi                    regenerate examples/phrase.mid from phrase.toml
+//! cargo xtask finger-table                   recalibrate src/player/finger_table_data.rs
 //! cargo xtask test [ARGS]                    setup, bundle, cargo test --workspace [ARGS]
 //! cargo xtask install [--clap-dir D] [--vst3-dir D]
 //!                                            bundle and copy into the user's plugin folders
@@ -61,6 +62,7 @@ Commands:
                                  render examples/demo.toml to demo.wav
   figures                        regenerate examples/figures/ (PNG + CSV of the seed figures)
   phrase-midi                    regenerate examples/phrase.mid from examples/phrase.toml
+  finger-table                   recalibrate the committed finger-correction table
   test [ARGS]                    setup, bundle (debug), then cargo test --workspace [ARGS]
                                  (e.g. cargo xtask test -- --nocapture)
   install [--clap-dir DIR] [--vst3-dir DIR]
@@ -94,6 +96,7 @@ fn dispatch() -> Result<()> {
         Some("demo") => demo(),
         Some("figures") => figures(),
         Some("phrase-midi") => phrase_midi(),
+        Some("finger-table") => finger_table(),
         Some("test") => test(args.collect()),
         Some("install") => install(args.collect()),
         Some("help" | "-h" | "--help") | None => {
@@ -228,6 +231,27 @@ fn phrase_midi() -> Result<()> {
             "phrase_mid_is_generated",
         ]))?;
     println!("phrase-midi: wrote examples/phrase.mid");
+    Ok(())
+}
+
+/// `cargo xtask finger-table`: recalibrate the committed finger-correction table,
+/// `src/player/finger_table_data.rs` (the test that checks it writes it when
+/// `ROSIN_WRITE_FINGER_TABLE` is set; all keys in parallel, a few minutes).
+fn finger_table() -> Result<()> {
+    let _root = enter_workspace_root()?;
+    run(Command::new(cargo())
+        .env("ROSIN_WRITE_FINGER_TABLE", "1")
+        .args([
+            "test",
+            "-p",
+            "rosin",
+            "--test",
+            "finger_table",
+            "the_table_is_generated_from_the_calibration",
+            "--",
+            "--nocapture",
+        ]))?;
+    println!("finger-table: wrote src/player/finger_table_data.rs");
     Ok(())
 }
 
