@@ -8,7 +8,7 @@
 //!
 //! See `docs/plugin.md` for the parameters, MIDI controls, presets and the real-time design.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use nice_plug::prelude::*;
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionKind};
@@ -26,8 +26,19 @@ use params::{ContactLawChoice, FrictionChoice, OutputModeChoice, RosinParams, St
 use switch::{BuildRequest, VoiceSlot};
 use voice::{Voice, VoiceConfig};
 
-/// Most events one `process` call keeps; more are dropped and counted (never allocated).
-pub const MAX_EVENTS_PER_BLOCK: usize = 1024;
+/// Most events one render call takes; a block with more is rendered in parts, cut at the
+/// first event that did not fit (counted in [`Rosin::split_blocks`]; nothing is dropped).
+pub const MAX_EVENTS_PER_BLOCK: usize = voice::MAX_EVENTS;
+
+/// Samples the mono layout renders at once (the right channel's stack scratch).
+const MONO_CHUNK: usize = 256;
+
+/// The plugin's background tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Task {
+    /// Wake the voice builder (it parks while idle; the audio thread must not unpark it).
+    WakeBuilder,
+}
 
 /// The plugin instance.
 pub struct Rosin {
@@ -35,10 +46,17 @@ pub struct Rosin {
     params: Arc<RosinParams>,
     /// The voice and its switcher, made in `activate` (where it allocates).
     slot: Option<VoiceSlot>,
-    /// This block's events, preallocated ([`MAX_EVENTS_PER_BLOCK`]); `num_events` are valid.
+    /// This block's events, preallocated ([`MAX_EVENTS_PER_BLOCK`]).
     events: Box<[TimedEvent]>,
-    /// Events dropped because a block had more than [`MAX_EVENTS_PER_BLOCK`].
-    dropped_events: u64,
+    /// The events of one mono chunk, shifted to its start (preallocated).
+    mono_events: Box<[TimedEvent]>,
+    /// Blocks rendered in parts because they held more than [`MAX_EVENTS_PER_BLOCK`]
+    /// events.
+    split_blocks: u64,
+    /// Events delivered one sample late (more than [`MAX_EVENTS_PER_BLOCK`] on one sample).
+    late_events: u64,
+    /// Wakes the current voice builder; the task executor (main thread) uses it.
+    waker: Arc<Mutex<switch::Waker>>,
 }
 
 impl Default for Rosin {
@@ -55,7 +73,10 @@ impl Default for Rosin {
             params: Arc::new(RosinParams::default()),
             slot: None,
             events: vec![filler; MAX_EVENTS_PER_BLOCK].into_boxed_slice(),
-            dropped_events: 0,
+            mono_events: vec![filler; MAX_EVENTS_PER_BLOCK].into_boxed_slice(),
+            split_blocks: 0,
+            late_events: 0,
+            waker: Arc::new(Mutex::new(switch::Waker::default())),
         }
     }
 }
@@ -135,9 +156,59 @@ impl Rosin {
         self.slot.as_ref().map(VoiceSlot::structure)
     }
 
-    /// Events dropped because a block had too many.
-    pub fn dropped_events(&self) -> u64 {
-        self.dropped_events
+    /// Blocks rendered in parts because they held more than [`MAX_EVENTS_PER_BLOCK`]
+    /// events.
+    pub fn split_blocks(&self) -> u64 {
+        self.split_blocks
+    }
+
+    /// Events delivered one sample late (more than [`MAX_EVENTS_PER_BLOCK`] on one sample).
+    pub fn late_events(&self) -> u64 {
+        self.late_events
+    }
+
+    /// Render `range` of every channel with this part's `count` events (shifted to the
+    /// range's start).
+    fn render_part(&mut self, channels: &mut [&mut [f32]], start: usize, end: usize, count: usize) {
+        let Some(slot) = self.slot.as_mut() else {
+            return;
+        };
+        let events = &self.events[..count];
+        match channels {
+            [] => (),
+            [mono] => {
+                let mono = &mut mono[start..end];
+                let mut right = [0.0f32; MONO_CHUNK];
+                let len = mono.len();
+                let mut pos = 0;
+                let mut next = 0;
+                while pos < len {
+                    let stop = len.min(pos + MONO_CHUNK);
+                    let mut n = 0;
+                    // Events before the chunk's end (the last chunk takes the rest).
+                    while next < events.len() && (events[next].sample < stop || stop == len) {
+                        self.mono_events[n] = TimedEvent {
+                            sample: events[next].sample.saturating_sub(pos),
+                            event: events[next].event,
+                        };
+                        n += 1;
+                        next += 1;
+                    }
+                    slot.process(
+                        &self.mono_events[..n],
+                        &mut mono[pos..stop],
+                        &mut right[..stop - pos],
+                    );
+                    pos = stop;
+                }
+                if len == 0 {
+                    slot.process(events, &mut [], &mut []);
+                }
+            }
+            [left, right, ..] => {
+                slot.process(events, &mut left[start..end], &mut right[start..end]);
+            }
+        }
     }
 }
 
@@ -166,7 +237,7 @@ impl Plugin for Rosin {
 
     type Editor = editor::RosinEditor;
     type SysExMessage = ();
-    type BackgroundTask = ();
+    type BackgroundTask = Task;
 
     fn params(&self) -> Arc<dyn Params> {
         self.params.clone()
@@ -174,6 +245,13 @@ impl Plugin for Rosin {
 
     fn editor(&mut self, _async_executor: AsyncExecutor<Self>) -> Option<Self::Editor> {
         editor::is_enabled().then(|| editor::RosinEditor::new(self.params.clone()))
+    }
+
+    fn task_executor(&mut self) -> TaskExecutor<Self> {
+        let waker = self.waker.clone();
+        Box::new(move |task| match task {
+            Task::WakeBuilder => waker.lock().unwrap_or_else(|e| e.into_inner()).wake(),
+        })
     }
 
     fn activate(
@@ -185,24 +263,26 @@ impl Plugin for Rosin {
         let rate_hz = f64::from(buffer_config.sample_rate);
         let structure = self.params.structure();
         // The host may activate several times in a row: rebuild only when needed. Main
-        // thread: building (allocating) here is fine.
-        let same = self
-            .slot
-            .as_ref()
-            .is_some_and(|slot| slot.structure() == structure && !slot.is_switching());
-        if !same
-            || self
-                .slot
-                .as_ref()
-                .map(|s| s.voice().engine().config().output_rate_hz)
-                != Some(rate_hz)
-        {
+        // thread: building (allocating) here is fine. The finger correction comes from the
+        // committed table (`rosin::player::finger_table`): no calibration runs here.
+        let same = self.slot.as_ref().is_some_and(|slot| {
+            slot.structure() == structure
+                && !slot.is_switching()
+                && slot.voice().engine().config().output_rate_hz == rate_hz
+        });
+        if !same {
             // Drop the old slot (and join its worker) before making the new one.
             self.slot = None;
-            self.slot = Some(VoiceSlot::new(
-                BuildRequest { structure, rate_hz },
-                build_voice,
-            ));
+            match VoiceSlot::new(BuildRequest { structure, rate_hz }, build_voice) {
+                Ok(slot) => {
+                    *self.waker.lock().unwrap_or_else(|e| e.into_inner()) = slot.waker();
+                    self.slot = Some(slot);
+                }
+                Err(err) => {
+                    nice_log!("Rosin: cannot start the voice builder thread: {err}");
+                    return false;
+                }
+            }
         }
         if let Some(slot) = &self.slot {
             context.set_latency_samples(slot.voice().latency_samples() as u32);
@@ -223,67 +303,73 @@ impl Plugin for Rosin {
         context: &mut impl ProcessContext<Self>,
     ) -> ProcessStatus {
         let num_samples = buffer.samples();
+        let channels = buffer.as_slice();
         let Some(slot) = self.slot.as_mut() else {
-            for channel in buffer.as_slice() {
+            for channel in channels.iter_mut() {
                 channel.fill(0.0);
             }
             return ProcessStatus::Normal;
         };
-        let mut num_events = 0;
-        while let Some(event) = context.next_event() {
-            let Some(core_event) = events::to_event(&event) else {
-                continue;
-            };
-            if num_events == self.events.len() {
-                self.dropped_events += 1;
-                continue;
-            }
-            self.events[num_events] = TimedEvent {
-                sample: (event.timing() as usize).min(num_samples.saturating_sub(1)),
-                event: core_event,
-            };
-            num_events += 1;
-        }
         slot.request(self.params.structure());
         slot.set_live(&self.params.live());
-        let channels = buffer.as_slice();
-        match channels {
-            [] => (),
-            [mono] => {
-                let mut right = [0.0f32; 256];
-                let len = mono.len();
-                // Mono layout: render in chunks with a stack scratch for the right side.
-                let mut start = 0;
-                let mut event_idx = 0;
-                let mut chunk_events = [self.events[0]; 64];
-                while start < len {
-                    let end = len.min(start + right.len());
-                    let mut count = 0;
-                    while event_idx < num_events && self.events[event_idx].sample < end {
-                        if count < chunk_events.len() {
-                            let e = self.events[event_idx];
-                            chunk_events[count] = TimedEvent {
-                                sample: e.sample - start.min(e.sample),
-                                event: e.event,
-                            };
-                            count += 1;
-                        }
-                        event_idx += 1;
+        if slot.take_wake_request() {
+            // The host's main thread unparks the builder (`Task::WakeBuilder`).
+            context.execute_gui(Task::WakeBuilder);
+        }
+        // The block in parts of at most MAX_EVENTS_PER_BLOCK events: a part ends where the
+        // first event that did not fit begins (one sample later if more than that many
+        // fall on one sample).
+        let mut start = 0;
+        let mut held: Option<TimedEvent> = None;
+        let mut split = false;
+        loop {
+            let mut count = 0;
+            if let Some(e) = held.take() {
+                self.events[0] = TimedEvent {
+                    sample: e.sample.saturating_sub(start),
+                    event: e.event,
+                };
+                count = 1;
+            }
+            while let Some(event) = context.next_event() {
+                let Some(core_event) = events::to_event(&event) else {
+                    continue;
+                };
+                let e = TimedEvent {
+                    sample: (event.timing() as usize).min(num_samples.saturating_sub(1)),
+                    event: core_event,
+                };
+                if count == self.events.len() {
+                    held = Some(e);
+                    break;
+                }
+                self.events[count] = TimedEvent {
+                    sample: e.sample.saturating_sub(start),
+                    event: e.event,
+                };
+                count += 1;
+            }
+            let end = match &held {
+                Some(e) => {
+                    split = true;
+                    if e.sample < start + 1 {
+                        self.late_events += 1;
                     }
-                    slot.process(
-                        &chunk_events[..count],
-                        &mut mono[start..end],
-                        &mut right[..end - start],
-                    );
-                    start = end;
+                    e.sample.max(start + 1).min(num_samples)
                 }
+                None => num_samples,
+            };
+            self.render_part(channels, start, end, count);
+            start = end;
+            if held.is_none() {
+                break;
             }
-            [left, right, rest @ ..] => {
-                slot.process(&self.events[..num_events], left, right);
-                for extra in rest {
-                    extra.fill(0.0);
-                }
-            }
+        }
+        if split {
+            self.split_blocks += 1;
+        }
+        for extra in channels.iter_mut().skip(2) {
+            extra.fill(0.0);
         }
         // Unbowed strings ring (and sound sympathetically) for tens of seconds.
         ProcessStatus::KeepAlive

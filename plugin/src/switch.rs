@@ -8,14 +8,19 @@
 //! up with `try_recv`, replays the performance into it (the controllers, articulation, held
 //! notes and their expression: [`performance`]), and cross-fades old → new over
 //! [`CROSSFADE_S`] (equal power). The old voice goes back to the worker over a third channel
-//! and is dropped there. Bounded channels are preallocated arrays: `try_send`/`try_recv`
-//! never allocate, lock or block. The worker polls (sleeps [`WORKER_POLL`] between looks)
-//! instead of blocking in `recv`, so the audio thread never has to wake a parked thread.
+//! and is dropped there; a voice the trash channel has no room for waits in a fixed
+//! graveyard (and no new switch starts until it is empty), so no voice is ever freed on
+//! the audio thread. Bounded channels are preallocated arrays: `try_send`/`try_recv`
+//! never allocate, lock or block. The worker never blocks in `recv` (the audio thread
+//! would have to wake it, a system call): it parks, and is unparked from the main thread
+//! ([`VoiceSlot::take_wake_request`] tells the plugin to ask the host's main thread for it,
+//! [`Waker::wake`] does it there), with a [`WORKER_IDLE_WAKE`] time-out as a safety net
+//! for a host that never calls back.
 //!
 //! While a build is in flight further changes wait; when it arrives the next block compares
 //! again, so a knob swept through many values costs a few builds, not one per step.
 
-use std::thread::JoinHandle;
+use std::thread::{JoinHandle, Thread};
 use std::time::Duration;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError, bounded};
@@ -31,10 +36,25 @@ use performance::{MAX_REPLAY, Performance};
 
 /// Cross-fade time between the old and the new voice, s.
 pub const CROSSFADE_S: f64 = 0.02;
-/// How long the worker sleeps between looks at its channels.
-pub const WORKER_POLL: Duration = Duration::from_millis(2);
+/// Longest the idle worker stays parked without being woken (a missed wake-up costs at
+/// most this much switch latency; an idle worker wakes this rarely).
+pub const WORKER_IDLE_WAKE: Duration = Duration::from_millis(500);
+/// How often `Drop` looks whether the worker has ended.
+const JOIN_POLL: Duration = Duration::from_millis(1);
 /// Scratch size for rendering the fading voice, samples.
 const FADE_CHUNK: usize = 64;
+/// Old voices the audio thread can hold back when the trash channel is full.
+const GRAVEYARD_SLOTS: usize = 4;
+
+/// A placeholder event for preallocated event buffers.
+const FILLER: TimedEvent = TimedEvent {
+    sample: 0,
+    event: Event::ControlChange {
+        channel: 0,
+        cc: 0,
+        value: 0.0,
+    },
+};
 
 /// What the worker builds: the structure and the output rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +75,8 @@ struct Worker {
 }
 
 impl Worker {
-    fn spawn(build: Builder) -> Self {
+    /// Start the worker thread (an error when the system cannot make one).
+    fn spawn(build: Builder) -> std::io::Result<Self> {
         let (requests, request_rx) = bounded::<BuildRequest>(1);
         let (ready_tx, ready) = bounded::<(BuildRequest, Box<Voice>)>(1);
         let (trash, trash_rx) = bounded::<Box<Voice>>(4);
@@ -75,7 +96,7 @@ impl Worker {
                         }
                         Err(crossbeam_channel::TryRecvError::Disconnected) => break,
                         Err(crossbeam_channel::TryRecvError::Empty) => {
-                            std::thread::sleep(WORKER_POLL)
+                            std::thread::park_timeout(WORKER_IDLE_WAKE)
                         }
                     }
                 }
@@ -83,13 +104,29 @@ impl Worker {
                 while let Ok(old) = trash_rx.try_recv() {
                     drop(old);
                 }
-            })
-            .expect("spawning the voice builder thread");
-        Self {
+            })?;
+        Ok(Self {
             requests,
             ready,
             trash,
             thread: Some(thread),
+        })
+    }
+
+    fn waker(&self) -> Waker {
+        Waker(self.thread.as_ref().map(|t| t.thread().clone()))
+    }
+}
+
+/// Wakes the voice builder (main thread: unparking is a system call).
+#[derive(Debug, Clone, Default)]
+pub struct Waker(Option<Thread>);
+
+impl Waker {
+    /// Wake the builder to look at its channels.
+    pub fn wake(&self) {
+        if let Some(t) = &self.0 {
+            t.unpark();
         }
     }
 }
@@ -102,10 +139,11 @@ impl Drop for Worker {
         drop(std::mem::replace(&mut self.requests, dead));
         while self.ready.try_recv().is_ok() {}
         if let Some(thread) = self.thread.take() {
-            // Unblock a worker waiting in `send` on a full ready channel.
+            // Unblock a worker waiting in `send` on a full ready channel, wake a parked one.
             while !thread.is_finished() {
                 while self.ready.try_recv().is_ok() {}
-                std::thread::sleep(WORKER_POLL);
+                thread.thread().unpark();
+                std::thread::sleep(JOIN_POLL);
             }
             let _ = thread.join();
         }
@@ -119,8 +157,15 @@ pub struct VoiceSlot {
     rate_hz: f64,
     /// The fading-out voice and how many fade samples are done.
     fading: Option<(Box<Voice>, usize)>,
-    /// An old voice the trash channel had no room for; sent on a later block.
-    graveyard: Option<Box<Voice>>,
+    /// Old voices the trash channel had no room for; sent on a later block.
+    graveyard: [Option<Box<Voice>>; GRAVEYARD_SLOTS],
+    /// The worker has been sent something and should be woken ([`Self::take_wake_request`]).
+    wake_wanted: bool,
+    /// Old voices that found neither the trash channel nor a graveyard slot, leaked
+    /// rather than freed on the audio thread (never seen; a diagnostic).
+    leaked: u64,
+    /// Events of the fading voice's chunk, shifted to its start (allocated once).
+    fade_events: Box<[TimedEvent]>,
     /// A build has been requested and not yet received.
     pending: bool,
     fade_len: usize,
@@ -132,20 +177,41 @@ pub struct VoiceSlot {
 }
 
 impl VoiceSlot {
-    /// Build the first voice here (call off the audio thread) and start the worker.
-    pub fn new(request: BuildRequest, build: Builder) -> Self {
-        Self {
+    /// Build the first voice here (call off the audio thread) and start the worker; an
+    /// error when the worker thread cannot be started.
+    pub fn new(request: BuildRequest, build: Builder) -> std::io::Result<Self> {
+        let worker = Worker::spawn(build)?;
+        Ok(Self {
             current: Box::new(build(&request)),
             structure: request.structure,
             rate_hz: request.rate_hz,
             fading: None,
-            graveyard: None,
+            graveyard: Default::default(),
+            wake_wanted: false,
+            leaked: 0,
+            fade_events: vec![FILLER; crate::voice::MAX_EVENTS].into_boxed_slice(),
             pending: false,
             fade_len: ((CROSSFADE_S * request.rate_hz) as usize).max(1),
             performance: Performance::default(),
-            worker: Worker::spawn(build),
+            worker,
             switches: 0,
-        }
+        })
+    }
+
+    /// Whether the worker has been handed work since the last call (the plugin then asks
+    /// the main thread to [`Waker::wake`] it). Audio thread; never blocks.
+    pub fn take_wake_request(&mut self) -> bool {
+        std::mem::take(&mut self.wake_wanted)
+    }
+
+    /// What wakes the worker (call [`Waker::wake`] off the audio thread).
+    pub fn waker(&self) -> Waker {
+        self.worker.waker()
+    }
+
+    /// Old voices leaked because neither the trash channel nor the graveyard had room.
+    pub fn leaked_voices(&self) -> u64 {
+        self.leaked
     }
 
     /// The structure of the current voice.
@@ -171,23 +237,14 @@ impl VoiceSlot {
     /// Ask for a voice of `structure` if it differs and nothing is in flight; pick up a
     /// finished one and start its cross-fade. Audio thread; never allocates or blocks.
     pub fn request(&mut self, structure: Structure) {
-        if let Some(old) = self.graveyard.take() {
-            self.retire(old);
-        }
+        self.flush_graveyard();
         if self.pending {
             if let Ok((request, mut voice)) = self.worker.ready.try_recv() {
                 self.pending = false;
                 if self.fading.is_none() {
                     self.structure = request.structure;
                     // Replay the performance at the start of the new voice's first block.
-                    let mut replay = [TimedEvent {
-                        sample: 0,
-                        event: Event::ControlChange {
-                            channel: 0,
-                            cc: 0,
-                            value: 0.0,
-                        },
-                    }; MAX_REPLAY];
+                    let mut replay = [FILLER; MAX_REPLAY];
                     let count = self.performance.replay(&mut replay);
                     voice.set_live(&self.live_of_current());
                     let (mut l, mut r) = ([0.0f32; 1], [0.0f32; 1]);
@@ -200,14 +257,32 @@ impl VoiceSlot {
                     self.retire(voice);
                 }
             }
-        } else if structure != self.structure && self.fading.is_none() {
+        } else if structure != self.structure
+            && self.fading.is_none()
+            && self.graveyard.iter().all(Option::is_none)
+        {
             let request = BuildRequest {
                 structure,
                 rate_hz: self.rate_hz,
             };
             match self.worker.requests.try_send(request) {
-                Ok(()) => self.pending = true,
+                Ok(()) => {
+                    self.pending = true;
+                    self.wake_wanted = true;
+                }
                 Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => (),
+            }
+        }
+    }
+
+    /// Hand the graveyard's voices to the worker, as far as the trash channel takes them.
+    fn flush_graveyard(&mut self) {
+        for slot in &mut self.graveyard {
+            if let Some(old) = slot.take() {
+                match self.worker.trash.try_send(old) {
+                    Ok(()) => self.wake_wanted = true,
+                    Err(err) => *slot = Some(err.into_inner()),
+                }
             }
         }
     }
@@ -216,10 +291,25 @@ impl VoiceSlot {
         self.current.live()
     }
 
+    /// Send `old` to the worker to be freed there; if the trash channel is full (or the
+    /// worker gone), keep it in the graveyard for a later block. Never frees on the audio
+    /// thread: with every slot taken (the switch protocol never fills them) it is leaked
+    /// and counted.
     fn retire(&mut self, old: Box<Voice>) {
-        if let Err(err) = self.worker.trash.try_send(old) {
-            // Full (or the worker is gone): keep it and try again next block.
-            self.graveyard = Some(err.into_inner());
+        let old = match self.worker.trash.try_send(old) {
+            Ok(()) => {
+                self.wake_wanted = true;
+                return;
+            }
+            Err(err) => err.into_inner(),
+        };
+        match self.graveyard.iter_mut().find(|s| s.is_none()) {
+            Some(slot) => *slot = Some(old),
+            None => {
+                debug_assert!(false, "voice graveyard full");
+                std::mem::forget(old);
+                self.leaked += 1;
+            }
         }
     }
 
@@ -246,29 +336,22 @@ impl VoiceSlot {
             let end = len.min(start + FADE_CHUNK);
             let (mut l, mut r) = ([0.0f32; FADE_CHUNK], [0.0f32; FADE_CHUNK]);
             let (l, r) = (&mut l[..end - start], &mut r[..end - start]);
-            // The chunk's events, shifted to its start.
-            let mut shifted = [TimedEvent {
-                sample: 0,
-                event: Event::ControlChange {
-                    channel: 0,
-                    cc: 0,
-                    value: 0.0,
-                },
-            }; FADE_CHUNK];
+            // The chunk's events, shifted to its start (at most a block's worth, the
+            // scratch's size).
             let mut count = 0;
             for e in events
                 .iter()
                 .filter(|e| e.sample >= start && e.sample < end)
             {
-                if count < FADE_CHUNK {
-                    shifted[count] = TimedEvent {
+                if count < self.fade_events.len() {
+                    self.fade_events[count] = TimedEvent {
                         sample: e.sample - start,
                         event: e.event,
                     };
                     count += 1;
                 }
             }
-            old.process(&shifted[..count], l, r);
+            old.process(&self.fade_events[..count], l, r);
             for (idx, (ol, or)) in l.iter().zip(r.iter()).enumerate() {
                 let t = ((*done + 1) as f64 / self.fade_len as f64).min(1.0);
                 let (g_new, g_old) = (
@@ -282,8 +365,9 @@ impl VoiceSlot {
             }
             start = end;
         }
-        if *done >= self.fade_len {
-            let (old, _) = self.fading.take().expect("fading");
+        if *done >= self.fade_len
+            && let Some((old, _)) = self.fading.take()
+        {
             self.retire(old);
         }
     }

@@ -15,7 +15,8 @@ use crate::params::VelocityCurve;
 /// Largest sub-block the player renders at once, samples (`rosin::player::SUB_BLOCK`).
 pub const MAX_SUB_BLOCK: usize = rosin::player::SUB_BLOCK;
 
-/// Most events one `process` call takes (the plugin collects at most this many per block).
+/// Events [`Voice::process`] maps at once (more split the block; the plugin hands it at
+/// most this many per call).
 pub const MAX_EVENTS: usize = 1024;
 
 /// The mapping choices (the MIDI part of the plugin's parameters).
@@ -151,23 +152,41 @@ impl Voice {
     }
 
     /// Render `left`/`right` (same length) with `events` (sorted by `sample`, each `<
-    /// left.len()`; at most [`MAX_EVENTS`], later ones are dropped). Never allocates; the
+    /// left.len()`). Events beyond the scratch's [`MAX_EVENTS`] are not dropped: the block
+    /// is rendered in parts, cut at the first event that did not fit. Never allocates; the
     /// output is always finite.
     pub fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]) {
-        let mut count = 0;
-        for e in events {
-            if count == self.scratch.len() {
+        let len = left.len().min(right.len());
+        let (mut start, mut next) = (0, 0);
+        loop {
+            let mut count = 0;
+            while next < events.len() && count < self.scratch.len() {
+                let e = &events[next];
+                if let Some(event) = self.mapping.apply(e.event) {
+                    self.scratch[count] = TimedEvent {
+                        sample: e.sample.saturating_sub(start),
+                        event,
+                    };
+                    count += 1;
+                }
+                next += 1;
+            }
+            let more = next < events.len();
+            let end = if more {
+                events[next].sample.max(start + 1).min(len)
+            } else {
+                len
+            };
+            self.player.process(
+                &self.scratch[..count],
+                &mut left[start..end],
+                &mut right[start..end],
+            );
+            start = end;
+            if !more {
                 break;
             }
-            if let Some(event) = self.mapping.apply(e.event) {
-                self.scratch[count] = TimedEvent {
-                    sample: e.sample,
-                    event,
-                };
-                count += 1;
-            }
         }
-        self.player.process(&self.scratch[..count], left, right);
     }
 
     /// All notes off, silence.

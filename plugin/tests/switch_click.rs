@@ -33,7 +33,8 @@ fn body_switch_while_bowing_does_not_click() {
             rate_hz: RATE,
         },
         build,
-    );
+    )
+    .expect("the builder thread starts");
     let (mut left, mut right) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
     let mut last = (0.0, 0.0);
     let note = [TimedEvent {
@@ -70,6 +71,10 @@ fn body_switch_while_bowing_does_not_click() {
     let mut waited = 0;
     loop {
         slot.request(rigid);
+        // The plugin asks the main thread to wake the builder; so does this test.
+        if slot.take_wake_request() {
+            slot.waker().wake();
+        }
         slot.process(&[], &mut left, &mut right);
         during = during.max(max_step(&left, &right, &mut last));
         waited += 1;

@@ -24,6 +24,7 @@ fn slot(structure: Structure) -> VoiceSlot {
         },
         build,
     )
+    .expect("the builder thread starts")
 }
 
 fn at(sample: usize, event: Event) -> TimedEvent {
@@ -81,6 +82,10 @@ fn switch(slot: &mut VoiceSlot, to: Structure) {
     let before = slot.switches();
     while slot.is_switching() || slot.switches() == before {
         slot.request(to);
+        // The plugin asks the main thread to wake the builder; so does this test.
+        if slot.take_wake_request() {
+            slot.waker().wake();
+        }
         slot.process(&[], &mut left, &mut right);
         waited += 1;
         if waited % 16 == 0 {

@@ -179,10 +179,13 @@ impl Convolver {
         }
     }
 
-    /// Convolve `input` into `left` and `right` (all the same length, any length). A mono IR
-    /// writes the same signal to both. Never allocates.
+    /// Convolve `input` into `left` and `right` (all the same length, any length; with
+    /// unequal lengths the shortest is used). A mono IR writes the same signal to both.
+    /// Never allocates or panics.
     pub fn process(&mut self, input: &[f64], left: &mut [f64], right: &mut [f64]) {
-        assert!(input.len() == left.len() && left.len() == right.len());
+        debug_assert!(input.len() == left.len() && left.len() == right.len());
+        let len = input.len().min(left.len()).min(right.len());
+        let input = &input[..len];
         let b = self.partition;
         let bins = b + 1;
         let p = self.num_partitions;
@@ -191,9 +194,13 @@ impl Convolver {
             let n = (b - self.fill).min(input.len() - pos);
             self.window[b + self.fill..b + self.fill + n].copy_from_slice(&input[pos..pos + n]);
             self.time.copy_from_slice(&self.window);
-            self.forward
-                .process_with_scratch(&mut self.time, &mut self.current, &mut self.scratch)
-                .expect("FFT sizes");
+            // The buffers have the plan's sizes (made together in `new`): no error to meet.
+            let forward = self.forward.process_with_scratch(
+                &mut self.time,
+                &mut self.current,
+                &mut self.scratch,
+            );
+            debug_assert!(forward.is_ok(), "FFT sizes");
             for c in 0..self.ir.len() {
                 let h0 = &self.ir[c][..bins];
                 for ((y, x), (h, t)) in self
@@ -206,9 +213,12 @@ impl Convolver {
                 }
                 self.spectrum[0].im = 0.0;
                 self.spectrum[b].im = 0.0;
-                self.inverse
-                    .process_with_scratch(&mut self.spectrum, &mut self.time, &mut self.scratch)
-                    .expect("FFT sizes");
+                let inverse = self.inverse.process_with_scratch(
+                    &mut self.spectrum,
+                    &mut self.time,
+                    &mut self.scratch,
+                );
+                debug_assert!(inverse.is_ok(), "FFT sizes");
                 let out = if c == 0 {
                     &mut left[pos..pos + n]
                 } else {

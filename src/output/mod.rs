@@ -281,10 +281,13 @@ impl OutputStage {
     }
 
     /// Turn the bridge force `force_n` (N, one value per output sample) into `left` and
-    /// `right` (same length, any length). Never allocates.
+    /// `right` (same length, any length; with unequal lengths the shortest is used). Never
+    /// allocates or panics.
     pub fn process(&mut self, force_n: &[f64], left: &mut [f32], right: &mut [f32]) {
-        assert!(force_n.len() == left.len() && left.len() == right.len());
-        for ((f, l), r) in force_n
+        debug_assert!(force_n.len() == left.len() && left.len() == right.len());
+        let n = force_n.len().min(left.len()).min(right.len());
+        let (left, right) = (&mut left[..n], &mut right[..n]);
+        for ((f, l), r) in force_n[..n]
             .chunks(CHUNK)
             .zip(left.chunks_mut(CHUNK))
             .zip(right.chunks_mut(CHUNK))
