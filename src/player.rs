@@ -86,19 +86,18 @@ pub struct Player {
 
 impl Player {
     /// Prepare a player with the default live controls. Allocates everything `process`
-    /// needs, and calibrates the finger correction (`performer::tuning`) at the default
-    /// bowing.
+    /// needs, and takes the finger correction (`performer::tuning`) at the default bowing
+    /// from the committed table, the process's cache or a calibration run
+    /// ([`finger_table`]).
     pub fn new(config: &PlayerConfig) -> Self {
         Self::with_live(config, &LiveControls::default())
     }
 
-    /// As [`Self::new`], starting from (and calibrating the finger correction at) `live`.
-    /// [ENG] The calibration costs a few short engine runs (see `docs/performer.md`).
-    /// [ENG] The calibration is 12 engine runs of 0.15 s (4 strings × open, +5, +10
-    /// semitones) at the engine's internal rate: about 0.85 s on top of the engine's 0.1 s
-    /// in the test profile (opt-level 3, shared 2-core machine, torsion at 192 kHz). A
-    /// player rebuilt with the same strings, engine options and bowing can reuse the
-    /// tuning with [`Self::with_tuning`].
+    /// As [`Self::new`], starting from (and with the finger correction for) `live`.
+    /// [ENG] Outside the table and the cache the calibration is 12 engine runs of 0.15 s
+    /// (4 strings × open, +5, +10 semitones) at the engine's internal rate: about 0.85 s
+    /// in the test profile (opt-level 3, shared 2-core machine, torsion at 192 kHz), once
+    /// per configuration and bowing in a process.
     pub fn with_live(config: &PlayerConfig, live: &LiveControls) -> Self {
         Self::build(config, live, None)
     }

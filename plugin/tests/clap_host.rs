@@ -403,6 +403,85 @@ fn random_parameter_fuzz_stays_finite_and_bounded() {
     instance.deactivate(active);
 }
 
+/// CPU time this process has used so far (user + system, from `/proc/self/stat`), s.
+fn process_cpu_s() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").expect("/proc/self/stat");
+    // The fields after the command name's closing parenthesis; utime and stime are the
+    // 14th and 15th fields of the line, in clock ticks (100 per second on Linux).
+    let rest = &stat[stat.rfind(')').expect("stat line") + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+/// Most CPU time the hundred cycles may take, s (issue 14).
+const CYCLES_CPU_LIMIT_S: f64 = 5.0;
+
+/// What the CLAP validator's parameter fuzz tests do, a hundred times: set random values of
+/// every parameter, activate, process a few blocks, deactivate. Each activation after a
+/// structural change builds a new voice (issue 14: the finger correction comes from the
+/// committed table, so no calibration runs), and the parameter changes switch voices on
+/// the builder thread. [ENG] The issue asks for "< 5 s"; measured as the CPU time of a
+/// child process that runs only this (all its threads, the builder's included), so a busy
+/// machine's other work does not count.
+#[test]
+fn a_hundred_activation_cycles_with_random_parameters_are_quick() {
+    const CHILD_ENV: &str = "ROSIN_ACTIVATION_CYCLES_CHILD";
+    const NAME: &str = "a_hundred_activation_cycles_with_random_parameters_are_quick";
+    if std::env::var_os(CHILD_ENV).is_none() {
+        let output = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", NAME, "--test-threads=1", "--nocapture"])
+            .env(CHILD_ENV, "1")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            output.status.success(),
+            "the cycles failed:\n{stdout}\n{stderr}"
+        );
+        let cpu_s: f64 = stdout
+            .lines()
+            .chain(stderr.lines())
+            .find_map(|l| l.strip_prefix("cycles cpu_s="))
+            .unwrap_or_else(|| panic!("no CPU time reported:\n{stdout}\n{stderr}"))
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(
+            cpu_s < CYCLES_CPU_LIMIT_S,
+            "100 activate/process/deactivate cycles took {cpu_s:.2} s of CPU (limit {CYCLES_CPU_LIMIT_S} s)"
+        );
+        return;
+    }
+    let entry = load_entry();
+    let mut rng = Rng(0x0c1e_2026);
+    let mut instance = Instance::new(&entry);
+    let params = instance.params();
+    let before = process_cpu_s();
+    for cycle in 0..100 {
+        let rate = [44_100.0, 48_000.0, 96_000.0][rng.below(3)];
+        let mut active = instance.activate(rate, 128);
+        // Every parameter at a random value at the first sample, as the fuzz tests send.
+        let mut events: Vec<(usize, Ev)> = params
+            .iter()
+            .map(|p| {
+                let mut v = p.min + rng.unit() * (p.max - p.min);
+                if p.flags & clap_sys::ext::params::CLAP_PARAM_IS_STEPPED != 0 {
+                    v = v.round();
+                }
+                (0, Ev::Param { id: p.id, value: v })
+            })
+            .collect();
+        events.push((1, note_on(36 + rng.below(48) as u16)));
+        let out = active.render(&blocks_of(128, 512), &events, cycle % 2 == 0);
+        assert_sane(&out, &format!("cycle {cycle}"));
+        instance.deactivate(active);
+    }
+    drop(instance);
+    eprintln!("cycles cpu_s={:.3}", process_cpu_s() - before);
+}
+
 #[test]
 fn invalid_state_blobs_are_rejected_cleanly() {
     let entry = load_entry();

@@ -7,21 +7,27 @@
 use nice_plug::context::process::SendEventError;
 use nice_plug::midi::{Channel, Key, VoiceID};
 use nice_plug::prelude::*;
-use rosin_plugin::Rosin;
+use rosin_plugin::{MAX_EVENTS_PER_BLOCK, Rosin, Task};
+use std::cell::Cell;
 
 /// A process context that hands out a fixed, time-ordered list of note events.
 struct EventList {
     events: Vec<NoteEvent<()>>,
     next_idx: usize,
     transport: Transport,
+    /// `Task::WakeBuilder` requests (a host runs them on its main thread).
+    wakes: Cell<u32>,
 }
 
 impl ProcessContext<Rosin> for EventList {
     fn plugin_api(&self) -> PluginApi {
         PluginApi::Clap
     }
-    fn execute_background(&self, _task: ()) {}
-    fn execute_gui(&self, _task: ()) {}
+    fn execute_background(&self, _task: Task) {}
+    fn execute_gui(&self, task: Task) {
+        assert_eq!(task, Task::WakeBuilder);
+        self.wakes.set(self.wakes.get() + 1);
+    }
     fn transport(&self) -> &Transport {
         &self.transport
     }
@@ -48,7 +54,7 @@ impl ActivateContext<Rosin> for Activation {
     fn plugin_api(&self) -> PluginApi {
         PluginApi::Clap
     }
-    fn execute(&self, _task: ()) {}
+    fn execute(&self, _task: Task) {}
     fn set_latency_samples(&self, _samples: u32) {}
     fn set_current_voice_capacity(&self, _capacity: u32) {}
 }
@@ -98,6 +104,7 @@ fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> 
         events,
         next_idx: 0,
         transport: Transport::new(48_000.0),
+        wakes: Cell::new(0),
     };
     {
         let mut buffer = Buffer::default();
@@ -117,7 +124,115 @@ fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> 
         });
         assert!(!matches!(status, ProcessStatus::Error(_)), "{status:?}");
     }
+    // What the host's main thread does with the plugin's wake-up requests.
+    if context.wakes.get() > 0 {
+        (plugin.task_executor())(Task::WakeBuilder);
+    }
     [left, right]
+}
+
+/// Process one mono block (the plugin's second layout) of `len` samples with `events`
+/// under `assert_no_alloc` and return the output.
+fn process_mono_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> Vec<f32> {
+    let mut mono = vec![f32::NAN; len];
+    let mut context = EventList {
+        events,
+        next_idx: 0,
+        transport: Transport::new(48_000.0),
+        wakes: Cell::new(0),
+    };
+    let mut buffer = Buffer::default();
+    // SAFETY: the slice outlives `buffer` and is `len` long.
+    unsafe {
+        buffer.set_slices(len, |slices| slices.push(&mut mono));
+    }
+    let mut aux = AuxiliaryBuffers {
+        inputs: &mut [],
+        outputs: &mut [],
+    };
+    let status = nice_assert_no_alloc::assert_no_alloc(|| {
+        plugin.process(&mut buffer, &mut aux, &mut context)
+    });
+    assert!(!matches!(status, ProcessStatus::Error(_)), "{status:?}");
+    drop(buffer);
+    mono
+}
+
+/// The mono layout renders in chunks: a chunk with hundreds of events keeps them all (it
+/// used to keep 64 and drop the rest uncounted).
+#[test]
+fn the_mono_layout_keeps_every_event() {
+    let mut plugin = activated(48_000.0);
+    let mut events: Vec<NoteEvent<()>> = (0..300)
+        .map(|i| NoteEvent::MidiCC {
+            timing: i / 3,
+            channel: 0,
+            cc: 2,
+            value: 0.5,
+        })
+        .collect();
+    events.push(note(true, 120, 50));
+    let first = process_mono_block(&mut plugin, 256, events);
+    assert!(first.iter().all(|s| s.is_finite()));
+    let mut energy = 0.0f64;
+    for _ in 0..40 {
+        let out = process_mono_block(&mut plugin, 256, vec![]);
+        assert!(out.iter().all(|s| s.is_finite()));
+        energy += out.iter().map(|s| f64::from(*s).powi(2)).sum::<f64>();
+    }
+    assert!(
+        energy > 1e-3,
+        "the note after 300 controllers sounds: energy {energy}"
+    );
+}
+
+/// A block with more events than the plugin's buffers hold (3000 controllers, then a
+/// note) is rendered in parts: nothing is dropped, the note sounds, nothing allocates.
+#[test]
+fn a_block_with_more_events_than_the_buffer_drops_none() {
+    let mut plugin = activated(48_000.0);
+    let count = 3 * MAX_EVENTS_PER_BLOCK;
+    let mut events: Vec<NoteEvent<()>> = (0..count)
+        .map(|i| NoteEvent::MidiCC {
+            timing: (i * 256 / count) as u32,
+            channel: 0,
+            cc: 2,
+            value: 0.5,
+        })
+        .collect();
+    events.push(note(true, 300, 50));
+    let [left, _] = process_block(&mut plugin, MAX_BUFFER, events);
+    assert!(left.iter().all(|s| s.is_finite()));
+    assert_eq!(plugin.split_blocks(), 1);
+    assert_eq!(plugin.late_events(), 0);
+    // The note, event number 3073 of the block, is being bowed.
+    let mut energy = 0.0f64;
+    for _ in 0..40 {
+        let [left, right] = process_block(&mut plugin, MAX_BUFFER, vec![]);
+        energy += left
+            .iter()
+            .chain(&right)
+            .map(|s| f64::from(*s).powi(2))
+            .sum::<f64>();
+    }
+    assert!(
+        energy > 1e-3,
+        "the note after 3072 controllers sounds: energy {energy}"
+    );
+    // More events on one sample than two parts hold: the first part ends at that sample
+    // (its events taken at its end, on time), the second cannot end before it and takes
+    // one sample, so the rest come one sample late.
+    let same: Vec<NoteEvent<()>> = (0..2 * MAX_EVENTS_PER_BLOCK + 10)
+        .map(|_| NoteEvent::MidiCC {
+            timing: 5,
+            channel: 0,
+            cc: 2,
+            value: 0.5,
+        })
+        .collect();
+    let [left, _] = process_block(&mut plugin, 64, same);
+    assert!(left.iter().all(|s| s.is_finite()));
+    assert_eq!((plugin.split_blocks(), plugin.late_events()), (2, 1));
 }
 
 #[test]

@@ -115,15 +115,16 @@ pub fn table_keys() -> Vec<TableKey> {
     keys
 }
 
-/// `config` with the output rate and block size of the table's measurements, and with
-/// the friction curve the contact parameters it ignores set to their defaults.
-fn normalised(config: &EngineConfig) -> EngineConfig {
+/// `config` with the output rate and block size of the table's measurements, and the
+/// contact parameters at their defaults where they do not count: always for the friction
+/// curve (which ignores them), and for the thermal models when `any_contact`.
+fn normalised(config: &EngineConfig, any_contact: bool) -> EngineConfig {
     let mut c = EngineConfig {
         output_rate_hz: REFERENCE_RATE_HZ,
         max_block: NORMAL_MAX_BLOCK,
         ..config.clone()
     };
-    if c.friction.kind == FrictionKind::Curve {
+    if any_contact || c.friction.kind == FrictionKind::Curve {
         c.friction.contact = ContactParams::default();
     }
     c
@@ -135,13 +136,25 @@ pub fn entries() -> &'static [Entry] {
 }
 
 /// The committed finger correction for `config` bowed with `bowing`, if the table holds
-/// one (the same configuration at any output rate, and exactly the same bowing).
+/// one: the same configuration at any output rate, and exactly the same bowing.
+///
+/// [ENG] A thermal model with contact parameters other than the defaults (footprint
+/// law, area, aspect ratio, rosin layer: the plugin's contact knobs) takes the entry of
+/// the default contact. Those parameters shape the contact temperature's dynamics; that
+/// they move the Helmholtz period at the default bowing less than the calibration's own
+/// scatter is an assumption, not a measurement (the thermal entries mostly find no steady
+/// Helmholtz motion to calibrate on and hold 0). Without this every contact knob position
+/// would calibrate afresh — seconds per activation.
 pub fn table_tuning(config: &EngineConfig, bowing: &CalibrationBowing) -> Option<FingerTuning> {
-    let want = normalised(config);
-    super::finger_table_data::ENTRIES
-        .iter()
-        .filter(|e| e.bowing == *bowing)
-        .find(|e| normalised(&e.key.player_config(REFERENCE_RATE_HZ).engine) == want)
+    let find = |any_contact| {
+        let want = normalised(config, any_contact);
+        entries()
+            .iter()
+            .filter(|e| e.bowing == *bowing)
+            .find(|e| normalised(&e.key.player_config(REFERENCE_RATE_HZ).engine, false) == want)
+    };
+    find(false)
+        .or_else(|| find(true))
         .map(|e| FingerTuning::from_offsets(e.offsets_cents))
 }
 
