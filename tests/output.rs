@@ -604,3 +604,38 @@ fn mode_names_and_defaults() {
         OutputMode::Radiated
     );
 }
+
+/// Every host rate a validator tries (1 kHz to 768 kHz, fractional ones too) gives finite
+/// output in every mode, with a bowed note: at 1 kHz the radiation's loudness average had
+/// no harmonic in its band and divided by zero (NaN from the first sample).
+#[test]
+fn every_host_rate_gives_finite_output() {
+    use rosin::performer::{Event, TimedEvent};
+    use rosin::player::{Player, PlayerConfig};
+    for rate in [1000.0, 1234.5678, 2000.0, 8000.0, 22_050.0, 768_000.0] {
+        for mode in [
+            OutputMode::Radiated,
+            OutputMode::BodyVelocity,
+            OutputMode::BridgeForce,
+        ] {
+            let mut config = PlayerConfig::new(rate);
+            config.output.mode = mode;
+            let mut player = Player::new(&config);
+            let note = [TimedEvent {
+                sample: 0,
+                event: Event::NoteOn {
+                    channel: 0,
+                    key: 62,
+                    velocity: 0.8,
+                    note_id: None,
+                    string: None,
+                },
+            }];
+            let n = (0.05 * rate) as usize;
+            let (mut left, mut right) = (vec![f32::NAN; n], vec![f32::NAN; n]);
+            player.process(&note, &mut left, &mut right);
+            let bad = left.iter().chain(&right).filter(|s| !s.is_finite()).count();
+            assert_eq!(bad, 0, "{rate} Hz, {mode:?}: {bad} non-finite samples");
+        }
+    }
+}

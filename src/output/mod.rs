@@ -297,7 +297,8 @@ impl OutputStage {
         let ok = self.velocity.is_finite()
             && self.radiation.flush()
             && self.ir_highpass.flush()
-            && self.dc_blocker.flush();
+            && self.dc_blocker.flush()
+            && left.iter().chain(right.iter()).all(|s| s.is_finite());
         self.velocity.flush_denormals();
         if !ok {
             self.reset();

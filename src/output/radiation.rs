@@ -65,7 +65,7 @@ pub fn sawtooth_loudness(power: impl Fn(f64) -> f64, rate_hz: f64) -> f64 {
     let f_max = LOUDNESS_MAX_HZ.min(0.45 * rate_hz);
     let (lo, hi) = LOUDNESS_F0_RANGE_HZ;
     let num_notes = (12.0 * (hi / lo).log2()).floor() as usize + 1;
-    let mut total = 0.0;
+    let (mut total, mut used) = (0.0, 0);
     for i in 0..num_notes {
         let f0 = lo * 2f64.powf(i as f64 / 12.0);
         let (mut num, mut den) = (0.0, 0.0);
@@ -76,9 +76,15 @@ pub fn sawtooth_loudness(power: impl Fn(f64) -> f64, rate_hz: f64) -> f64 {
             den += w;
             n += 1;
         }
-        total += num / den;
+        // A fundamental above the band (a very low output rate) has no harmonic in it.
+        if den > 0.0 {
+            total += num / den;
+            used += 1;
+        }
     }
-    total / num_notes as f64
+    // No note in the band at all (an output rate below about 150 Hz): unity.
+    let l = if used > 0 { total / used as f64 } else { 1.0 };
+    if l.is_finite() && l > 0.0 { l } else { 1.0 }
 }
 
 /// Radiation weight of mode `k` in channel `c` (0 left, 1 right) for a mode at `freq_hz`.

@@ -21,6 +21,10 @@ use crate::string::delay_line::DelayLine;
 pub const FRAC_MIN: f64 = 0.4;
 /// Largest Thiran fraction kept by the hysteresis, samples.
 pub const FRAC_MAX: f64 = 1.6;
+/// Smallest Thiran fraction [`FracTap::set`] uses (coefficient 0.82), samples.
+pub const MIN_FRAC: f64 = 0.1;
+/// Largest Thiran fraction [`FracTap::set`] uses (coefficient −0.82), samples.
+pub const MAX_FRAC: f64 = 10.0;
 
 /// The integer part for a total fractional delay `delay` (integer + Thiran): `current`
 /// when `keep` and the fraction `delay − current` stays in [`FRAC_MIN`, `FRAC_MAX`] and
@@ -85,13 +89,22 @@ impl FracTap {
         &mut self.frac
     }
 
-    /// Move the tap to `idx` with Thiran fraction `frac` (samples). Never allocates.
+    /// Move the tap to `idx` with Thiran fraction `frac` (samples). Never allocates. A
+    /// fraction outside [[`MIN_FRAC`], [`MAX_FRAC`]] is clamped (NaN reads as 1): at 0 or
+    /// below the section's coefficient reaches ±1 and it stops being stable. The splits
+    /// keep the fraction near [0.5, 1.5]; extreme glides and β (the CLAP validator's
+    /// parameter fuzz) reached the bridge-side fraction ≤ 0.
     #[inline]
     pub fn set(&mut self, idx: usize, frac: f64) {
         if idx != self.idx && self.pending.is_none() {
             self.pending = Some((self.idx, self.frac.coefficient()));
         }
         self.idx = idx;
+        let frac = if frac.is_nan() {
+            1.0
+        } else {
+            frac.clamp(MIN_FRAC, MAX_FRAC)
+        };
         self.frac.set_coefficient(allpass::thiran_coefficient(frac));
     }
 
@@ -132,6 +145,35 @@ mod tests {
         assert_eq!(split(10.7, 9, 1, false), 10);
         assert_eq!(split(0.9, 0, 0, true), 0);
         assert_eq!(split(0.9, 3, 1, true), 1); // centred, at least min
+    }
+
+    /// Fractions a split should never give (0, negative, NaN, huge) leave the section
+    /// stable and the output finite.
+    #[test]
+    fn out_of_range_fractions_stay_stable() {
+        let mut line = DelayLine::new(64);
+        for frac in [
+            0.0,
+            -0.7,
+            -1.0,
+            -5.0,
+            f64::NAN,
+            1e9,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            let mut tap = FracTap::new();
+            tap.set(10, frac);
+            assert!(
+                tap.allpass().coefficient().abs() < 0.9,
+                "{frac}: {}",
+                tap.allpass().coefficient()
+            );
+            for n in 0..2000 {
+                line.push(if n % 50 == 0 { 1.0 } else { 0.0 });
+                assert!(tap.tick(&line).abs() < 10.0, "{frac}");
+            }
+        }
     }
 
     /// A slowly growing delay read from a sine: with the hand-over the output's largest
