@@ -30,6 +30,8 @@ mod counting {
             unsafe { System.alloc(layout) }
         }
         unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            // Frees count too: a free on the audio thread is a real-time hazard as well.
+            let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
             // SAFETY: same contract as the caller's.
             unsafe { System.dealloc(ptr, layout) }
         }

@@ -4,7 +4,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Counts every allocation and reallocation made through the global allocator.
+/// Counts every allocation, reallocation and free made through the global allocator (a
+/// free on the audio thread is as much a real-time hazard as an allocation: it may take
+/// the allocator's lock or return memory to the system).
 struct Counting;
 
 pub static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -17,6 +19,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
         // SAFETY: same contract as the caller's.
         unsafe { System.dealloc(ptr, layout) }
     }
