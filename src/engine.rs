@@ -401,6 +401,26 @@ impl Engine {
         let a = self.smoothing_coeff;
         let mut bows = [BowState::default(); MAX_STRINGS];
         let mut contacts = [ContactSolution::default(); MAX_STRINGS];
+        // A string whose controls hold still over the block and whose smoothing has
+        // settled (every value a fixed point of its one-pole) keeps the same bowing on
+        // every sample: set once, not ramped per sample (bit-identical: the ramp of equal
+        // ends is that value, and a fixed point stays put).
+        let mut ramping = [true; MAX_STRINGS];
+        for ((s, bow), live) in self.smoothed.iter().zip(&mut bows).zip(&mut ramping) {
+            let settled =
+                |from: f64, to: f64, value: f64| from == to && to + a * (value - to) == value;
+            if settled(s.from.bow_force_n, s.to.bow_force_n, s.force_n)
+                && settled(s.from.bow_speed_mps, s.to.bow_speed_mps, s.speed_mps)
+                && settled(s.from.beta, s.to.beta, s.beta)
+                && settled(s.from_log2_pitch, s.to_log2_pitch, s.log2_pitch)
+            {
+                *live = false;
+                *bow = BowState {
+                    speed_mps: s.speed_mps,
+                    force_n: s.force_n.max(0.0),
+                };
+            }
+        }
         let mut k = 0usize;
         let mut finite = true;
         for j in 0..len {
@@ -408,7 +428,14 @@ impl Engine {
             for _ in 0..self.factor {
                 k += 1;
                 let t = k as f64 / total;
-                for (s, bow) in self.smoothed.iter_mut().zip(&mut bows).take(n_strings) {
+                for ((s, bow), _) in self
+                    .smoothed
+                    .iter_mut()
+                    .zip(&mut bows)
+                    .zip(&ramping)
+                    .take(n_strings)
+                    .filter(|(_, live)| **live)
+                {
                     let ramp = |from: f64, to: f64| from + (to - from) * t;
                     let force = ramp(s.from.bow_force_n, s.to.bow_force_n);
                     let speed = ramp(s.from.bow_speed_mps, s.to.bow_speed_mps);

@@ -10,7 +10,7 @@ use crate::body::{Mode, bridge::Bridge};
 use crate::bow::{ContactSolution, FrictionConfig};
 use crate::controls::MAX_STRINGS;
 use crate::string::StringParams;
-use crate::string::waveguide::{Waveguide, WaveguideOptions};
+use crate::string::waveguide::{Waveguide, WaveguideOptions, filter_finger_blocks};
 
 /// Instantaneous bowing values for one string at one internal sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -123,6 +123,9 @@ impl Instrument {
         contacts: &mut [ContactSolution; MAX_STRINGS],
     ) -> f64 {
         let n = self.strings.len();
+        // The finger-loop filters of all strings together when they fall due together
+        // (one string per vector lane, bit-identical to each string's own block).
+        filter_finger_blocks(&mut self.strings);
         let mut incident = [0.0; MAX_STRINGS];
         let mut reflected = [0.0; MAX_STRINGS];
         for (a, s) in incident.iter_mut().zip(&self.strings) {

@@ -24,6 +24,8 @@ pub struct ModeBank {
     s2: Vec<f64>,
     /// y_0 = Σ b_0: the instantaneous admittance, s/kg.
     y0: f64,
+    /// v_hist = Σ s_1, kept up to date by every change of the states, m/s.
+    v_hist: f64,
 }
 
 /// The pre-warped bilinear transform of one mode's resonator (§2.3): the constant k that
@@ -95,7 +97,23 @@ impl ModeBank {
     /// History velocity v_hist = Σ_k s_{1,k}, m/s, known before this sample's force.
     #[inline]
     pub fn history_velocity(&self) -> f64 {
-        self.s1.iter().sum()
+        self.v_hist
+    }
+
+    /// Σ s_1 in four partial sums (a single chain of 15 dependent adds sat in the critical
+    /// path of every sample's bridge solve; summed while the states are fresh, it overlaps
+    /// with the strings' work). Exact arithmetic is unchanged; rounding differs.
+    #[inline]
+    fn sum_history(s1: &[f64]) -> f64 {
+        let mut acc = [0.0; 4];
+        let chunks = s1.chunks_exact(4);
+        let tail: f64 = chunks.remainder().iter().sum();
+        for c in chunks {
+            for k in 0..4 {
+                acc[k] += c[k];
+            }
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
     }
 
     /// Advance every mode by one sample with bridge force `force_n`.
@@ -110,12 +128,14 @@ impl ModeBank {
             s1[k] = -a1[k] * y + s2[k];
             s2[k] = -bx - a2[k] * y;
         }
+        self.v_hist = Self::sum_history(s1);
     }
 
     /// Zero all mode states.
     pub fn reset(&mut self) {
         self.s1.fill(0.0);
         self.s2.fill(0.0);
+        self.v_hist = 0.0;
     }
 
     /// Flush denormal-range states to zero (call once per block).
@@ -125,6 +145,7 @@ impl ModeBank {
                 *s = 0.0;
             }
         }
+        self.v_hist = Self::sum_history(&self.s1);
     }
 
     /// True when every state is finite.

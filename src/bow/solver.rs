@@ -121,6 +121,14 @@ impl SlipCurve {
             }
             u_star
         };
+        if let FrictionCurve::Hyperbolic { mu_s, mu_d, v0_mps } = *curve {
+            let u = hyperbolic_root(big_u, load, mu_s, mu_d, v0_mps).clamp(lo, big_u);
+            return ContactSolution {
+                force_n: -s * normal_force_n * curve.mu(u),
+                dv_mps: s * u,
+                stuck: false,
+            };
+        }
         // Largest root in [lo, U]: Newton from U, bracketed by [lo, U].
         let (mut lo, mut hi) = (lo, big_u);
         let mut u = big_u;
@@ -171,6 +179,28 @@ impl SlipCurve {
     }
 }
 
+/// The largest root of g(u) = U − u − load μ(u) for the hyperbolic curve μ(u) = μ_d +
+/// (μ_s − μ_d) v_0/(v_0 + u), in closed form: times (v_0 + u) > 0, g = 0 is the quadratic
+/// (A − u)(v_0 + u) = B with A = U − load μ_d and B = load (μ_s − μ_d) v_0, whose larger
+/// root is u₊ = h + √(((A + v_0)/2)² − B), h = (A − v_0)/2 (the outer, stable
+/// intersection Newton's iteration from U finds; the caller has checked that it exists).
+/// For h < 0 it is taken as (B − A v_0)/u₋ (the product of the roots), free of
+/// cancellation. [ENG] Exact to rounding, where the Newton iteration stops within
+/// [`SLIP_TOLERANCE_MPS`]; no iteration, one square root.
+#[inline]
+fn hyperbolic_root(big_u: f64, load: f64, mu_s: f64, mu_d: f64, v0_mps: f64) -> f64 {
+    let a = big_u - load * mu_d;
+    let b = load * (mu_s - mu_d) * v0_mps;
+    let h = 0.5 * (a - v0_mps);
+    let m = 0.5 * (a + v0_mps);
+    let root = (m * m - b).max(0.0).sqrt();
+    if h >= 0.0 {
+        h + root
+    } else {
+        (b - a * v0_mps) / (h - root)
+    }
+}
+
 /// Largest last Newton step after which μ at the root is taken from the last evaluation
 /// by a first-order Taylor step instead of a new one, m/s.
 const TAYLOR_STEP_MPS: f64 = 1e-9;
@@ -213,6 +243,31 @@ mod tests {
             count += 1;
         }
         assert_eq!(count, 14);
+    }
+
+    /// The closed-form hyperbolic root solves g(u) = 0 to rounding, inside (0, U], and is
+    /// the outer root (g < 0 just above it), wherever a slip root exists.
+    #[test]
+    fn hyperbolic_root_is_the_outer_root() {
+        let (mu_s, mu_d, v0) = (0.8, 0.4, 0.2);
+        let c = FrictionCurve::FC_H;
+        for &big_u in &[1e-6, 1e-3, 0.05, 0.3, 1.0, 3.0] {
+            for &load in &[0.01, 0.3, 1.0, 2.5] {
+                let g = |u: f64| big_u - u - load * c.mu(u);
+                let u_star = c.peak_speed(load, big_u);
+                if g(u_star.min(big_u)) < 0.0 {
+                    continue; // no slip root
+                }
+                let u = hyperbolic_root(big_u, load, mu_s, mu_d, v0);
+                assert!(u >= 0.0 && u <= big_u + 1e-15, "U {big_u} load {load}: {u}");
+                assert!(
+                    g(u).abs() < 1e-14 * (1.0 + big_u),
+                    "U {big_u} load {load}: g {}",
+                    g(u)
+                );
+                assert!(g(u + 1e-9 * (1.0 + big_u)) < 0.0);
+            }
+        }
     }
 
     /// Random cases on every curve satisfy the load line and the friction bounds.

@@ -132,6 +132,101 @@ pub fn process_block(sections: &mut [Allpass1], buf: &mut [f64]) {
 }
 }
 
+/// Cascades [`process_block_lanes`] filters at once (the strings of one bridge).
+pub const LANES: usize = 4;
+
+/// Sections per pass of [`process_block_lanes`] (each a [`LANES`]-wide vector recursion;
+/// four keep coefficients and states in the 16 vector registers of AVX2).
+const LANE_PASS: usize = 4;
+
+crate::util::simd::multiversion! {
+/// [`process_block`] for up to [`LANES`] cascades at once: lane `l` of every `buf` sample
+/// (oldest first, in place) runs through `cascades[l]`, each cascade with its own shared
+/// coefficient and section count. A lane past the end of its cascade passes its samples
+/// through unchanged (a section with a = 1, c = 0: y = x exactly, its state never
+/// stored), as does a lane with no cascade. Every lane's arithmetic is exactly that of
+/// [`process_block`] on its own (the same operations in the same order, to the bit); the
+/// lanes share vector instructions, so four strings cost about what one did.
+pub fn process_block_lanes(cascades: &mut [&mut [Allpass1]], buf: &mut [[f64; LANES]]) {
+    debug_assert!(cascades.len() <= LANES);
+    let max = cascades.iter().map(|c| c.len()).max().unwrap_or(0);
+    // Where every lane has real sections: one (a, c) per lane (a cascade shares its
+    // coefficient), eight sections per pass (eight independent recursions in flight).
+    let common = if cascades.len() == LANES {
+        cascades.iter().map(|c| c.len()).min().unwrap_or(0)
+    } else {
+        0
+    };
+    let mut a = [1.0; LANES];
+    let mut c = [0.0; LANES];
+    for (lane, cascade) in cascades.iter().enumerate() {
+        if let Some(first) = cascade.first() {
+            (a[lane], c[lane]) = (first.a, first.c);
+        }
+    }
+    let mut k0 = 0;
+    while k0 + PASS <= common {
+        let mut s = [[0.0; LANES]; PASS];
+        for (lane, cascade) in cascades.iter().enumerate() {
+            for (k, sk) in s.iter_mut().enumerate() {
+                sk[lane] = cascade[k0 + k].s;
+            }
+        }
+        for x in buf.iter_mut() {
+            let mut y = *x;
+            for sk in s.iter_mut() {
+                let mut out = [0.0; LANES];
+                for l in 0..LANES {
+                    out[l] = c[l] * sk[l] + a[l] * y[l];
+                    sk[l] = c[l] * y[l] - a[l] * sk[l];
+                }
+                y = out;
+            }
+            *x = y;
+        }
+        for (lane, cascade) in cascades.iter_mut().enumerate() {
+            for (k, sk) in s.iter().enumerate() {
+                cascade[k0 + k].s = sk[lane];
+            }
+        }
+        k0 += PASS;
+    }
+    // The rest, where some lanes may have ended (pass-through sections).
+    while k0 < max {
+        let mut a = [[1.0; LANES]; LANE_PASS];
+        let mut c = [[0.0; LANES]; LANE_PASS];
+        let mut s = [[0.0; LANES]; LANE_PASS];
+        for (lane, cascade) in cascades.iter().enumerate() {
+            for k in 0..LANE_PASS {
+                if let Some(sec) = cascade.get(k0 + k) {
+                    (a[k][lane], c[k][lane], s[k][lane]) = (sec.a, sec.c, sec.s);
+                }
+            }
+        }
+        for x in buf.iter_mut() {
+            let mut y = *x;
+            for k in 0..LANE_PASS {
+                let mut out = [0.0; LANES];
+                for l in 0..LANES {
+                    out[l] = c[k][l] * s[k][l] + a[k][l] * y[l];
+                    s[k][l] = c[k][l] * y[l] - a[k][l] * s[k][l];
+                }
+                y = out;
+            }
+            *x = y;
+        }
+        for (lane, cascade) in cascades.iter_mut().enumerate() {
+            for k in 0..LANE_PASS {
+                if let Some(sec) = cascade.get_mut(k0 + k) {
+                    sec.s = s[k][lane];
+                }
+            }
+        }
+        k0 += LANE_PASS;
+    }
+}
+}
+
 /// Sections per pass of [`process_block`]: independent recursions the processor can
 /// overlap (one shared coefficient keeps them all in registers).
 const PASS: usize = 8;
@@ -217,6 +312,69 @@ mod tests {
             }
             for (i, (p, q)) in ya.iter().zip(&yb).enumerate() {
                 assert!((p - q).abs() < 1e-12, "n {n} i {i}: {p} vs {q}");
+            }
+        }
+    }
+
+    /// The lane cascades equal each cascade's own block filter to the bit, with different
+    /// coefficients and section counts per lane (and an empty one), across blocks.
+    #[test]
+    fn lanes_match_single_cascades_exactly() {
+        // With an empty lane (pass-through passes only), and with four cascades long
+        // enough for the eight-section passes.
+        let sets: [&[(f64, usize)]; 3] = [
+            &[(-0.6, 24), (-0.3, 13), (0.2, 0), (-0.45, 7)],
+            &[(-0.6, 24), (-0.3, 17), (0.2, 9), (-0.45, 16)],
+            &[(-0.5, 11), (0.1, 3)],
+        ];
+        for specs in sets {
+            check_lanes(specs);
+        }
+    }
+
+    fn check_lanes(specs: &[(f64, usize)]) {
+        let mut lanes: Vec<Vec<Allpass1>> = specs
+            .iter()
+            .map(|&(a, n)| vec![Allpass1::new(a); n])
+            .collect();
+        let mut single = lanes.clone();
+        let x = |i: usize, l: usize| {
+            if i < 60 {
+                ((i * 7919 + 31 * l) % 13) as f64 - 6.5
+            } else {
+                0.0
+            }
+        };
+        let m = specs.len();
+        let mut y_single: Vec<Vec<f64>> = (0..m)
+            .map(|l| (0..700).map(|i| x(i, l)).collect())
+            .collect();
+        for (cascade, y) in single.iter_mut().zip(&mut y_single) {
+            for block in y.chunks_mut(64) {
+                process_block(cascade, block);
+            }
+        }
+        let mut y_lanes: Vec<[f64; LANES]> = (0..700)
+            .map(|i| std::array::from_fn(|l| if l < m { x(i, l) } else { 0.0 }))
+            .collect();
+        for block in y_lanes.chunks_mut(64) {
+            let mut refs: Vec<&mut [Allpass1]> =
+                lanes.iter_mut().map(|c| c.as_mut_slice()).collect();
+            process_block_lanes(&mut refs, block);
+        }
+        for l in 0..m {
+            for i in 0..700 {
+                assert_eq!(
+                    y_lanes[i][l].to_bits(),
+                    y_single[l][i].to_bits(),
+                    "{specs:?} lane {l} i {i}"
+                );
+            }
+            for (p, q) in lanes[l].iter().zip(&single[l]) {
+                assert_eq!(p.s.to_bits(), q.s.to_bits());
+            }
+            if specs[l].1 == 0 {
+                assert!((0..700).all(|i| y_lanes[i][l] == x(i, l)), "pass-through");
             }
         }
     }

@@ -68,6 +68,11 @@ impl DelayLine {
             .sum()
     }
 
+    /// Largest magnitude of the whole buffer.
+    pub fn max_abs(&self) -> f64 {
+        self.buf.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+    }
+
     /// Flush denormal-range contents (per block).
     pub fn flush_denormals(&mut self) {
         for x in &mut self.buf {

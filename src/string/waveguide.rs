@@ -27,8 +27,11 @@
 //! 192 kHz or faster (§5.4). With torsion off none of this code runs, and the string is
 //! bit-identical to the transverse-only model.
 
+mod lanes;
 mod pluck;
 mod tap;
+
+pub(crate) use lanes::filter_finger_blocks;
 
 pub use pluck::PluckPulse;
 pub use tap::{FRAC_MAX, FRAC_MIN};
@@ -182,6 +185,15 @@ impl TorsionLine {
         y
     }
 
+    /// Largest magnitude of anything the line holds (its whole buffer, the Thiran and
+    /// low-pass states), m/s.
+    fn max_abs(&self) -> f64 {
+        self.line
+            .max_abs()
+            .max(self.frac.energy().sqrt())
+            .max(self.state.abs())
+    }
+
     /// Z_R-less energy Σ w² of the waves in flight and the Thiran state, m²/s².
     fn sum_squares(&self) -> f64 {
         self.line.sum_squares(self.idx + 1) + self.frac.energy()
@@ -204,6 +216,13 @@ impl TorsionLine {
         ok && self.frac.is_finite() && self.state.is_finite()
     }
 }
+
+/// Largest torsional wave (surface velocity) an unbowed string may hold for its torsional
+/// lines to be set to rest and skipped, m/s: 10⁻⁶ of a 0.1 m/s bow stroke, −120 dB [ENG].
+/// Unbowed (F_b = 0, f = 0), the torsional lines exchange nothing with the transverse
+/// waves, so they only decay; at rest they would compute zeros, which is what skipping
+/// them gives until the bow is set down again ([`Waveguide::tick`]).
+pub const TORSION_IDLE_MPS: f64 = 1e-7;
 
 /// Relative β change beyond which [`Waveguide::refresh_design`] redesigns the whole loop.
 pub const BETA_REDESIGN_TOLERANCE: f64 = 0.02;
@@ -383,6 +402,11 @@ pub struct Waveguide {
     last: ContactSolution,
     /// Bow speed of the last sample, m/s.
     last_bow_speed_mps: f64,
+    /// The torsional lines are at rest and skipped while the string is unbowed
+    /// ([`TORSION_IDLE_MPS`]).
+    torsion_idle: bool,
+    /// The bow touched the string (F_b > 0) since the last [`Self::housekeeping`].
+    bowed_since_housekeeping: bool,
 }
 
 impl Waveguide {
@@ -464,6 +488,8 @@ impl Waveguide {
             friction: FrictionModel::new(friction, sample_rate_hz),
             last: ContactSolution::default(),
             last_bow_speed_mps: 0.0,
+            torsion_idle: false,
+            bowed_since_housekeeping: false,
         };
         s.set_pitch(params.open_freq_hz);
         s
@@ -826,7 +852,11 @@ impl Waveguide {
         bow_force_n: f64,
     ) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
-        if self.options.torsion {
+        if self.options.torsion && bow_force_n > 0.0 {
+            self.torsion_idle = false;
+            self.bowed_since_housekeeping = true;
+        }
+        if self.options.torsion && !self.torsion_idle {
             // §3.1: v_h = a_T,b + a_T,f + a_R,b + a_R,f.
             let (r_b, r_f) = (
                 self.torsion_bridge.incoming(),
@@ -855,6 +885,8 @@ impl Waveguide {
         velocity_mps: f64,
     ) -> ContactSolution {
         let (a_b, a_f) = self.incoming(reflected);
+        self.torsion_idle = false;
+        self.bowed_since_housekeeping = true;
         let (r_b, r_f) = if self.options.torsion {
             (
                 self.torsion_bridge.incoming(),
@@ -895,6 +927,7 @@ impl Waveguide {
         self.to_bridge.pop_replace(tb);
         self.add_to_finger(0, v);
         if self.options.torsion {
+            self.torsion_idle = false;
             let r = impulse_ns * self.sample_rate_hz * self.y_torsion;
             for t in [&mut self.torsion_bridge, &mut self.torsion_finger] {
                 let x = t.line.read(0) + r;
@@ -1096,11 +1129,19 @@ impl Waveguide {
         let a_b = self.from_bridge_tap.tick(&self.from_bridge);
         // The finger loop's loss, dispersion and −1 are applied to the waves leaving the
         // bow, in blocks, before the bow reads them a round trip later.
-        if self.finger_raw > 0 && self.finger_raw >= self.finger_tap.min_idx().min(FINGER_BLOCK) {
+        if self.finger_block_due() {
             self.filter_finger_block();
         }
         let a_f = self.finger_tap.tick(&self.finger);
         (a_b, a_f)
+    }
+
+    /// True when the waves still to be filtered must be filtered before this sample's read
+    /// of the finger loop: the bow would read the oldest of them next, or a whole
+    /// [`FINGER_BLOCK`] is waiting.
+    #[inline]
+    fn finger_block_due(&self) -> bool {
+        self.finger_raw > 0 && self.finger_raw >= self.finger_tap.min_idx().min(FINGER_BLOCK)
     }
 
     /// Run the finger loop's filters over the waves that left the bow toward the finger
@@ -1233,6 +1274,7 @@ impl Waveguide {
         }
         self.torsion_bridge.reset();
         self.torsion_finger.reset();
+        self.torsion_idle = false;
         self.friction.reset();
         self.last = ContactSolution::default();
     }
@@ -1244,18 +1286,37 @@ impl Waveguide {
         // pushes, and on the finger loop also the block the filters rewrote in place.
         // Everything older was checked and flushed then and is not written again
         // (plucks and Helmholtz states, which write older samples, ask for a full pass).
-        let recent = self.unchecked.saturating_add(FINGER_BLOCK + 1);
+        // The finger loop's margin covers the block its filters rewrote; one sample more
+        // everywhere covers a strike's change to the newest sample.
+        let recent = self.unchecked.saturating_add(1);
+        let recent_finger = self.unchecked.saturating_add(FINGER_BLOCK + 1);
         self.unchecked = 0;
         let mut ok = self.to_bridge.flush_denormals_and_check_recent(recent);
         ok &= self.from_bridge.flush_denormals_and_check_recent(recent);
-        ok &= self.finger.flush_denormals_and_check_recent(recent);
+        ok &= self.finger.flush_denormals_and_check_recent(recent_finger);
         self.from_bridge_tap.allpass_mut().flush_denormals();
         self.finger_tap.allpass_mut().flush_denormals();
         for ap in &mut self.dispersion {
             ap.flush_denormals();
         }
-        ok &= self.torsion_bridge.flush_denormals_and_check(recent);
-        ok &= self.torsion_finger.flush_denormals_and_check(recent);
+        if self.options.torsion && !self.torsion_idle {
+            ok &= self.torsion_bridge.flush_denormals_and_check(recent);
+            ok &= self.torsion_finger.flush_denormals_and_check(recent);
+            // Unbowed for a whole block with the torsional waves died away: rest them.
+            if ok
+                && !self.bowed_since_housekeeping
+                && self
+                    .torsion_bridge
+                    .max_abs()
+                    .max(self.torsion_finger.max_abs())
+                    < TORSION_IDLE_MPS
+            {
+                self.torsion_bridge.reset();
+                self.torsion_finger.reset();
+                self.torsion_idle = true;
+            }
+        }
+        self.bowed_since_housekeeping = false;
         ok && self.from_bridge_tap.allpass().is_finite()
             && self.finger_tap.allpass().is_finite()
             && self.dispersion.iter().all(|a| a.is_finite())

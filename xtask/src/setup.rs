@@ -1,7 +1,7 @@
 //! `cargo xtask setup`: check for and install the system packages the build links against.
 //!
 //! Besides the build's libraries this covers the programs the tests start: `jackd` (the
-//! JACK test of `rosin play`) and `Xvfb`.
+//! JACK test of `rosin play`) and `Xvfb`, and STK for the comparison bench.
 //!
 //! Debian/Ubuntu only: packages are checked with `dpkg-query` and installed with
 //! `apt-get install -y` when running as root; otherwise the exact `sudo apt-get install`
@@ -48,6 +48,11 @@ const REQUIREMENTS: &[Requirement] = &[
         // jack1's server (jackd1) provides `jackd` as well; it goes with libjack-dev.
         packages: &["jackd2", "jackd1"],
         why: "jackd: the JACK server standalone/tests/play_jack.rs starts (`-d dummy`)",
+    },
+    Requirement {
+        packages: &["libstk-dev"],
+        why: "STK 4.6 (headers, -lstk): benches/versus_stk.rs times stk::Bowed beside Rosin \
+              (only that bench; it skips STK with a message when missing)",
     },
     Requirement {
         packages: &["xvfb"],
