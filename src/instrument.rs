@@ -115,7 +115,7 @@ impl Instrument {
 
     /// The bridge junction for all strings, then each string's bow junction; `primed`
     /// names a string whose bow-point velocity is prescribed instead of solved.
-    #[inline]
+    #[inline(always)]
     fn tick_with(
         &mut self,
         bows: &[BowState; MAX_STRINGS],

@@ -68,6 +68,21 @@ impl DelayLine {
             .sum()
     }
 
+    /// The `n` most recent samples (at most the whole buffer), oldest first, as two runs
+    /// of the buffer (the first empty unless they wrap around its start).
+    #[inline]
+    pub fn recent_mut(&mut self, n: usize) -> (&mut [f64], &mut [f64]) {
+        let len = self.buf.len();
+        let n = n.min(len);
+        let end = self.head + 1;
+        if n <= end {
+            (&mut [], &mut self.buf[end - n..end])
+        } else {
+            let (front, back) = self.buf.split_at_mut(len - (n - end));
+            (back, &mut front[..end])
+        }
+    }
+
     /// Largest magnitude of the whole buffer.
     pub fn max_abs(&self) -> f64 {
         self.buf.iter().fold(0.0, |m: f64, x| m.max(x.abs()))

@@ -30,6 +30,8 @@
 mod lanes;
 mod pluck;
 mod tap;
+#[cfg(test)]
+mod tests;
 
 pub(crate) use lanes::filter_finger_blocks;
 
@@ -176,7 +178,7 @@ impl TorsionLine {
     }
 
     /// The wave arriving back at the bow this sample: H_R(−read) (§5.3 step 3).
-    #[inline]
+    #[inline(always)]
     fn incoming(&mut self) -> f64 {
         let x = self.frac.tick(-self.line.read(self.idx));
         let p = self.loss.pole;
@@ -844,7 +846,7 @@ impl Waveguide {
 
     /// One sample at the bow, given this sample's reflected wave from the bridge
     /// `reflected`, the bow speed v_b and the bow force F_b (§5.3 steps 1–7).
-    #[inline]
+    #[inline(always)]
     pub fn tick(
         &mut self,
         reflected: f64,
@@ -1117,7 +1119,7 @@ impl Waveguide {
         self.last_bow_speed_mps = bow_speed_mps;
     }
 
-    #[inline]
+    #[inline(always)]
     fn incoming(&mut self, reflected: f64) -> (f64, f64) {
         // Bridge-side loss shelf on the reflected wave.
         // (The shelf's input gain (1 − p)/(1 − q), times the damping, is precomputed.)
@@ -1139,7 +1141,7 @@ impl Waveguide {
     /// True when the waves still to be filtered must be filtered before this sample's read
     /// of the finger loop: the bow would read the oldest of them next, or a whole
     /// [`FINGER_BLOCK`] is waiting.
-    #[inline]
+    #[inline(always)]
     fn finger_block_due(&self) -> bool {
         self.finger_raw > 0 && self.finger_raw >= self.finger_tap.min_idx().min(FINGER_BLOCK)
     }
@@ -1188,14 +1190,14 @@ impl Waveguide {
 
     /// Outgoing torsional waves (§3.1, §5.3 step 7): each line gets the other side's
     /// incoming wave plus f/(2Z_R).
-    #[inline]
+    #[inline(always)]
     fn outgoing_torsion(&mut self, r_b: f64, r_f: f64, force_n: f64) {
         let half = force_n * self.y_torsion;
         self.torsion_bridge.line.push(r_f + half);
         self.torsion_finger.line.push(r_b + half);
     }
 
-    #[inline]
+    #[inline(always)]
     fn outgoing(&mut self, a_b: f64, a_f: f64, sol: ContactSolution, bow_speed_mps: f64) {
         // f/(2Z_0); bit-identical to the former f·Y_bow when torsion is off.
         let half = sol.force_n * self.y_transverse;

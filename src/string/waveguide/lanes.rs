@@ -82,9 +82,10 @@ pub(crate) fn filter_finger_blocks(strings: &mut [Waveguide]) -> bool {
     }
     let n = raw.min(FINGER_BLOCK);
     let mut buf = [[0.0; LANES]; FINGER_BLOCK];
-    for (l, s) in strings.iter().enumerate() {
-        for (j, x) in buf[..n].iter_mut().enumerate() {
-            x[l] = s.finger.read(n - 1 - j);
+    for (l, s) in strings.iter_mut().enumerate() {
+        let (older, newer) = s.finger.recent_mut(n);
+        for (x, v) in buf[..n].iter_mut().zip(older.iter().chain(newer.iter())) {
+            x[l] = *v;
         }
     }
     let count = strings.len();
@@ -102,8 +103,9 @@ pub(crate) fn filter_finger_blocks(strings: &mut [Waveguide]) -> bool {
     }
     for (l, (s, f)) in strings.iter_mut().zip(loss).enumerate() {
         s.loss.state = f.state;
-        for (j, x) in buf[..n].iter().enumerate() {
-            s.finger.set(n - 1 - j, -x[l]);
+        let (older, newer) = s.finger.recent_mut(n);
+        for (x, v) in buf[..n].iter().zip(older.iter_mut().chain(newer.iter_mut())) {
+            *v = -x[l];
         }
         s.finger_raw = 0;
     }
