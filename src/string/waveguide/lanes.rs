@@ -12,52 +12,51 @@
 use super::{FINGER_BLOCK, LossFilter, NUM_SHELVES, Waveguide};
 use crate::string::allpass::{self, Allpass1, LANES};
 
-/// Shelves per pass of [`loss_lanes`].
-const SHELF_PASS: usize = 4;
-
 crate::util::simd::multiversion! {
 /// [`LossFilter::process_block`] for up to [`LANES`] strings, lane `l` through `filters[l]`
-/// (a lane without a filter is zeroed: gain and shelves 0).
+/// (a lane without a filter is zeroed: gain and shelves 0), all shelves in one pass.
+///
+/// A shelf's last input x₁ is the last output y₁ of the shelf before it (its input is
+/// that shelf's output), so only the first shelf's x₁ is kept apart: nine state vectors
+/// instead of sixteen stay in registers. The stored states keep both; the arithmetic is
+/// that of [`LossFilter::process_block`], to the bit.
 fn loss_lanes(filters: &mut [LossFilter], buf: &mut [[f64; LANES]]) {
-    const { assert!(NUM_SHELVES.is_multiple_of(SHELF_PASS)) };
     let mut gain = [0.0; LANES];
-    for (g, f) in gain.iter_mut().zip(filters.iter()) {
-        *g = f.gain;
+    let mut g = [[0.0; LANES]; NUM_SHELVES];
+    let mut q = [[0.0; LANES]; NUM_SHELVES];
+    let mut p = [[0.0; LANES]; NUM_SHELVES];
+    let mut x1 = [0.0; LANES];
+    let mut y1 = [[0.0; LANES]; NUM_SHELVES];
+    for (l, f) in filters.iter().enumerate() {
+        gain[l] = f.gain;
+        x1[l] = f.state[0].0;
+        for k in 0..NUM_SHELVES {
+            (g[k][l], q[k][l], p[k][l]) = f.coefficients[k];
+            y1[k][l] = f.state[k].1;
+        }
     }
-    for x in buf.iter_mut() {
+    for v in buf.iter_mut() {
+        let mut u = [0.0; LANES];
         for l in 0..LANES {
-            x[l] *= gain[l];
+            u[l] = v[l] * gain[l];
         }
+        let mut last_in = x1;
+        x1 = u;
+        for k in 0..NUM_SHELVES {
+            let mut y = [0.0; LANES];
+            for l in 0..LANES {
+                y[l] = g[k][l] * (u[l] - q[k][l] * last_in[l]) + p[k][l] * y1[k][l];
+            }
+            last_in = y1[k];
+            y1[k] = y;
+            u = y;
+        }
+        *v = u;
     }
-    for k0 in (0..NUM_SHELVES).step_by(SHELF_PASS) {
-        let mut g = [[0.0; LANES]; SHELF_PASS];
-        let mut q = [[0.0; LANES]; SHELF_PASS];
-        let mut p = [[0.0; LANES]; SHELF_PASS];
-        let mut x1 = [[0.0; LANES]; SHELF_PASS];
-        let mut y1 = [[0.0; LANES]; SHELF_PASS];
-        for (l, f) in filters.iter().enumerate() {
-            for k in 0..SHELF_PASS {
-                (g[k][l], q[k][l], p[k][l]) = f.coefficients[k0 + k];
-                (x1[k][l], y1[k][l]) = f.state[k0 + k];
-            }
-        }
-        for v in buf.iter_mut() {
-            let mut u = *v;
-            for k in 0..SHELF_PASS {
-                let mut y = [0.0; LANES];
-                for l in 0..LANES {
-                    y[l] = g[k][l] * (u[l] - q[k][l] * x1[k][l]) + p[k][l] * y1[k][l];
-                }
-                x1[k] = u;
-                y1[k] = y;
-                u = y;
-            }
-            *v = u;
-        }
-        for (l, f) in filters.iter_mut().enumerate() {
-            for k in 0..SHELF_PASS {
-                f.state[k0 + k] = (x1[k][l], y1[k][l]);
-            }
+    for (l, f) in filters.iter_mut().enumerate() {
+        f.state[0] = (x1[l], y1[0][l]);
+        for k in 1..NUM_SHELVES {
+            f.state[k] = (y1[k - 1][l], y1[k][l]);
         }
     }
 }
@@ -104,7 +103,10 @@ pub(crate) fn filter_finger_blocks(strings: &mut [Waveguide]) -> bool {
     for (l, (s, f)) in strings.iter_mut().zip(loss).enumerate() {
         s.loss.state = f.state;
         let (older, newer) = s.finger.recent_mut(n);
-        for (x, v) in buf[..n].iter().zip(older.iter_mut().chain(newer.iter_mut())) {
+        for (x, v) in buf[..n]
+            .iter()
+            .zip(older.iter_mut().chain(newer.iter_mut()))
+        {
             *v = -x[l];
         }
         s.finger_raw = 0;

@@ -47,7 +47,10 @@ fn unbowed_torsion_rests_and_wakes() {
         assert_eq!(ra, rb);
         let a = s.tick(ra, 0.1, 0.0);
         let b = computed.tick(rb, 0.1, 0.0);
-        assert_eq!((a.force_n, a.dv_mps, a.stuck), (b.force_n, b.dv_mps, b.stuck));
+        assert_eq!(
+            (a.force_n, a.dv_mps, a.stuck),
+            (b.force_n, b.dv_mps, b.stuck)
+        );
     }
     assert!(s.torsion_idle);
     s.tick(0.0, 0.1, 0.5);
