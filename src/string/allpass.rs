@@ -216,9 +216,9 @@ pub fn process_block_lanes(cascades: &mut [&mut [Allpass1]], buf: &mut [[f64; LA
             *x = y;
         }
         for (lane, cascade) in cascades.iter_mut().enumerate() {
-            for k in 0..LANE_PASS {
+            for (k, sk) in s.iter().enumerate() {
                 if let Some(sec) = cascade.get_mut(k0 + k) {
-                    sec.s = s[k][lane];
+                    sec.s = sk[lane];
                 }
             }
         }
