@@ -37,16 +37,43 @@ pub const RENDER_BLOCK: usize = 32;
 /// a 20 Hz-wide window's), short enough to leave a ringing tail's sound alone.
 pub const END_FADE_S: f64 = 0.05;
 
-/// Fade the end of `samples` out: the last [`END_FADE_S`] (all of a shorter render) are
-/// multiplied by the raised cosine w_k = ½(1 + cos(π (k + 1)/N)), k = 0..N − 1, which
-/// falls smoothly from 1 and makes the last sample exactly 0.
-pub fn fade_out_end(samples: &mut [f32], sample_rate_hz: f64) {
-    let n = ((END_FADE_S * sample_rate_hz).round() as usize).min(samples.len());
-    let start = samples.len() - n;
-    for (k, x) in samples[start..].iter_mut().enumerate() {
-        let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / n as f64).cos());
-        *x = (f64::from(*x) * w) as f32;
+/// The end fade of a render of known length, applied block by block as the render streams
+/// out: the last [`END_FADE_S`] (all of a shorter render) are multiplied by the raised
+/// cosine w_k = ½(1 + cos(π (k + 1)/N)), k = 0..N − 1, which falls smoothly from 1 and
+/// makes the last sample exactly 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EndFade {
+    /// First faded sample.
+    start: usize,
+    /// Faded samples, N.
+    len: usize,
+}
+
+impl EndFade {
+    /// The fade of a render of `total_samples` at `sample_rate_hz`.
+    pub fn new(total_samples: usize, sample_rate_hz: f64) -> Self {
+        let len = ((END_FADE_S * sample_rate_hz).round() as usize).min(total_samples);
+        Self {
+            start: total_samples - len,
+            len,
+        }
     }
+
+    /// Fade `block`, whose first sample is sample `first` of the render.
+    pub fn apply(&self, first: usize, block: &mut [f32]) {
+        let from = self.start.max(first);
+        for i in from..first + block.len() {
+            let k = i - self.start;
+            let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / self.len as f64).cos());
+            let x = &mut block[i - first];
+            *x = (f64::from(*x) * w) as f32;
+        }
+    }
+}
+
+/// Fade the end of a whole signal out ([`EndFade`] over all of `samples`).
+pub fn fade_out_end(samples: &mut [f32], sample_rate_hz: f64) {
+    EndFade::new(samples.len(), sample_rate_hz).apply(0, samples);
 }
 
 /// Probe channels at the audio rate, one entry per output sample.
@@ -62,6 +89,52 @@ pub struct Probes {
     pub stuck: Vec<bool>,
     /// Contact temperature rise, K (0 for a friction curve).
     pub temperature_k: Vec<f64>,
+}
+
+impl Probes {
+    /// Append one block of probes.
+    pub fn extend_from(&mut self, probes: &[Probe]) {
+        self.bridge_force_n
+            .extend(probes.iter().map(|p| p.bridge_force_n));
+        self.bow_velocity_mps
+            .extend(probes.iter().map(|p| p.bow_velocity_mps));
+        self.friction_force_n
+            .extend(probes.iter().map(|p| p.friction_force_n));
+        self.stuck.extend(probes.iter().map(|p| p.stuck));
+        self.temperature_k
+            .extend(probes.iter().map(|p| p.temperature_k));
+    }
+}
+
+/// Where a research render streams to, block by block ([`render_to`]): a file writer
+/// (`rosin render`) or memory ([`render`]).
+pub trait RenderOutput {
+    /// What stops the render (an I/O error).
+    type Error;
+    /// Whether the probe channels are wanted (if not, `probes` is empty and the engine
+    /// skips them).
+    fn wants_probes(&self) -> bool;
+    /// Take the block starting at sample `first`: the finished audio (DC blocked, faded)
+    /// and, if wanted, the probes (same length).
+    fn write_block(
+        &mut self,
+        first: usize,
+        audio: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error>;
+}
+
+/// What a streamed render reports at its end.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderInfo {
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Samples rendered (per channel).
+    pub total_samples: usize,
+    /// Decimation latency of the audio and bridge-force probe, samples.
+    pub latency_samples: usize,
+    /// Non-finite resets during the render (0 for a healthy run).
+    pub reset_events: u64,
 }
 
 /// A rendered score.
@@ -125,10 +198,15 @@ fn controls_at(
     c
 }
 
-/// Render `score` for [`Score::render_duration_s`]. Deterministic: the same score gives
+/// Render `score` for [`Score::render_duration_s`], streaming it to `out` in blocks of at
+/// most [`RENDER_BLOCK`] samples as they are computed: memory does not grow with the
+/// duration (the score's notes and lanes aside). Deterministic: the same score gives
 /// bit-identical output. The notes sound their written pitch ([`written_pitch`]) unless
-/// the score says `tuning = "exact-length"`.
-pub fn render(score: &Score) -> Rendered {
+/// the score says `tuning = "exact-length"`. Stops at the first error `out` returns.
+pub fn render_to<O: RenderOutput + ?Sized>(
+    score: &Score,
+    out: &mut O,
+) -> Result<RenderInfo, O::Error> {
     let config = engine_config(score);
     let mut engine = Engine::new(&config);
     let finger_hz = written_pitch::finger_pitches(score, &engine);
@@ -148,8 +226,14 @@ pub fn render(score: &Score) -> Rendered {
         .collect();
     events.sort_unstable();
     events.dedup();
-    let mut force_n = vec![0.0f64; total];
-    let mut probes = vec![Probe::default(); total];
+    // The audio: the output stage's bridge-force mode (DC blocked), mono, then the end fade.
+    let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
+    let fade = EndFade::new(total, fs);
+    let with_probes = out.wants_probes();
+    let mut force_n = [0.0f64; RENDER_BLOCK];
+    let mut probes = [Probe::default(); RENDER_BLOCK];
+    let mut audio = [0.0f32; RENDER_BLOCK];
+    let mut right = [0.0f32; RENDER_BLOCK]; // the same signal: the bridge-force mode is mono
     let mut pitches = [0.0; MAX_STRINGS];
     let mut pos = 0;
     let mut ev = 0;
@@ -159,30 +243,66 @@ pub fn render(score: &Score) -> Rendered {
         }
         let next_event = events.get(ev).copied().unwrap_or(total);
         let end = (pos + RENDER_BLOCK).min(next_event).min(total);
+        let n = end - pos;
         // Targets at the block's last sample; the engine ramps to them.
         let t = (end - 1) as f64 / fs;
         let controls = controls_at(score, &finger_hz, t, &mut pitches);
-        engine.process_force_with_probes(&controls, &mut force_n[pos..end], &mut probes[pos..end]);
+        if with_probes {
+            engine.process_force_with_probes(&controls, &mut force_n[..n], &mut probes[..n]);
+        } else {
+            engine.process_force(&controls, &mut force_n[..n]);
+        }
+        stage.process(&force_n[..n], &mut audio[..n], &mut right[..n]);
+        fade.apply(pos, &mut audio[..n]);
+        let probes = if with_probes { &probes[..n] } else { &[] };
+        out.write_block(pos, &audio[..n], probes)?;
         pos = end;
     }
-    // The audio: the output stage's bridge-force mode (no DC), mono, then the end fade.
-    let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
-    let mut audio = vec![0.0f32; total];
-    let mut right = vec![0.0f32; total]; // the same signal: the bridge-force mode is mono
-    stage.process(&force_n, &mut audio, &mut right);
-    fade_out_end(&mut audio, fs);
-    Rendered {
+    Ok(RenderInfo {
         sample_rate_hz: fs,
-        audio,
-        probes: Probes {
-            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
-            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
-            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
-            stuck: probes.iter().map(|p| p.stuck).collect(),
-            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
-        },
+        total_samples: total,
         latency_samples: engine.latency_samples(),
         reset_events: engine.reset_events(),
+    })
+}
+
+/// [`RenderOutput`] into memory, for [`render`].
+struct Collect {
+    audio: Vec<f32>,
+    probes: Probes,
+}
+
+impl RenderOutput for Collect {
+    type Error = std::convert::Infallible;
+    fn wants_probes(&self) -> bool {
+        true
+    }
+    fn write_block(
+        &mut self,
+        _first: usize,
+        audio: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error> {
+        self.audio.extend_from_slice(audio);
+        self.probes.extend_from(probes);
+        Ok(())
+    }
+}
+
+/// [`render_to`] into memory (for tests and studies of short scores: it holds about 45
+/// bytes per sample; `rosin render` streams to its files instead).
+pub fn render(score: &Score) -> Rendered {
+    let mut collect = Collect {
+        audio: Vec::new(),
+        probes: Probes::default(),
+    };
+    let Ok(info) = render_to(score, &mut collect);
+    Rendered {
+        sample_rate_hz: info.sample_rate_hz,
+        audio: collect.audio,
+        probes: collect.probes,
+        latency_samples: info.latency_samples,
+        reset_events: info.reset_events,
     }
 }
 
@@ -293,18 +413,59 @@ pub fn event_sample(time_s: f64, sample_rate_hz: f64) -> usize {
     (time_s * sample_rate_hz).round().max(0.0) as usize
 }
 
+/// Samples in a performance of `duration_s` at `sample_rate_hz` (per channel).
+pub fn performance_samples(duration_s: f64, sample_rate_hz: f64) -> usize {
+    (duration_s * sample_rate_hz).round().max(0.0) as usize
+}
+
+/// Where a performance streams to, block by block ([`render_performance_to`]).
+pub trait PerformanceOutput {
+    /// What stops the render (an I/O error).
+    type Error;
+    /// Whether the sink's probes are wanted (if not, `probes` is empty).
+    fn wants_probes(&self) -> bool;
+    /// Take the block starting at sample `first`, as played (not faded), with the probes
+    /// if wanted (same length).
+    fn write_block(
+        &mut self,
+        first: usize,
+        left: &[f32],
+        right: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error>;
+}
+
+/// What a streamed performance reports at its end.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PerformanceInfo {
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Samples rendered per channel ([`performance_samples`]).
+    pub total_samples: usize,
+    /// Latency of the audio, samples (the sink's).
+    pub latency_samples: usize,
+    /// Events at or after the end of the render, left out.
+    pub dropped_events: usize,
+}
+
 /// Play `events` (`(time_s, event)`, sorted by time) on `sink` for `duration_s` at
-/// `sample_rate_hz`: blocks of at most [`PERFORMANCE_BLOCK`] samples, each event at sample
+/// `sample_rate_hz` ([`performance_samples`]), streaming the audio to `out` as it is
+/// played: blocks of at most [`PERFORMANCE_BLOCK`] samples, each event at sample
 /// [`event_sample`] given to the block holding it as an offset into it. Events at or
-/// after the end are left out (counted). With `with_probes` the sink's probes are kept.
-pub fn render_performance<S: PerformanceSink + ?Sized>(
+/// after the end are left out (counted). Memory grows with the events, not the duration.
+/// Stops at the first error `out` returns.
+pub fn render_performance_to<S, O>(
     sink: &mut S,
     events: &[(f64, Event)],
     sample_rate_hz: f64,
     duration_s: f64,
-    with_probes: bool,
-) -> RenderedPerformance {
-    let total = (duration_s * sample_rate_hz).round().max(0.0) as usize;
+    out: &mut O,
+) -> Result<PerformanceInfo, O::Error>
+where
+    S: PerformanceSink + ?Sized,
+    O: PerformanceOutput + ?Sized,
+{
+    let total = performance_samples(duration_s, sample_rate_hz);
     let mut timed: Vec<(usize, Event)> = events
         .iter()
         .map(|&(t, e)| (event_sample(t, sample_rate_hz), e))
@@ -313,18 +474,16 @@ pub fn render_performance<S: PerformanceSink + ?Sized>(
     // without disturbing events of one sample.
     timed.sort_by_key(|&(sample, _)| sample);
     let dropped_events = timed.iter().filter(|&&(s, _)| s >= total).count();
-    let mut left = vec![0.0f32; total];
-    let mut right = vec![0.0f32; total];
-    let mut probes = if with_probes {
-        vec![Probe::default(); total]
-    } else {
-        Vec::new()
-    };
+    let with_probes = out.wants_probes();
+    let mut left = vec![0.0f32; PERFORMANCE_BLOCK];
+    let mut right = vec![0.0f32; PERFORMANCE_BLOCK];
+    let mut probes = vec![Probe::default(); if with_probes { PERFORMANCE_BLOCK } else { 0 }];
     let mut block_events: Vec<TimedEvent> = Vec::with_capacity(timed.len().min(4096));
     let mut next = 0;
     let mut pos = 0;
     while pos < total {
         let end = (pos + PERFORMANCE_BLOCK).min(total);
+        let n = end - pos;
         block_events.clear();
         while next < timed.len() && timed[next].0 < end {
             block_events.push(TimedEvent {
@@ -333,26 +492,73 @@ pub fn render_performance<S: PerformanceSink + ?Sized>(
             });
             next += 1;
         }
-        let (l, r) = (&mut left[pos..end], &mut right[pos..end]);
+        let (l, r) = (&mut left[..n], &mut right[..n]);
         if with_probes {
-            sink.process_with_probes(&block_events, l, r, &mut probes[pos..end]);
+            sink.process_with_probes(&block_events, l, r, &mut probes[..n]);
         } else {
             sink.process(&block_events, l, r);
         }
+        let p = if with_probes { &probes[..n] } else { &[] };
+        out.write_block(pos, &left[..n], &right[..n], p)?;
         pos = end;
     }
-    RenderedPerformance {
+    Ok(PerformanceInfo {
         sample_rate_hz,
-        left,
-        right,
-        probes: with_probes.then(|| Probes {
-            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
-            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
-            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
-            stuck: probes.iter().map(|p| p.stuck).collect(),
-            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
-        }),
+        total_samples: total,
         latency_samples: sink.latency_samples(),
         dropped_events,
+    })
+}
+
+/// [`PerformanceOutput`] into memory, for [`render_performance`].
+struct CollectPerformance {
+    left: Vec<f32>,
+    right: Vec<f32>,
+    probes: Option<Probes>,
+}
+
+impl PerformanceOutput for CollectPerformance {
+    type Error = std::convert::Infallible;
+    fn wants_probes(&self) -> bool {
+        self.probes.is_some()
+    }
+    fn write_block(
+        &mut self,
+        _first: usize,
+        left: &[f32],
+        right: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error> {
+        self.left.extend_from_slice(left);
+        self.right.extend_from_slice(right);
+        if let Some(p) = self.probes.as_mut() {
+            p.extend_from(probes);
+        }
+        Ok(())
+    }
+}
+
+/// [`render_performance_to`] into memory (for tests; `rosin render` streams to its files).
+/// With `with_probes` the sink's probes are kept.
+pub fn render_performance<S: PerformanceSink + ?Sized>(
+    sink: &mut S,
+    events: &[(f64, Event)],
+    sample_rate_hz: f64,
+    duration_s: f64,
+    with_probes: bool,
+) -> RenderedPerformance {
+    let mut collect = CollectPerformance {
+        left: Vec::new(),
+        right: Vec::new(),
+        probes: with_probes.then(Probes::default),
+    };
+    let Ok(info) = render_performance_to(sink, events, sample_rate_hz, duration_s, &mut collect);
+    RenderedPerformance {
+        sample_rate_hz,
+        left: collect.left,
+        right: collect.right,
+        probes: collect.probes,
+        latency_samples: info.latency_samples,
+        dropped_events: info.dropped_events,
     }
 }

@@ -1,14 +1,180 @@
 //! Output files that appear whole or not at all: written to a temporary file beside the
 //! target and renamed over it on success.
 //!
-//! The temporary is `NAME.tmp-PID` in the target's directory, so the final rename stays
-//! within one file system and is atomic on POSIX. A [`PendingFile`] dropped without
-//! [`PendingFile::commit`] (an error, an early return) removes its temporary.
+//! The temporary is `NAME.tmp-PID` in the target's directory (`STEM.tmp-PID.EXT` for
+//! [`PendingFile::reserve`]), so the final rename stays within one file system and is
+//! atomic on POSIX. A [`PendingFile`] dropped without [`PendingFile::commit`] (an error,
+//! an early return) removes its temporary; so does SIGINT or SIGTERM (a thread started
+//! with the first temporary removes every live one, then the process dies of the signal);
+//! and creating one removes the stale temporaries of the same target left by a process
+//! that no longer runs (a `kill -9`, a power cut). [`check_paths`] refuses, before any
+//! work, outputs that are one file or that would overwrite an input.
 
+use crate::input::InputError;
 use anyhow::{Context, Result};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+/// The temporaries of this process not yet committed or removed.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Held while outputs are committed, so a signal waits until a set of renames is done.
+static COMMITTING: Mutex<()> = Mutex::new(());
+
+fn lock<T>(m: &'static Mutex<T>) -> MutexGuard<'static, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Hold off the signal clean-up while a set of outputs is renamed into place (all of the
+/// set then appears, even if a signal arrives meanwhile).
+pub fn committing() -> MutexGuard<'static, ()> {
+    lock(&COMMITTING)
+}
+
+/// Start, once, the thread that removes the live temporaries on SIGINT/SIGTERM and then
+/// ends the process as the signal would have.
+fn watch_signals() {
+    static STARTED: OnceLock<()> = OnceLock::new();
+    STARTED.get_or_init(|| {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+            return; // NOTE: without the handler a signal still ends us; temporaries stay.
+        };
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                let _commit = committing();
+                for temp in lock(&LIVE).drain(..) {
+                    let _ = std::fs::remove_file(temp);
+                }
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+                std::process::exit(128 + signal);
+            }
+        });
+    });
+}
+
+fn register(temp: &Path) {
+    watch_signals();
+    lock(&LIVE).push(temp.to_path_buf());
+}
+
+fn deregister(temp: &Path) {
+    lock(&LIVE).retain(|t| t != temp);
+}
+
+/// `NAME.tmp-PID` beside `target`, or with `keep_ext` `STEM.tmp-PID.EXT`.
+fn temp_path(target: &Path, keep_ext: bool, pid: u32) -> Result<PathBuf> {
+    let base = if keep_ext {
+        target.file_stem()
+    } else {
+        target.file_name()
+    };
+    let base =
+        base.with_context(|| format!("output path `{}` has no file name", target.display()))?;
+    let mut name = base.to_os_string();
+    name.push(format!(".tmp-{pid}"));
+    if keep_ext && let Some(ext) = target.extension() {
+        name.push(".");
+        name.push(ext);
+    }
+    Ok(target.with_file_name(name))
+}
+
+/// Whether process `pid` is running (Linux: `/proc/PID`; elsewhere assumed running, so
+/// nothing is removed).
+fn alive(pid: u32) -> bool {
+    !cfg!(target_os = "linux") || Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Remove the temporaries of `target` (exactly its `NAME.tmp-PID` or `STEM.tmp-PID.EXT`)
+/// left by processes that no longer run. Best effort: what cannot be read is left.
+pub fn remove_stale_temps(target: &Path, keep_ext: bool) {
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let (Some(base), ext) = (
+        if keep_ext {
+            target.file_stem()
+        } else {
+            target.file_name()
+        }
+        .and_then(|b| b.to_str()),
+        target
+            .extension()
+            .and_then(|e| e.to_str())
+            .filter(|_| keep_ext),
+    ) else {
+        return;
+    };
+    let prefix = format!("{base}.tmp-");
+    let suffix = ext.map(|e| format!(".{e}")).unwrap_or_default();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .and_then(|n| n.strip_suffix(suffix.as_str()))
+            .filter(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+            .and_then(|d| d.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id() && !alive(pid) && entry.path().is_file() {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// `path` made absolute with its directory's symbolic links resolved (the file itself
+/// need not exist yet); `None` if its directory does not exist.
+fn resolved(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let name = path.file_name()?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(dir.canonicalize().ok()?.join(name))
+}
+
+/// Refuse (exit 2, nothing written) two outputs that are one file, and an output that is
+/// one of the inputs, after resolving each path. `outputs` and `inputs` are
+/// `(option, path)`, the option naming the flag (`-o`, `--probes`, `SCORE`).
+pub fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), InputError> {
+    let outs: Vec<_> = outputs.iter().map(|&(o, p)| (o, p, resolved(p))).collect();
+    for (i, (opt, path, res)) in outs.iter().enumerate() {
+        let Some(res) = res else { continue };
+        if let Some((other, _, _)) = outs[..i].iter().find(|(_, _, r)| r.as_ref() == Some(res)) {
+            return Err(InputError::option(
+                opt,
+                format!(
+                    "`{}` is also the file of {other}: each output needs its own file",
+                    path.display()
+                ),
+            ));
+        }
+        if let Some((input, _)) = inputs
+            .iter()
+            .find(|(_, p)| resolved(p).as_ref() == Some(res))
+        {
+            return Err(InputError::option(
+                opt,
+                format!(
+                    "`{}` is the input {input}: an output must not overwrite an input",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// A file being written at a temporary path, renamed to its target on commit.
 #[derive(Debug)]
@@ -22,23 +188,21 @@ pub struct PendingFile {
 impl PendingFile {
     /// Create the temporary file for `target` and return it with a buffered writer.
     pub fn create(target: &Path) -> Result<(Self, BufWriter<File>)> {
-        let file_name = target
-            .file_name()
-            .with_context(|| format!("output path `{}` has no file name", target.display()))?;
-        let mut temp_name = file_name.to_os_string();
-        temp_name.push(format!(".tmp-{}", std::process::id()));
-        let temp = target.with_file_name(temp_name);
-        let file = File::create(&temp).with_context(|| {
+        let temp = temp_path(target, false, std::process::id())?;
+        remove_stale_temps(target, false);
+        register(&temp);
+        let pending = Self {
+            target: target.to_path_buf(),
+            temp: Some(temp),
+        };
+        let temp = pending.temp_path().expect("not yet committed");
+        let file = File::create(temp).with_context(|| {
             format!(
                 "cannot create the output `{}` (writing to `{}` first)",
                 target.display(),
                 temp.display()
             )
         })?;
-        let pending = Self {
-            target: target.to_path_buf(),
-            temp: Some(temp),
-        };
         Ok((pending, BufWriter::new(file)))
     }
 
@@ -47,18 +211,12 @@ impl PendingFile {
     /// from the extension (the PNG encoder). Nothing is created; commit with
     /// [`Self::commit_path`].
     pub fn reserve(target: &Path) -> Result<Self> {
-        let stem = target
-            .file_stem()
-            .with_context(|| format!("output path `{}` has no file name", target.display()))?;
-        let mut temp_name = stem.to_os_string();
-        temp_name.push(format!(".tmp-{}", std::process::id()));
-        if let Some(ext) = target.extension() {
-            temp_name.push(".");
-            temp_name.push(ext);
-        }
+        let temp = temp_path(target, true, std::process::id())?;
+        remove_stale_temps(target, true);
+        register(&temp);
         Ok(Self {
             target: target.to_path_buf(),
-            temp: Some(target.with_file_name(temp_name)),
+            temp: Some(temp),
         })
     }
 
@@ -78,8 +236,19 @@ impl PendingFile {
                 self.target.display()
             )
         })?;
+        deregister(&temp);
         self.temp = None;
         Ok(())
+    }
+
+    /// Sync the temporary (written and closed by someone else, like a finalised
+    /// `hound::WavWriter`) to disk, then rename it onto the target.
+    pub fn commit_closed(self) -> Result<()> {
+        let temp = self.temp.clone().expect("not yet committed");
+        File::open(&temp)
+            .and_then(|f| f.sync_all())
+            .with_context(|| format!("cannot write `{}`", temp.display()))?;
+        self.commit_path()
     }
 
     /// Flush and close `writer`, then rename the temporary onto the target.
@@ -99,6 +268,7 @@ impl PendingFile {
                 self.target.display()
             )
         })?;
+        deregister(&temp);
         self.temp = None;
         Ok(())
     }
@@ -108,7 +278,8 @@ impl Drop for PendingFile {
     fn drop(&mut self) {
         if let Some(temp) = self.temp.take() {
             // NOTE: best effort; the error that got us here is the one worth reporting.
-            let _ = std::fs::remove_file(temp);
+            let _ = std::fs::remove_file(&temp);
+            deregister(&temp);
         }
     }
 }

@@ -11,30 +11,32 @@
 //! research score without `tail_s`: exactly `duration_s`), a MIDI file to its last event
 //! plus `--tail-s`; every render ends with the [`rosin::render::END_FADE_S`] fade.
 //!
-//! Nothing is written unless the score is valid, and each output file appears whole or
-//! not at all (see [`crate::output`]).
+//! The render streams to its files as it is computed ([`stream`]): memory does not grow
+//! with the duration. Inputs are bounded before they are parsed ([`MAX_INPUT_BYTES`], and
+//! the score's note limit). Nothing is written unless the score is valid and the outputs
+//! are distinct files other than the inputs ([`crate::output::check_paths`]), and each
+//! output file appears whole or not at all (see [`crate::output`]).
 
 use crate::input::InputError;
-use crate::output::PendingFile;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use rosin::bow::FrictionConfig;
 use rosin::output::{Convolver, ImpulseResponse};
 use rosin::performer::Event;
-use rosin::render::{PerformanceSetup, PerformanceSink, Probes, RenderedPerformance};
+use rosin::render::{EndFade, PerformanceSetup, PerformanceSink};
 use rosin::score::{
     DEFAULT_TAIL_S, InstrumentSpec, MAX_DURATION_S, MAX_TAIL_S, OutputSpec, SAMPLE_RATE_RANGE_HZ,
     Score, ScoreError, ScoreKind, parse_score,
 };
-use std::io::Write;
+use std::io::Read;
 use std::path::{Path, PathBuf};
+use stream::RenderFiles;
 
-/// Peak level of `--normalize`: −1 dBFS = 10^(−1/20).
-const NORMALIZE_PEAK: f32 = 0.891_250_94;
+pub mod stream;
 
-/// The probe CSV header (one column per [`Probes`] channel, after the time).
-pub const PROBES_HEADER: &str =
-    "time_s,bridge_force_n,bow_velocity_mps,friction_force_n,stuck,temperature_k";
+/// Largest score or MIDI file `rosin render` reads, bytes (16 MiB): far above any real
+/// score, and what keeps a wrong file (`/dev/zero`, a recording) from being read whole.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// Default `--strings` of a MIDI file.
 pub const MIDI_DEFAULT_STRINGS: &str = "cello";
@@ -92,6 +94,7 @@ pub struct RenderArgs {
 /// Run `rosin render`. A malformed score is returned as a [`ScoreError`] inside the
 /// [`anyhow::Error`], which `main` turns into exit code 2.
 pub fn run(args: &RenderArgs) -> Result<()> {
+    check_paths(args)?;
     if is_midi(&args.score) {
         return run_midi(args);
     }
@@ -109,42 +112,32 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         let setup = PerformanceSetup::from_score(&score);
         return run_performance(args, &setup, &events, score.render_duration_s());
     }
-    // Research: the bridge force (DC blocked) through `render`, which also fades the end.
-    let rendered = rosin::render::render(&score);
-
-    let mut audio = rendered.audio.clone();
-    if let Some(i) = audio.iter().position(|x| !x.is_finite()) {
-        bail!("the render produced a non-finite sample at index {i}; nothing written");
-    }
-    if args.normalize {
-        normalize(&mut audio);
-    }
+    // Research: the bridge force (DC blocked) through `render_to`, which also fades the end.
     let sample_rate = score.sample_rate_hz as u32;
-
-    // Write everything to temporaries first, then rename: either all outputs appear or none.
-    let wav = write_wav(&args.output, &audio, sample_rate)?;
-    let csv = match &args.probes {
-        Some(path) => Some(write_probes(
-            path,
-            &rendered.probes,
-            audio.len(),
-            score.sample_rate_hz,
-        )?),
-        None => None,
-    };
-    let (pending, writer) = wav;
-    pending.commit(writer)?;
-    if let Some((pending, writer)) = csv {
-        pending.commit(writer)?;
-    }
-
-    report(args, score.render_duration_s(), sample_rate, &audio);
+    let mut files =
+        RenderFiles::create(&args.output, args.probes.as_deref(), 1, sample_rate, None)?;
+    rosin::render::render_to(&score, &mut files)?;
+    let peak = files.finish(args.normalize)?;
+    report(args, score.render_duration_s(), sample_rate, peak);
     Ok(())
 }
 
+/// The outputs are distinct files, none of them the score, the MIDI file or the impulse
+/// response (exit 2 before anything is read or written).
+fn check_paths(args: &RenderArgs) -> Result<(), InputError> {
+    let mut inputs = vec![("SCORE", args.score.as_path())];
+    if let Some(ir) = &args.impulse_response {
+        inputs.push(("--impulse-response", ir));
+    }
+    let mut outputs = vec![("-o", args.output.as_path())];
+    if let Some(p) = &args.probes {
+        outputs.push(("--probes", p));
+    }
+    crate::output::check_paths(&inputs, &outputs)
+}
+
 /// Print what was written.
-fn report(args: &RenderArgs, duration_s: f64, sample_rate: u32, audio: &[f32]) {
-    let peak = audio.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
+fn report(args: &RenderArgs, duration_s: f64, sample_rate: u32, peak: f32) {
     let level = if peak > 0.0 {
         format!("peak {:.1} dBFS", 20.0 * peak.log10())
     } else {
@@ -275,8 +268,7 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
         "--tail-s",
         || format!("must be 0..={MAX_TAIL_S} s, got {tail_s}"),
     )?;
-    let bytes = std::fs::read(&args.score)
-        .with_context(|| format!("cannot read the MIDI file `{}`", args.score.display()))?;
+    let bytes = read_bounded(&args.score, "MIDI file")?;
     let midi = rosin::midi_file::read_smf(&bytes, &args.score).map_err(InputError::from)?;
     let duration_s = midi.end_s + tail_s;
     if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
@@ -307,8 +299,8 @@ fn player(setup: &PerformanceSetup) -> Result<Box<dyn PerformanceSink>> {
     Ok(Box::new(player))
 }
 
-/// Play `events` for `duration_s`, fade the end out, and write the stereo WAV (and
-/// probes).
+/// Play `events` for `duration_s`, streaming the stereo WAV (and probes) with the end
+/// fade applied on the way.
 fn run_performance(
     args: &RenderArgs,
     setup: &PerformanceSetup,
@@ -316,47 +308,58 @@ fn run_performance(
     duration_s: f64,
 ) -> Result<()> {
     let mut sink = player(setup)?;
-    let mut rendered: RenderedPerformance = rosin::render::render_performance(
-        sink.as_mut(),
-        events,
-        setup.sample_rate_hz,
-        duration_s,
-        args.probes.is_some(),
-    );
-    rendered.fade_out_end();
-    let (mut left, mut right) = (rendered.left, rendered.right);
-    if let Some(i) = left.iter().chain(&right).position(|x| !x.is_finite()) {
-        bail!("the render produced a non-finite sample at index {i}; nothing written");
-    }
-    if args.normalize {
-        normalize_stereo(&mut left, &mut right);
-    }
-    let sample_rate = setup.sample_rate_hz as u32;
-    let wav = write_wav_stereo(&args.output, &left, &right, sample_rate)?;
-    let csv = match (&args.probes, &rendered.probes) {
-        (Some(path), Some(probes)) => Some(write_probes(
-            path,
-            probes,
-            left.len(),
-            setup.sample_rate_hz,
-        )?),
-        _ => None,
-    };
-    let (pending, writer) = wav;
-    pending.commit(writer)?;
-    if let Some((pending, writer)) = csv {
-        pending.commit(writer)?;
-    }
-    let both: Vec<f32> = left.iter().chain(&right).copied().collect();
-    report(args, duration_s, sample_rate, &both);
+    let rate = setup.sample_rate_hz;
+    let fade = EndFade::new(rosin::render::performance_samples(duration_s, rate), rate);
+    let sample_rate = rate as u32;
+    let mut files = RenderFiles::create(
+        &args.output,
+        args.probes.as_deref(),
+        2,
+        sample_rate,
+        Some(fade),
+    )?;
+    rosin::render::render_performance_to(sink.as_mut(), events, rate, duration_s, &mut files)?;
+    let peak = files.finish(args.normalize)?;
+    report(args, duration_s, sample_rate, peak);
     Ok(())
 }
 
-/// Read and parse the score: an unreadable file is an I/O error (exit 1); text that is
-/// not UTF-8 or not a valid score is a [`ScoreError`] (exit 2).
+/// Read `path` whole if it is at most [`MAX_INPUT_BYTES`]: its size is checked first, and
+/// the read stops past the limit (a device or pipe has no size), so a wrong file is refused
+/// (exit 2) without being read. An unreadable file is an I/O error (exit 1).
+pub fn read_bounded(path: &Path, what: &str) -> Result<Vec<u8>> {
+    let too_big = || InputError {
+        path: Some(path.to_path_buf()),
+        line: None,
+        key: None,
+        message: format!(
+            "the {what} is larger than {} MiB: not a {what} rosin can render",
+            MAX_INPUT_BYTES >> 20
+        ),
+    };
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot read the {what} `{}`", path.display()))?;
+    let meta = file
+        .metadata()
+        .with_context(|| format!("cannot read the {what} `{}`", path.display()))?;
+    if meta.is_file() && meta.len() > MAX_INPUT_BYTES {
+        return Err(too_big().into());
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read the {what} `{}`", path.display()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_big().into());
+    }
+    Ok(bytes)
+}
+
+/// Read and parse the score: an unreadable file is an I/O error (exit 1); a file over
+/// [`MAX_INPUT_BYTES`], or text that is not UTF-8 or not a valid score, is malformed
+/// (exit 2).
 fn read_score(path: &Path) -> Result<Score> {
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read the score `{}`", path.display()))?;
+    let bytes = read_bounded(path, "score")?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let valid = e.utf8_error().valid_up_to();
         let line = e.as_bytes()[..valid]
@@ -372,138 +375,4 @@ fn read_score(path: &Path) -> Result<Score> {
         }
     })?;
     Ok(parse_score(&text, path)?)
-}
-
-/// Scale both channels by one gain so that their joint peak is [`NORMALIZE_PEAK`].
-fn normalize_stereo(left: &mut [f32], right: &mut [f32]) {
-    let peak = left
-        .iter()
-        .chain(right.iter())
-        .fold(0.0_f32, |m, x| m.max(x.abs()));
-    if peak > 0.0 {
-        let gain = NORMALIZE_PEAK / peak;
-        left.iter_mut()
-            .chain(right.iter_mut())
-            .for_each(|x| *x *= gain);
-    }
-}
-
-/// Write `left`/`right` as a stereo 32-bit float WAV to a temporary beside `path`.
-fn write_wav_stereo(
-    path: &Path,
-    left: &[f32],
-    right: &[f32],
-    sample_rate: u32,
-) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
-    let (pending, mut writer) = PendingFile::create(path)?;
-    let spec = hound::WavSpec {
-        channels: 2,
-        sample_rate,
-        bits_per_sample: 32,
-        sample_format: hound::SampleFormat::Float,
-    };
-    let context = || format!("cannot write the WAV `{}`", path.display());
-    let mut wav = hound::WavWriter::new(&mut writer, spec).with_context(context)?;
-    for (&l, &r) in left.iter().zip(right) {
-        wav.write_sample(l).with_context(context)?;
-        wav.write_sample(r).with_context(context)?;
-    }
-    wav.finalize().with_context(context)?;
-    Ok((pending, writer))
-}
-
-/// Scale `audio` in place so that its peak magnitude is [`NORMALIZE_PEAK`].
-fn normalize(audio: &mut [f32]) {
-    let peak = audio.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
-    if peak > 0.0 {
-        let gain = NORMALIZE_PEAK / peak;
-        audio.iter_mut().for_each(|x| *x *= gain);
-    }
-}
-
-/// Write `audio` as a mono 32-bit float WAV to a temporary beside `path`.
-fn write_wav(
-    path: &Path,
-    audio: &[f32],
-    sample_rate: u32,
-) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
-    let (pending, mut writer) = PendingFile::create(path)?;
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate,
-        bits_per_sample: 32,
-        sample_format: hound::SampleFormat::Float,
-    };
-    let context = || format!("cannot write the WAV `{}`", path.display());
-    let mut wav = hound::WavWriter::new(&mut writer, spec).with_context(context)?;
-    for &x in audio {
-        wav.write_sample(x).with_context(context)?;
-    }
-    wav.finalize().with_context(context)?;
-    Ok((pending, writer))
-}
-
-/// Write the probe CSV, one row per audio sample, to a temporary beside `path`. A probe
-/// channel shorter than the audio leaves its later cells empty (with a warning). Times are
-/// written to the nanosecond, the probe values in Rust's shortest round-trip form.
-fn write_probes(
-    path: &Path,
-    p: &Probes,
-    n: usize,
-    sample_rate_hz: f64,
-) -> Result<(PendingFile, std::io::BufWriter<std::fs::File>)> {
-    let (pending, mut w) = PendingFile::create(path)?;
-    let lengths = [
-        p.bridge_force_n.len(),
-        p.bow_velocity_mps.len(),
-        p.friction_force_n.len(),
-        p.stuck.len(),
-        p.temperature_k.len(),
-    ];
-    if lengths.iter().any(|&len| len < n) {
-        eprintln!(
-            "warning: the renderer gave fewer probe samples than audio samples ({lengths:?} < {n}); \
-             the missing cells of `{}` are left empty",
-            path.display()
-        );
-    }
-    let context = || format!("cannot write the probes `{}`", path.display());
-    writeln!(w, "{PROBES_HEADER}").with_context(context)?;
-    let dt = 1.0 / sample_rate_hz;
-    let cell = |v: Option<&f64>| v.map(|x| x.to_string()).unwrap_or_default();
-    for i in 0..n {
-        let stuck = p
-            .stuck
-            .get(i)
-            .map(|&s| if s { "1" } else { "0" })
-            .unwrap_or("");
-        writeln!(
-            w,
-            "{:.9},{},{},{},{},{}",
-            i as f64 * dt,
-            cell(p.bridge_force_n.get(i)),
-            cell(p.bow_velocity_mps.get(i)),
-            cell(p.friction_force_n.get(i)),
-            stuck,
-            cell(p.temperature_k.get(i)),
-        )
-        .with_context(context)?;
-    }
-    Ok((pending, w))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn normalize_sets_the_peak_and_keeps_silence() {
-        let mut a = [0.0, -0.5, 0.25];
-        normalize(&mut a);
-        assert!((a[1] + NORMALIZE_PEAK).abs() < 1e-7);
-        assert!((20.0 * (a[1].abs() as f64).log10() + 1.0).abs() < 1e-5);
-        let mut s = [0.0_f32; 4];
-        normalize(&mut s);
-        assert_eq!(s, [0.0; 4]);
-    }
 }
