@@ -28,6 +28,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+mod limits;
 mod locate;
 mod performance;
 mod pitch_tuning;
@@ -215,6 +216,8 @@ pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 48_000.0;
 pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (8_000.0, 384_000.0);
 /// Longest score (`duration_s`, and the last note's end when a tail follows it), s.
 pub const MAX_DURATION_S: f64 = 600.0;
+/// Most notes a score may hold (refused before the TOML is parsed: see `limits.rs`).
+pub const MAX_NOTES: usize = 100_000;
 /// Default `tail_s` of a performed score (and of `rosin render FILE.mid --tail-s`), s.
 pub const DEFAULT_TAIL_S: f64 = 2.0;
 /// Longest `tail_s` (and `--tail-s`), s.
@@ -354,6 +357,7 @@ pub fn load_score(path: &Path) -> Result<Score, ScoreError> {
 /// Parse and validate score text read from `path` (used in error messages).
 pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     let cx = Ctx { text, path };
+    limits::check_note_count(&cx)?;
     let raw: RawScore = toml::from_str(text).map_err(|e| cx.toml_error(&e))?;
 
     // Top level.

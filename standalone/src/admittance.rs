@@ -147,6 +147,10 @@ pub fn compute(modes: &[Mode], grid: &Grid, bow: Option<&Bow>) -> Vec<Row> {
 
 /// Run `rosin admittance`.
 pub fn run(args: &AdmittanceArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[("--body-file", args.body.body_file.as_deref())],
+        &[("--csv", Some(&args.csv)), ("--png", args.png.as_deref())],
+    )?;
     let body = args.body.resolve()?;
     let grid = Grid::new(args.from, args.to, args.step)?;
     let bow = bow_point(args)?;

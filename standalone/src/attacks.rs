@@ -247,6 +247,13 @@ pub fn row(c: &AttackCase, o: &AttackOutcome, strings: &[&str]) -> String {
 
 /// Run `rosin attacks`.
 pub fn run(args: &AttacksArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[],
+        &[
+            ("--csv", Some(&args.run.csv)),
+            ("--png", args.run.png.as_deref()),
+        ],
+    )?;
     let p = args.prepare()?;
     let shard = shard(&args.run)?;
     let strings: Vec<&str> = p

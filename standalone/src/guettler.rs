@@ -159,6 +159,13 @@ pub fn row(c: &GuettlerCell, o: &GuettlerOutcome) -> String {
 
 /// Run `rosin guettler`.
 pub fn run(args: &GuettlerArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[("--compare", args.compare.as_deref())],
+        &[
+            ("--csv", Some(&args.run.csv)),
+            ("--png", args.run.png.as_deref()),
+        ],
+    )?;
     let prepared = args.prepare()?;
     let shard = shard(&args.run)?;
     if let Some(other) = &args.compare {

@@ -59,6 +59,15 @@ fn rebuild(params_line: &str) -> Result<Study> {
 
 /// Run `rosin merge`.
 pub fn run(args: &MergeArgs) -> Result<()> {
+    let shards: Vec<(&str, Option<&std::path::Path>)> = args
+        .shards
+        .iter()
+        .map(|s| ("SHARD", Some(s.as_path())))
+        .collect();
+    crate::output::check_paths(
+        &shards,
+        &[("--csv", Some(&args.csv)), ("--png", args.png.as_deref())],
+    )?;
     let mut first: Option<(String, String)> = None;
     let mut rows: Vec<String> = Vec::new();
     for path in &args.shards {

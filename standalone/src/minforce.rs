@@ -147,6 +147,10 @@ impl Sweep {
 
 /// Run `rosin minforce`.
 pub fn run(args: &MinforceArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[("--body-file", args.body.body_file.as_deref())],
+        &[("--csv", Some(&args.csv)), ("--png", args.png.as_deref())],
+    )?;
     let sweep = Sweep::from_args(args)?;
     let points = sweep.run(true);
     let csv = write_csv(&args.csv, &points)?;

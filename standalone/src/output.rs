@@ -146,9 +146,17 @@ fn resolved(path: &Path) -> Option<PathBuf> {
 
 /// Refuse (exit 2, nothing written) two outputs that are one file, and an output that is
 /// one of the inputs, after resolving each path. `outputs` and `inputs` are
-/// `(option, path)`, the option naming the flag (`-o`, `--probes`, `SCORE`).
-pub fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), InputError> {
-    let outs: Vec<_> = outputs.iter().map(|&(o, p)| (o, p, resolved(p))).collect();
+/// `(option, path)`, the option naming the flag (`-o`, `--probes`, `SCORE`); a `None`
+/// path (an optional file not asked for) is skipped.
+pub fn check_paths(
+    inputs: &[(&str, Option<&Path>)],
+    outputs: &[(&str, Option<&Path>)],
+) -> Result<(), InputError> {
+    let inputs: Vec<(&str, &Path)> = inputs.iter().filter_map(|&(o, p)| Some((o, p?))).collect();
+    let outs: Vec<_> = outputs
+        .iter()
+        .filter_map(|&(o, p)| Some((o, p?, resolved(p?))))
+        .collect();
     for (i, (opt, path, res)) in outs.iter().enumerate() {
         let Some(res) = res else { continue };
         if let Some((other, _, _)) = outs[..i].iter().find(|(_, _, r)| r.as_ref() == Some(res)) {

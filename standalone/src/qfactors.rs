@@ -90,6 +90,10 @@ pub fn table(args: &QfactorsArgs) -> Result<Table> {
 
 /// Run `rosin qfactors`.
 pub fn run(args: &QfactorsArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[("--body-file", args.body.body_file.as_deref())],
+        &[("--csv", Some(&args.csv)), ("--png", args.png.as_deref())],
+    )?;
     let t = table(args)?;
     let csv = write_csv(&args.csv, &t.modes, args.finger_stopped)?;
     let png = match &args.png {

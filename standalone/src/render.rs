@@ -125,15 +125,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 /// The outputs are distinct files, none of them the score, the MIDI file or the impulse
 /// response (exit 2 before anything is read or written).
 fn check_paths(args: &RenderArgs) -> Result<(), InputError> {
-    let mut inputs = vec![("SCORE", args.score.as_path())];
-    if let Some(ir) = &args.impulse_response {
-        inputs.push(("--impulse-response", ir));
-    }
-    let mut outputs = vec![("-o", args.output.as_path())];
-    if let Some(p) = &args.probes {
-        outputs.push(("--probes", p));
-    }
-    crate::output::check_paths(&inputs, &outputs)
+    crate::output::check_paths(
+        &[
+            ("SCORE", Some(&args.score)),
+            ("--impulse-response", args.impulse_response.as_deref()),
+        ],
+        &[
+            ("-o", Some(&args.output)),
+            ("--probes", args.probes.as_deref()),
+        ],
+    )
 }
 
 /// Print what was written.
@@ -270,6 +271,23 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
     )?;
     let bytes = read_bounded(&args.score, "MIDI file")?;
     let midi = rosin::midi_file::read_smf(&bytes, &args.score).map_err(InputError::from)?;
+    let notes = midi
+        .events
+        .iter()
+        .filter(|(_, e)| matches!(e, Event::NoteOn { .. }))
+        .count();
+    if notes > rosin::score::MAX_NOTES {
+        return Err(InputError {
+            path: Some(args.score.clone()),
+            line: None,
+            key: None,
+            message: format!(
+                "{notes} notes: a render takes at most {}",
+                rosin::score::MAX_NOTES
+            ),
+        }
+        .into());
+    }
     let duration_s = midi.end_s + tail_s;
     if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
         return Err(InputError {

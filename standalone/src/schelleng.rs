@@ -139,6 +139,13 @@ pub fn row(c: &SchellengCell, o: &SchellengOutcome) -> String {
 
 /// Run `rosin schelleng`.
 pub fn run(args: &SchellengArgs) -> Result<()> {
+    crate::output::check_paths(
+        &[],
+        &[
+            ("--csv", Some(&args.run.csv)),
+            ("--png", args.run.png.as_deref()),
+        ],
+    )?;
     let prepared = args.prepare()?;
     let shard = shard(&args.run)?;
     let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
