@@ -13,10 +13,16 @@
 //! bridge-force mode (DC blocked, [`crate::output`]); the probes keep the raw bridge force.
 //!
 //! Every render lasts [`Score::render_duration_s`] (a research score without `tail_s`:
-//! exactly `duration_s`) and ends with a [`END_FADE_S`] raised-cosine fade
-//! ([`fade_out_end`]), so no render ends in a click.
+//! exactly `duration_s`) and ends with a [`END_FADE_S`] raised-cosine fade ([`EndFade`]),
+//! so no render ends in a click.
 //!
-//! Performed scores and MIDI files take the other path, [`render_performance`]: their
+//! Renders stream: [`render_to`] hands each finished block to a [`RenderOutput`] (and
+//! [`render_performance_to`] to a [`PerformanceOutput`]) as soon as it is computed, so
+//! memory does not grow with the duration (`rosin render` writes its files this way; the
+//! end fade is applied in the stream, the end being known in advance). [`render`] and
+//! [`render_performance`] collect the stream in memory for tests and short studies.
+//!
+//! Performed scores and MIDI files take the other path, [`render_performance_to`]: their
 //! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
 //! played by a [`PerformanceSink`] (the `Player`: performer, engine and output stage) to
 //! stereo audio.
@@ -560,5 +566,79 @@ pub fn render_performance<S: PerformanceSink + ?Sized>(
         probes: collect.probes,
         latency_samples: info.latency_samples,
         dropped_events: info.dropped_events,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::parse_score;
+    use std::path::Path;
+
+    /// The fade applied block by block, in blocks of any length, is the fade of the whole.
+    #[test]
+    fn end_fade_in_blocks_is_the_whole_fade() {
+        let rate = 8_000.0;
+        let signal: Vec<f32> = (0..1_000).map(|i| (i as f32 * 0.1).sin()).collect();
+        let mut whole = signal.clone();
+        fade_out_end(&mut whole, rate);
+        let fade = EndFade::new(signal.len(), rate);
+        let mut streamed = signal.clone();
+        let mut first = 0;
+        for len in [7, 1, 333, 500, 159].iter().cycle() {
+            let end = (first + len).min(streamed.len());
+            fade.apply(first, &mut streamed[first..end]);
+            first = end;
+            if first == streamed.len() {
+                break;
+            }
+        }
+        assert_eq!(streamed, whole);
+        assert_eq!(whole[999], 0.0);
+        assert_eq!(whole[..600], signal[..600]); // 50 ms at 8 kHz: the last 400 samples
+        assert_ne!(whole[600], signal[600]);
+    }
+
+    /// Streamed without probes, the audio is the in-memory render's, block for block.
+    #[test]
+    fn render_to_without_probes_streams_the_same_audio() {
+        struct AudioOnly(Vec<f32>, usize);
+        impl RenderOutput for AudioOnly {
+            type Error = ();
+            fn wants_probes(&self) -> bool {
+                false
+            }
+            fn write_block(
+                &mut self,
+                first: usize,
+                audio: &[f32],
+                probes: &[Probe],
+            ) -> Result<(), ()> {
+                assert!(probes.is_empty() && first == self.0.len() && audio.len() <= RENDER_BLOCK);
+                self.0.extend_from_slice(audio);
+                self.1 += 1;
+                if self.0.len() > 2_000 {
+                    Err(())
+                } else {
+                    Ok(())
+                }
+            }
+        }
+        let text = "sample_rate = 8000\nduration_s = 0.2\ntuning = \"exact-length\"\n\
+                    [[notes]]\nstart_s = 0.0\nend_s = 0.1\npitch = \"D3\"\n\
+                    [controls]\nbow_force_n = 0.8\n";
+        let score = parse_score(text, Path::new("t.toml")).unwrap();
+        let whole = render(&score);
+        assert_eq!(whole.audio.len(), 1_600);
+        let mut out = AudioOnly(Vec::new(), 0);
+        let info = render_to(&score, &mut out).unwrap();
+        assert_eq!((info.total_samples, info.reset_events), (1_600, 0));
+        assert_eq!(out.0, whole.audio);
+        assert_eq!(out.1, 50); // 800 / 32 per note segment, twice
+        // An error from the output stops the render at once.
+        let long = parse_score(&text.replace("0.2\n", "1.0\n"), Path::new("t.toml")).unwrap();
+        let mut out = AudioOnly(Vec::new(), 0);
+        assert_eq!(render_to(&long, &mut out), Err(()));
+        assert_eq!(out.0.len(), 2_016);
     }
 }

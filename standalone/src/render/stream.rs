@@ -248,3 +248,42 @@ impl PerformanceOutput for RenderFiles {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The in-place pass scales every sample by one gain (across chunk boundaries) and
+    /// leaves the header alone; a silent file stays silent.
+    #[test]
+    fn normalize_scales_the_finished_wav_in_place() {
+        let dir = std::env::temp_dir().join(format!("rosin-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("n.wav");
+        let samples: Vec<f32> = (0..2 * NORMALIZE_CHUNK + 7)
+            .map(|i| ((i as f32) * 0.001).sin() * 0.5)
+            .collect();
+        let peak = samples.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        for (input, expect_peak) in [(samples.clone(), NORMALIZE_PEAK), (vec![0.0; 10], 0.0)] {
+            let mut w = WavStream::create(&path, 1, 44_100).unwrap();
+            for &x in &input {
+                w.write(x).unwrap();
+            }
+            let (pending, got) = w.finish(true).unwrap();
+            pending.commit_closed().unwrap();
+            assert_eq!(got, expect_peak);
+            let r = hound::WavReader::open(&path).unwrap();
+            let out: Vec<f32> = r.into_samples::<f32>().map(Result::unwrap).collect();
+            assert_eq!(out.len(), input.len());
+            let gain = if expect_peak > 0.0 {
+                NORMALIZE_PEAK / peak
+            } else {
+                1.0
+            };
+            for (a, b) in input.iter().zip(&out) {
+                assert_eq!(a * gain, *b);
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
