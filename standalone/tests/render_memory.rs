@@ -25,6 +25,7 @@ fn peak_rss(dir: &Path, duration_s: f64) -> u64 {
         ),
     )
     .unwrap();
+    #[expect(clippy::zombie_processes, reason = "reaped by wait4 below")]
     let child = Command::new(support::ROSIN)
         .arg("render")
         .arg(&score)
