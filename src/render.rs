@@ -13,10 +13,16 @@
 //! bridge-force mode (DC blocked, [`crate::output`]); the probes keep the raw bridge force.
 //!
 //! Every render lasts [`Score::render_duration_s`] (a research score without `tail_s`:
-//! exactly `duration_s`) and ends with a [`END_FADE_S`] raised-cosine fade
-//! ([`fade_out_end`]), so no render ends in a click.
+//! exactly `duration_s`) and ends with a [`END_FADE_S`] raised-cosine fade ([`EndFade`]),
+//! so no render ends in a click.
 //!
-//! Performed scores and MIDI files take the other path, [`render_performance`]: their
+//! Renders stream: [`render_to`] hands each finished block to a [`RenderOutput`] (and
+//! [`render_performance_to`] to a [`PerformanceOutput`]) as soon as it is computed, so
+//! memory does not grow with the duration (`rosin render` writes its files this way; the
+//! end fade is applied in the stream, the end being known in advance). [`render`] and
+//! [`render_performance`] collect the stream in memory for tests and short studies.
+//!
+//! Performed scores and MIDI files take the other path, [`render_performance_to`]: their
 //! `(time_s, Event)` list is cut into blocks of at most [`PERFORMANCE_BLOCK`] samples and
 //! played by a [`PerformanceSink`] (the `Player`: performer, engine and output stage) to
 //! stereo audio.
@@ -24,10 +30,16 @@
 use crate::controls::{BowControls, MAX_STRINGS};
 use crate::engine::{Engine, EngineConfig, Probe};
 use crate::output::{OutputConfig, OutputStage};
-use crate::performer::{Event, TimedEvent};
-use crate::score::{InstrumentSpec, OutputSpec, Score};
+use crate::score::Score;
 
+mod performance;
 pub mod written_pitch;
+
+pub use performance::{
+    PERFORMANCE_BLOCK, PerformanceInfo, PerformanceOutput, PerformanceSetup, PerformanceSink,
+    RenderedPerformance, event_sample, performance_samples, render_performance,
+    render_performance_to,
+};
 
 /// Longest block the renderer hands the engine, samples.
 pub const RENDER_BLOCK: usize = 32;
@@ -37,16 +49,43 @@ pub const RENDER_BLOCK: usize = 32;
 /// a 20 Hz-wide window's), short enough to leave a ringing tail's sound alone.
 pub const END_FADE_S: f64 = 0.05;
 
-/// Fade the end of `samples` out: the last [`END_FADE_S`] (all of a shorter render) are
-/// multiplied by the raised cosine w_k = ½(1 + cos(π (k + 1)/N)), k = 0..N − 1, which
-/// falls smoothly from 1 and makes the last sample exactly 0.
-pub fn fade_out_end(samples: &mut [f32], sample_rate_hz: f64) {
-    let n = ((END_FADE_S * sample_rate_hz).round() as usize).min(samples.len());
-    let start = samples.len() - n;
-    for (k, x) in samples[start..].iter_mut().enumerate() {
-        let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / n as f64).cos());
-        *x = (f64::from(*x) * w) as f32;
+/// The end fade of a render of known length, applied block by block as the render streams
+/// out: the last [`END_FADE_S`] (all of a shorter render) are multiplied by the raised
+/// cosine w_k = ½(1 + cos(π (k + 1)/N)), k = 0..N − 1, which falls smoothly from 1 and
+/// makes the last sample exactly 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EndFade {
+    /// First faded sample.
+    start: usize,
+    /// Faded samples, N.
+    len: usize,
+}
+
+impl EndFade {
+    /// The fade of a render of `total_samples` at `sample_rate_hz`.
+    pub fn new(total_samples: usize, sample_rate_hz: f64) -> Self {
+        let len = ((END_FADE_S * sample_rate_hz).round() as usize).min(total_samples);
+        Self {
+            start: total_samples - len,
+            len,
+        }
     }
+
+    /// Fade `block`, whose first sample is sample `first` of the render.
+    pub fn apply(&self, first: usize, block: &mut [f32]) {
+        let from = self.start.max(first);
+        for i in from..first + block.len() {
+            let k = i - self.start;
+            let w = 0.5 * (1.0 + (std::f64::consts::PI * (k + 1) as f64 / self.len as f64).cos());
+            let x = &mut block[i - first];
+            *x = (f64::from(*x) * w) as f32;
+        }
+    }
+}
+
+/// Fade the end of a whole signal out ([`EndFade`] over all of `samples`).
+pub fn fade_out_end(samples: &mut [f32], sample_rate_hz: f64) {
+    EndFade::new(samples.len(), sample_rate_hz).apply(0, samples);
 }
 
 /// Probe channels at the audio rate, one entry per output sample.
@@ -62,6 +101,52 @@ pub struct Probes {
     pub stuck: Vec<bool>,
     /// Contact temperature rise, K (0 for a friction curve).
     pub temperature_k: Vec<f64>,
+}
+
+impl Probes {
+    /// Append one block of probes.
+    pub fn extend_from(&mut self, probes: &[Probe]) {
+        self.bridge_force_n
+            .extend(probes.iter().map(|p| p.bridge_force_n));
+        self.bow_velocity_mps
+            .extend(probes.iter().map(|p| p.bow_velocity_mps));
+        self.friction_force_n
+            .extend(probes.iter().map(|p| p.friction_force_n));
+        self.stuck.extend(probes.iter().map(|p| p.stuck));
+        self.temperature_k
+            .extend(probes.iter().map(|p| p.temperature_k));
+    }
+}
+
+/// Where a research render streams to, block by block ([`render_to`]): a file writer
+/// (`rosin render`) or memory ([`render`]).
+pub trait RenderOutput {
+    /// What stops the render (an I/O error).
+    type Error;
+    /// Whether the probe channels are wanted (if not, `probes` is empty and the engine
+    /// skips them).
+    fn wants_probes(&self) -> bool;
+    /// Take the block starting at sample `first`: the finished audio (DC blocked, faded)
+    /// and, if wanted, the probes (same length).
+    fn write_block(
+        &mut self,
+        first: usize,
+        audio: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error>;
+}
+
+/// What a streamed render reports at its end.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RenderInfo {
+    /// Output sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Samples rendered (per channel).
+    pub total_samples: usize,
+    /// Decimation latency of the audio and bridge-force probe, samples.
+    pub latency_samples: usize,
+    /// Non-finite resets during the render (0 for a healthy run).
+    pub reset_events: u64,
 }
 
 /// A rendered score.
@@ -125,10 +210,15 @@ fn controls_at(
     c
 }
 
-/// Render `score` for [`Score::render_duration_s`]. Deterministic: the same score gives
+/// Render `score` for [`Score::render_duration_s`], streaming it to `out` in blocks of at
+/// most [`RENDER_BLOCK`] samples as they are computed: memory does not grow with the
+/// duration (the score's notes and lanes aside). Deterministic: the same score gives
 /// bit-identical output. The notes sound their written pitch ([`written_pitch`]) unless
-/// the score says `tuning = "exact-length"`.
-pub fn render(score: &Score) -> Rendered {
+/// the score says `tuning = "exact-length"`. Stops at the first error `out` returns.
+pub fn render_to<O: RenderOutput + ?Sized>(
+    score: &Score,
+    out: &mut O,
+) -> Result<RenderInfo, O::Error> {
     let config = engine_config(score);
     let mut engine = Engine::new(&config);
     let finger_hz = written_pitch::finger_pitches(score, &engine);
@@ -148,8 +238,14 @@ pub fn render(score: &Score) -> Rendered {
         .collect();
     events.sort_unstable();
     events.dedup();
-    let mut force_n = vec![0.0f64; total];
-    let mut probes = vec![Probe::default(); total];
+    // The audio: the output stage's bridge-force mode (DC blocked), mono, then the end fade.
+    let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
+    let fade = EndFade::new(total, fs);
+    let with_probes = out.wants_probes();
+    let mut force_n = [0.0f64; RENDER_BLOCK];
+    let mut probes = [Probe::default(); RENDER_BLOCK];
+    let mut audio = [0.0f32; RENDER_BLOCK];
+    let mut right = [0.0f32; RENDER_BLOCK]; // the same signal: the bridge-force mode is mono
     let mut pitches = [0.0; MAX_STRINGS];
     let mut pos = 0;
     let mut ev = 0;
@@ -159,200 +255,139 @@ pub fn render(score: &Score) -> Rendered {
         }
         let next_event = events.get(ev).copied().unwrap_or(total);
         let end = (pos + RENDER_BLOCK).min(next_event).min(total);
+        let n = end - pos;
         // Targets at the block's last sample; the engine ramps to them.
         let t = (end - 1) as f64 / fs;
         let controls = controls_at(score, &finger_hz, t, &mut pitches);
-        engine.process_force_with_probes(&controls, &mut force_n[pos..end], &mut probes[pos..end]);
+        if with_probes {
+            engine.process_force_with_probes(&controls, &mut force_n[..n], &mut probes[..n]);
+        } else {
+            engine.process_force(&controls, &mut force_n[..n]);
+        }
+        stage.process(&force_n[..n], &mut audio[..n], &mut right[..n]);
+        fade.apply(pos, &mut audio[..n]);
+        let probes = if with_probes { &probes[..n] } else { &[] };
+        out.write_block(pos, &audio[..n], probes)?;
         pos = end;
     }
-    // The audio: the output stage's bridge-force mode (no DC), mono, then the end fade.
-    let mut stage = OutputStage::new(&OutputConfig::default(), fs, RENDER_BLOCK);
-    let mut audio = vec![0.0f32; total];
-    let mut right = vec![0.0f32; total]; // the same signal: the bridge-force mode is mono
-    stage.process(&force_n, &mut audio, &mut right);
-    fade_out_end(&mut audio, fs);
-    Rendered {
+    Ok(RenderInfo {
         sample_rate_hz: fs,
-        audio,
-        probes: Probes {
-            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
-            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
-            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
-            stuck: probes.iter().map(|p| p.stuck).collect(),
-            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
-        },
+        total_samples: total,
         latency_samples: engine.latency_samples(),
         reset_events: engine.reset_events(),
-    }
+    })
 }
 
-// ---------------------------------------------------------------------------------------
-// Performances: event lists through a PerformanceSink (the Player) to stereo audio
-// ---------------------------------------------------------------------------------------
+/// [`RenderOutput`] into memory, for [`render`].
+struct Collect {
+    audio: Vec<f32>,
+    probes: Probes,
+}
 
-/// Longest block [`render_performance`] hands its sink, samples.
-pub const PERFORMANCE_BLOCK: usize = 512;
-
-/// What plays a performance: the `Player` (performer + engine + output stage), or a test
-/// double. The contract is the Player's: `events` are sorted by `sample`, each `< left.len()`;
-/// `left` and `right` have the same length; output is always finite.
-pub trait PerformanceSink {
-    /// Play one block.
-    fn process(&mut self, events: &[TimedEvent], left: &mut [f32], right: &mut [f32]);
-    /// Play one block and fill `probes` (same length as `left`).
-    fn process_with_probes(
+impl RenderOutput for Collect {
+    type Error = std::convert::Infallible;
+    fn wants_probes(&self) -> bool {
+        true
+    }
+    fn write_block(
         &mut self,
-        events: &[TimedEvent],
-        left: &mut [f32],
-        right: &mut [f32],
-        probes: &mut [Probe],
-    );
-    /// Latency of the audio, samples.
-    fn latency_samples(&self) -> usize;
-}
-
-/// What a performance is played on: what the `PlayerConfig` is built from, from a
-/// performed score's tables or from `rosin render`'s flags for a MIDI file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PerformanceSetup {
-    /// Output sample rate, Hz.
-    pub sample_rate_hz: f64,
-    /// Strings, body, friction and switches.
-    pub instrument: InstrumentSpec,
-    /// Output mode and gain.
-    pub output: OutputSpec,
-}
-
-impl PerformanceSetup {
-    /// The setup of a (performed) score.
-    pub fn from_score(score: &Score) -> Self {
-        Self {
-            sample_rate_hz: score.sample_rate_hz,
-            instrument: score.instrument.clone(),
-            output: score.output.clone(),
-        }
-    }
-
-    /// The engine part of the Player's configuration: the instrument on the engine's
-    /// musician defaults (its own smoothing and block size).
-    pub fn engine_config(&self) -> EngineConfig {
-        let inst = &self.instrument;
-        EngineConfig {
-            string_set: inst.strings,
-            body_modes: inst.body_modes.clone(),
-            friction: inst.friction,
-            stiffness: inst.stiffness,
-            finger_stopped: inst.finger_stopped,
-            torsion: inst.torsion,
-            ..EngineConfig::new(self.sample_rate_hz)
-        }
-    }
-    /// The Player's configuration: [`Self::engine_config`], the performer's default
-    /// mapping, and the output mode and gain on the instrument's body.
-    pub fn player_config(&self) -> crate::player::PlayerConfig {
-        crate::player::PlayerConfig {
-            engine: self.engine_config(),
-            performer: crate::performer::PerformerConfig::default(),
-            output: crate::output::OutputConfig {
-                mode: self.output.mode,
-                gain_db: self.output.gain_db,
-                body_modes: self.instrument.body_modes.clone(),
-            },
-        }
+        _first: usize,
+        audio: &[f32],
+        probes: &[Probe],
+    ) -> Result<(), Self::Error> {
+        self.audio.extend_from_slice(audio);
+        self.probes.extend_from(probes);
+        Ok(())
     }
 }
 
-/// A rendered performance ([`render_performance`] leaves the end as played; `rosin render`
-/// fades it out with [`RenderedPerformance::fade_out_end`]).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RenderedPerformance {
-    /// Output sample rate, Hz.
-    pub sample_rate_hz: f64,
-    /// Left channel.
-    pub left: Vec<f32>,
-    /// Right channel.
-    pub right: Vec<f32>,
-    /// Probe channels, when asked for.
-    pub probes: Option<Probes>,
-    /// Latency of the audio, samples (the sink's).
-    pub latency_samples: usize,
-    /// Events at or after the end of the render, left out.
-    pub dropped_events: usize,
-}
-
-impl RenderedPerformance {
-    /// Fade both channels out over the last [`END_FADE_S`] ([`fade_out_end`]).
-    pub fn fade_out_end(&mut self) {
-        fade_out_end(&mut self.left, self.sample_rate_hz);
-        fade_out_end(&mut self.right, self.sample_rate_hz);
-    }
-}
-
-/// The output sample of an event at `time_s`: round(time × rate), negative times at 0.
-pub fn event_sample(time_s: f64, sample_rate_hz: f64) -> usize {
-    (time_s * sample_rate_hz).round().max(0.0) as usize
-}
-
-/// Play `events` (`(time_s, event)`, sorted by time) on `sink` for `duration_s` at
-/// `sample_rate_hz`: blocks of at most [`PERFORMANCE_BLOCK`] samples, each event at sample
-/// [`event_sample`] given to the block holding it as an offset into it. Events at or
-/// after the end are left out (counted). With `with_probes` the sink's probes are kept.
-pub fn render_performance<S: PerformanceSink + ?Sized>(
-    sink: &mut S,
-    events: &[(f64, Event)],
-    sample_rate_hz: f64,
-    duration_s: f64,
-    with_probes: bool,
-) -> RenderedPerformance {
-    let total = (duration_s * sample_rate_hz).round().max(0.0) as usize;
-    let mut timed: Vec<(usize, Event)> = events
-        .iter()
-        .map(|&(t, e)| (event_sample(t, sample_rate_hz), e))
-        .collect();
-    // Stable: rounding never reorders a sorted list, but an unsorted one is put right
-    // without disturbing events of one sample.
-    timed.sort_by_key(|&(sample, _)| sample);
-    let dropped_events = timed.iter().filter(|&&(s, _)| s >= total).count();
-    let mut left = vec![0.0f32; total];
-    let mut right = vec![0.0f32; total];
-    let mut probes = if with_probes {
-        vec![Probe::default(); total]
-    } else {
-        Vec::new()
+/// [`render_to`] into memory (for tests and studies of short scores: it holds about 45
+/// bytes per sample; `rosin render` streams to its files instead).
+pub fn render(score: &Score) -> Rendered {
+    let mut collect = Collect {
+        audio: Vec::new(),
+        probes: Probes::default(),
     };
-    let mut block_events: Vec<TimedEvent> = Vec::with_capacity(timed.len().min(4096));
-    let mut next = 0;
-    let mut pos = 0;
-    while pos < total {
-        let end = (pos + PERFORMANCE_BLOCK).min(total);
-        block_events.clear();
-        while next < timed.len() && timed[next].0 < end {
-            block_events.push(TimedEvent {
-                sample: timed[next].0 - pos,
-                event: timed[next].1,
-            });
-            next += 1;
-        }
-        let (l, r) = (&mut left[pos..end], &mut right[pos..end]);
-        if with_probes {
-            sink.process_with_probes(&block_events, l, r, &mut probes[pos..end]);
-        } else {
-            sink.process(&block_events, l, r);
-        }
-        pos = end;
+    let Ok(info) = render_to(score, &mut collect);
+    Rendered {
+        sample_rate_hz: info.sample_rate_hz,
+        audio: collect.audio,
+        probes: collect.probes,
+        latency_samples: info.latency_samples,
+        reset_events: info.reset_events,
     }
-    RenderedPerformance {
-        sample_rate_hz,
-        left,
-        right,
-        probes: with_probes.then(|| Probes {
-            bridge_force_n: probes.iter().map(|p| p.bridge_force_n).collect(),
-            bow_velocity_mps: probes.iter().map(|p| p.bow_velocity_mps).collect(),
-            friction_force_n: probes.iter().map(|p| p.friction_force_n).collect(),
-            stuck: probes.iter().map(|p| p.stuck).collect(),
-            temperature_k: probes.iter().map(|p| p.temperature_k).collect(),
-        }),
-        latency_samples: sink.latency_samples(),
-        dropped_events,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::parse_score;
+    use std::path::Path;
+
+    /// The fade applied block by block, in blocks of any length, is the fade of the whole.
+    #[test]
+    fn end_fade_in_blocks_is_the_whole_fade() {
+        let rate = 8_000.0;
+        let signal: Vec<f32> = (0..1_000).map(|i| (i as f32 * 0.1).sin()).collect();
+        let mut whole = signal.clone();
+        fade_out_end(&mut whole, rate);
+        let fade = EndFade::new(signal.len(), rate);
+        let mut streamed = signal.clone();
+        let mut first = 0;
+        for len in [7, 1, 333, 500, 159].iter().cycle() {
+            let end = (first + len).min(streamed.len());
+            fade.apply(first, &mut streamed[first..end]);
+            first = end;
+            if first == streamed.len() {
+                break;
+            }
+        }
+        assert_eq!(streamed, whole);
+        assert_eq!(whole[999], 0.0);
+        assert_eq!(whole[..600], signal[..600]); // 50 ms at 8 kHz: the last 400 samples
+        assert_ne!(whole[600], signal[600]);
+    }
+
+    /// Streamed without probes, the audio is the in-memory render's, block for block.
+    #[test]
+    fn render_to_without_probes_streams_the_same_audio() {
+        struct AudioOnly(Vec<f32>, usize);
+        impl RenderOutput for AudioOnly {
+            type Error = ();
+            fn wants_probes(&self) -> bool {
+                false
+            }
+            fn write_block(
+                &mut self,
+                first: usize,
+                audio: &[f32],
+                probes: &[Probe],
+            ) -> Result<(), ()> {
+                assert!(probes.is_empty() && first == self.0.len() && audio.len() <= RENDER_BLOCK);
+                self.0.extend_from_slice(audio);
+                self.1 += 1;
+                if self.0.len() > 2_000 {
+                    Err(())
+                } else {
+                    Ok(())
+                }
+            }
+        }
+        let text = "sample_rate = 8000\nduration_s = 0.2\ntuning = \"exact-length\"\n\
+                    [[notes]]\nstart_s = 0.0\nend_s = 0.1\npitch = \"D3\"\n\
+                    [controls]\nbow_force_n = 0.8\n";
+        let score = parse_score(text, Path::new("t.toml")).unwrap();
+        let whole = render(&score);
+        assert_eq!(whole.audio.len(), 1_600);
+        let mut out = AudioOnly(Vec::new(), 0);
+        let info = render_to(&score, &mut out).unwrap();
+        assert_eq!((info.total_samples, info.reset_events), (1_600, 0));
+        assert_eq!(out.0, whole.audio);
+        assert_eq!(out.1, 50); // 800 / 32 per note segment, twice
+        // An error from the output stops the render at once.
+        let long = parse_score(&text.replace("0.2\n", "1.0\n"), Path::new("t.toml")).unwrap();
+        let mut out = AudioOnly(Vec::new(), 0);
+        assert_eq!(render_to(&long, &mut out), Err(()));
+        assert_eq!(out.0.len(), 2_016);
     }
 }
