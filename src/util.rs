@@ -1,4 +1,5 @@
-//! Small DSP utilities.
+//! Small utilities: DSP helpers and the shortened echo of user input in messages.
 
 pub mod decimator;
+pub mod shown;
 pub(crate) mod simd;

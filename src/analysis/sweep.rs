@@ -54,23 +54,71 @@ pub fn logspace(from: f64, to: f64, count: usize) -> Vec<f64> {
     linspace(a, b, count).into_iter().map(f64::exp).collect()
 }
 
-/// A `from:to:count` range.
+/// Most values one axis of a study may have (a 100 × 100 grid is a day's work on a laptop;
+/// 10 000 points on one axis is far past any figure's resolution).
+pub const MAX_AXIS_COUNT: usize = 10_000;
+
+/// Most cells one study may have (all axes together): 10⁶, already weeks of CPU time for the
+/// transient studies.
+pub const MAX_STUDY_CELLS: usize = 1_000_000;
+
+/// An error unless the axes of `counts` make at most [`MAX_STUDY_CELLS`] cells. `what`
+/// names the axes for the message (`--accel × --force`).
+pub fn check_cells(counts: &[usize], what: &str) -> Result<usize, SweepError> {
+    let total = counts
+        .iter()
+        .try_fold(1usize, |acc, &n| acc.checked_mul(n))
+        .filter(|&n| n <= MAX_STUDY_CELLS);
+    total.ok_or_else(|| {
+        let shown: Vec<String> = counts.iter().map(usize::to_string).collect();
+        SweepError::BadParameter(format!(
+            "{what}: {} cells is more than {MAX_STUDY_CELLS}; use fewer points or split the study",
+            shown.join(" × ")
+        ))
+    })
+}
+
+/// An error unless `values` (the points of one axis, named `what`) are finite and strictly
+/// increasing, so that every cell of a study is a distinct point with a distinct CSV key.
+pub fn check_increasing(values: &[f64], what: &str) -> Result<(), SweepError> {
+    for (i, w) in values.windows(2).enumerate() {
+        if !(w[0] < w[1]) {
+            return Err(SweepError::BadSpec(format!(
+                "{what}: points {i} and {} ({} and {}) are not distinct and increasing; \
+                 widen the range or use fewer points",
+                i + 1,
+                crate::util::shown::num(w[0]),
+                crate::util::shown::num(w[1])
+            )));
+        }
+    }
+    match values.iter().find(|x| !x.is_finite()) {
+        Some(x) => Err(SweepError::BadSpec(format!("{what}: point {x} is not finite"))),
+        None => Ok(()),
+    }
+}
+
+/// A `from:to:count` range: `count` ≥ 2 points from `from` to `to` (inclusive, `from < to`),
+/// or one point (`x` or `x:x:1`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RangeSpec {
     /// First value.
     pub from: f64,
     /// Last value (inclusive).
     pub to: f64,
-    /// Number of values ≥ 1.
+    /// Number of values, 1 to [`MAX_AXIS_COUNT`].
     pub count: usize,
 }
 
 impl RangeSpec {
-    /// Parse `from:to:count`, or a single value `x` (= `x:x:1`).
+    /// Parse `from:to:count` (`from < to`, 2 ≤ count ≤ [`MAX_AXIS_COUNT`]), or a single
+    /// value `x` (= `x:x:1`).
     pub fn parse(s: &str) -> Result<Self, SweepError> {
         let bad = |why: &str| {
             SweepError::BadSpec(format!(
-                "range `{s}`: {why} (expected FROM:TO:COUNT, e.g. 0.1:3.0:50)"
+                "range `{}`: {why} (expected FROM:TO:COUNT with FROM < TO, e.g. 0.1:3.0:50, or \
+                 one value)",
+                crate::util::shown::text(s)
             ))
         };
         let parts: Vec<&str> = s.split(':').collect();
@@ -94,21 +142,37 @@ impl RangeSpec {
                 if count == 0 {
                     return Err(bad("COUNT must be at least 1"));
                 }
+                if count > MAX_AXIS_COUNT {
+                    return Err(bad(&format!(
+                        "COUNT {count} is more than {MAX_AXIS_COUNT} points"
+                    )));
+                }
+                if count == 1 && from != to {
+                    return Err(bad("one point (COUNT 1) needs FROM = TO"));
+                }
+                if count > 1 && !(from < to) {
+                    return Err(bad("FROM must be below TO"));
+                }
                 Ok(Self { from, to, count })
             }
             _ => Err(bad("wrong number of fields")),
         }
     }
 
-    /// The values, linearly spaced.
-    pub fn linear(&self) -> Vec<f64> {
-        linspace(self.from, self.to, self.count)
+    /// The values, linearly spaced; an error when they are not distinct (a range narrower
+    /// than the floating-point resolution).
+    pub fn linear(&self) -> Result<Vec<f64>, SweepError> {
+        let v = linspace(self.from, self.to, self.count);
+        check_increasing(&v, &format!("range {self}"))?;
+        Ok(v)
     }
 
-    /// The values, log-spaced (requires from, to > 0).
+    /// The values, log-spaced (requires from, to > 0); an error when they are not distinct.
     pub fn log(&self) -> Result<Vec<f64>, SweepError> {
         if self.from > 0.0 && self.to > 0.0 {
-            Ok(logspace(self.from, self.to, self.count))
+            let v = logspace(self.from, self.to, self.count);
+            check_increasing(&v, &format!("log range {self}"))?;
+            Ok(v)
         } else {
             Err(SweepError::BadSpec(format!(
                 "log range {self}: FROM and TO must be > 0"
@@ -119,16 +183,19 @@ impl RangeSpec {
 
 impl std::fmt::Display for RangeSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}:{}:{}", self.from, self.to, self.count)
+        use crate::util::shown::num;
+        write!(f, "{}:{}:{}", num(self.from), num(self.to), self.count)
     }
 }
 
 /// Played notes `START:STEP:COUNT`, STEP in Hz or in cents with a `c` suffix (the [S1]
-/// Fig. 7 protocol is `162.35:20c:24`, §6.4).
+/// Fig. 7 protocol is `162.35:20c:24`, §6.4): rising (STEP > 0) when COUNT ≥ 2, at most
+/// [`MAX_AXIS_COUNT`] notes, every one a finite frequency > 0.
 pub fn parse_notes(s: &str) -> Result<Vec<f64>, SweepError> {
     let bad = |why: &str| {
         SweepError::BadSpec(format!(
-            "notes `{s}`: {why} (expected START_HZ:STEP:COUNT, STEP in Hz or e.g. 20c for cents)"
+            "notes `{}`: {why} (expected START_HZ:STEP:COUNT, STEP > 0 in Hz or e.g. 20c for cents)",
+            crate::util::shown::text(s)
         ))
     };
     let parts: Vec<&str> = s.split(':').map(str::trim).collect();
@@ -145,23 +212,32 @@ pub fn parse_notes(s: &str) -> Result<Vec<f64>, SweepError> {
         .ok()
         .filter(|&c| c >= 1)
         .ok_or_else(|| bad("COUNT must be a whole number ≥ 1"))?;
-    if let Some(c) = step.strip_suffix('c') {
-        let cents: f64 = c
-            .parse()
-            .ok()
-            .filter(|x: &f64| x.is_finite())
-            .ok_or_else(|| bad("bad cents step"))?;
-        Ok((0..count)
-            .map(|j| start * 2f64.powf(cents * j as f64 / 1200.0))
-            .collect())
-    } else {
-        let hz: f64 = step
-            .parse()
-            .ok()
-            .filter(|x: &f64| x.is_finite())
-            .ok_or_else(|| bad("bad Hz step"))?;
-        Ok((0..count).map(|j| start + hz * j as f64).collect())
+    if count > MAX_AXIS_COUNT {
+        return Err(bad(&format!(
+            "COUNT {count} is more than {MAX_AXIS_COUNT} notes"
+        )));
     }
+    let (cents, step_value) = match step.strip_suffix('c') {
+        Some(c) => (true, c.parse::<f64>().ok()),
+        None => (false, step.parse::<f64>().ok()),
+    };
+    let step_value = step_value
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| bad(if cents { "bad cents step" } else { "bad Hz step" }))?;
+    if count > 1 && step_value <= 0.0 {
+        return Err(bad("STEP must be above 0 (notes rise, each once)"));
+    }
+    let notes: Vec<f64> = (0..count)
+        .map(|j| {
+            if cents {
+                start * 2f64.powf(step_value * j as f64 / 1200.0)
+            } else {
+                start + step_value * j as f64
+            }
+        })
+        .collect();
+    check_increasing(&notes, &format!("notes `{}`", crate::util::shown::text(s)))?;
+    Ok(notes)
 }
 
 /// One slice of a study: cells `index`, `index + count`, `index + 2·count`, … (0-based).
@@ -379,17 +455,29 @@ mod tests {
     #[test]
     fn ranges() {
         let r = RangeSpec::parse("0.1:3.0:50").unwrap();
-        let v = r.linear();
+        let v = r.linear().unwrap();
         assert_eq!(v.len(), 50);
         assert_eq!(v[0], 0.1);
         assert!((v[49] - 3.0).abs() < 1e-15);
         let l = RangeSpec::parse("0.016:0.19:20").unwrap().log().unwrap();
         assert!((l[19] / 0.19 - 1.0).abs() < 1e-12 && (l[1] / l[0] - l[19] / l[18]).abs() < 1e-12);
-        assert_eq!(RangeSpec::parse("2").unwrap().linear(), vec![2.0]);
-        for bad in ["", "1:2", "a:2:3", "1:2:0", "1:2:x", "1:2:3:4"] {
+        assert_eq!(RangeSpec::parse("2").unwrap().linear().unwrap(), vec![2.0]);
+        assert_eq!(RangeSpec::parse("1:1:1").unwrap().linear().unwrap(), vec![1.0]);
+        for bad in [
+            "", "1:2", "a:2:3", "1:2:0", "1:2:x", "1:2:3:4", // malformed
+            "2:0.5:3", "1:1:3", "1:2:1", "inf:2:3", // from ≥ to, one point with from ≠ to
+            "0.5:2:10001", "0.5:2:10000000", // more than MAX_AXIS_COUNT
+        ] {
             assert!(RangeSpec::parse(bad).is_err(), "{bad}");
         }
         assert!(RangeSpec::parse("0:1:3").unwrap().log().is_err());
+        // FROM < TO, but the points round to the same numbers.
+        let narrow = RangeSpec::parse("1:1.0000000000000002:3").unwrap();
+        assert!(narrow.linear().is_err() && narrow.log().is_err());
+        assert_eq!(check_cells(&[1000, 1000], "a × b"), Ok(1_000_000));
+        let e = check_cells(&[1000, 1001], "--accel × --force").unwrap_err();
+        assert!(e.to_string().contains("1000 × 1001 cells"), "{e}");
+        assert!(check_cells(&[usize::MAX, 2], "x").is_err());
     }
 
     /// The [S1] Fig. 7 notes: 162.35 … 211.76 Hz in 24 steps of 20 cents (§6.4).
@@ -401,6 +489,13 @@ mod tests {
         assert!((n[8] - 172.0 - 6.06).abs() < 0.01, "{}", n[8]);
         assert_eq!(parse_notes("100:2:3").unwrap(), vec![100.0, 102.0, 104.0]);
         assert!(parse_notes("100:2").is_err() && parse_notes("-1:2c:3").is_err());
+        // One note may have any step (the parameter line writes `F0:0:1`); more must rise.
+        assert_eq!(parse_notes("146.83:0:1").unwrap(), vec![146.83]);
+        for bad in ["100:0:3", "100:-2:3", "100:-20c:2", "100:0c:2", "100:2:10001"] {
+            assert!(parse_notes(bad).is_err(), "{bad}");
+        }
+        // Rising but not distinct in floating point.
+        assert!(parse_notes("1e300:1:3").is_err());
     }
 
     #[test]
