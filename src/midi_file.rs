@@ -114,6 +114,25 @@ pub fn read_smf(bytes: &[u8], path: &Path) -> Result<MidiPerformance, MidiFileEr
         ));
     }
 
+    // The division is the header's bytes 12 and 13; 0 would divide every time by zero.
+    match header.timing {
+        Timing::Metrical(ppq) if ppq.as_int() == 0 => {
+            let m = "the header's division (bytes 12-13) is 0 ticks per quarter note; it must be \
+                     at least 1"
+                .to_owned();
+            return Err(err(None, None, None, m));
+        }
+        Timing::Timecode(fps, 0) => {
+            let m = format!(
+                "the header's division (bytes 12-13) is SMPTE {} frames per second with 0 ticks \
+                 per frame; it must be at least 1",
+                fps.as_int()
+            );
+            return Err(err(None, None, None, m));
+        }
+        _ => {}
+    }
+
     let mut placed: Vec<Placed> = Vec::new();
     // (tick, µs per quarter note), in track then file order.
     let mut tempos: Vec<(u64, u32)> = Vec::new();
@@ -143,6 +162,15 @@ pub fn read_smf(bytes: &[u8], path: &Path) -> Result<MidiPerformance, MidiFileEr
                         return Err(err(Some(track_idx), Some(event_idx), Some(tick), m));
                     }
                     tempos.push((tick, us));
+                }
+                // midly reads a tempo event shorter than its 3 bytes as an unknown meta event.
+                TrackEventKind::Meta(MetaMessage::Unknown(0x51, data)) => {
+                    let m = format!(
+                        "a tempo meta event (FF 51) of {} bytes; it must have 3 (µs per quarter \
+                         note)",
+                        data.len()
+                    );
+                    return Err(err(Some(track_idx), Some(event_idx), Some(tick), m));
                 }
                 _ => {}
             }
@@ -278,7 +306,7 @@ impl Clock {
                     - 1;
                 let (start, us, elapsed) = self.segments[i];
                 let total = elapsed + u128::from(tick - start) * u128::from(us);
-                total as f64 / (f64::from(ppq.as_int().max(1)) * 1e6)
+                total as f64 / (f64::from(ppq.as_int()) * 1e6)
             }
             Timing::Timecode(fps, subframes) => {
                 // 29.97 fps drop-frame ("29") runs at 30000/1001 frames per second.
@@ -286,7 +314,7 @@ impl Clock {
                     29 => 30_000.0 / 1001.0,
                     n => f64::from(n),
                 };
-                tick as f64 / (frames_per_s * f64::from(subframes.max(1)))
+                tick as f64 / (frames_per_s * f64::from(subframes))
             }
         }
     }

@@ -93,7 +93,9 @@ pub fn check_increasing(values: &[f64], what: &str) -> Result<(), SweepError> {
         }
     }
     match values.iter().find(|x| !x.is_finite()) {
-        Some(x) => Err(SweepError::BadSpec(format!("{what}: point {x} is not finite"))),
+        Some(x) => Err(SweepError::BadSpec(format!(
+            "{what}: point {x} is not finite"
+        ))),
         None => Ok(()),
     }
 }
@@ -221,9 +223,13 @@ pub fn parse_notes(s: &str) -> Result<Vec<f64>, SweepError> {
         Some(c) => (true, c.parse::<f64>().ok()),
         None => (false, step.parse::<f64>().ok()),
     };
-    let step_value = step_value
-        .filter(|x| x.is_finite())
-        .ok_or_else(|| bad(if cents { "bad cents step" } else { "bad Hz step" }))?;
+    let step_value = step_value.filter(|x| x.is_finite()).ok_or_else(|| {
+        bad(if cents {
+            "bad cents step"
+        } else {
+            "bad Hz step"
+        })
+    })?;
     if count > 1 && step_value <= 0.0 {
         return Err(bad("STEP must be above 0 (notes rise, each once)"));
     }
@@ -462,11 +468,23 @@ mod tests {
         let l = RangeSpec::parse("0.016:0.19:20").unwrap().log().unwrap();
         assert!((l[19] / 0.19 - 1.0).abs() < 1e-12 && (l[1] / l[0] - l[19] / l[18]).abs() < 1e-12);
         assert_eq!(RangeSpec::parse("2").unwrap().linear().unwrap(), vec![2.0]);
-        assert_eq!(RangeSpec::parse("1:1:1").unwrap().linear().unwrap(), vec![1.0]);
+        assert_eq!(
+            RangeSpec::parse("1:1:1").unwrap().linear().unwrap(),
+            vec![1.0]
+        );
         for bad in [
-            "", "1:2", "a:2:3", "1:2:0", "1:2:x", "1:2:3:4", // malformed
-            "2:0.5:3", "1:1:3", "1:2:1", "inf:2:3", // from ≥ to, one point with from ≠ to
-            "0.5:2:10001", "0.5:2:10000000", // more than MAX_AXIS_COUNT
+            "",
+            "1:2",
+            "a:2:3",
+            "1:2:0",
+            "1:2:x",
+            "1:2:3:4", // malformed
+            "2:0.5:3",
+            "1:1:3",
+            "1:2:1",
+            "inf:2:3", // from ≥ to, one point with from ≠ to
+            "0.5:2:10001",
+            "0.5:2:10000000", // more than MAX_AXIS_COUNT
         ] {
             assert!(RangeSpec::parse(bad).is_err(), "{bad}");
         }
@@ -491,7 +509,13 @@ mod tests {
         assert!(parse_notes("100:2").is_err() && parse_notes("-1:2c:3").is_err());
         // One note may have any step (the parameter line writes `F0:0:1`); more must rise.
         assert_eq!(parse_notes("146.83:0:1").unwrap(), vec![146.83]);
-        for bad in ["100:0:3", "100:-2:3", "100:-20c:2", "100:0c:2", "100:2:10001"] {
+        for bad in [
+            "100:0:3",
+            "100:-2:3",
+            "100:-20c:2",
+            "100:0c:2",
+            "100:2:10001",
+        ] {
             assert!(parse_notes(bad).is_err(), "{bad}");
         }
         // Rising but not distinct in floating point.

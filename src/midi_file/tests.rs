@@ -385,6 +385,49 @@ mod errors {
         assert_eq!((e.track, e.event), (Some(0), Some(0)));
     }
 
+    /// Issue 14: a division of 0 (PPQ or SMPTE ticks per frame) and a tempo event that is not
+    /// 3 bytes long are errors, not a default (they rendered as if 1 and 120 bpm).
+    #[test]
+    fn zero_division_and_short_tempo_events() {
+        let notes = || vec![(0, on(60, 100)), (480, on(60, 0))];
+        for timing in [ppq(0), Timing::Timecode(Fps::Fps25, 0)] {
+            let e = read(&smf(Format::SingleTrack, timing, &[notes()])).unwrap_err();
+            assert_eq!((e.track, e.event), (None, None), "{e}");
+            assert!(
+                e.to_string()
+                    .starts_with("t.mid: the header's division (bytes 12-13) is ")
+                    && e.message.contains("it must be at least 1"),
+                "{e}"
+            );
+        }
+        // The smallest divisions are fine.
+        assert!(read(&smf(Format::SingleTrack, ppq(1), &[notes()])).is_ok());
+        let smpte1 = smf(
+            Format::SingleTrack,
+            Timing::Timecode(Fps::Fps24, 1),
+            &[notes()],
+        );
+        assert_eq!(times(&read(&smpte1).unwrap()), [0.0, 20.0]);
+        for data in [&[][..], &[0x07, 0xA1][..]] {
+            let short = TrackEventKind::Meta(MetaMessage::Unknown(0x51, data));
+            let bytes = smf(
+                Format::Parallel,
+                ppq(480),
+                &[
+                    vec![(0, tempo(500_000))],
+                    vec![(0, on(60, 1)), (240, short)],
+                ],
+            );
+            let e = read(&bytes).unwrap_err();
+            assert_eq!((e.track, e.event, e.tick), (Some(1), Some(1), Some(240)));
+            assert!(
+                e.message
+                    .contains(&format!("tempo meta event (FF 51) of {} bytes", data.len())),
+                "{e}"
+            );
+        }
+    }
+
     #[test]
     fn missing_file() {
         let e = load_smf(Path::new("/nonexistent/x.mid")).unwrap_err();

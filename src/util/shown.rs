@@ -25,7 +25,10 @@ pub fn num(x: f64) -> String {
         let decimals = (MAX_SIGNIFICANT_DIGITS as i32 - 1 - exp).max(0) as usize;
         let s = format!("{x:.decimals$}");
         // The rounding may carry into a new digit (999999999999.5 → 1000000000000).
-        if s.trim_start_matches('-').split('.').next().map_or(0, str::len)
+        if s.trim_start_matches('-')
+            .split('.')
+            .next()
+            .map_or(0, str::len)
             <= MAX_SIGNIFICANT_DIGITS
         {
             return trim_zeros(&s).to_owned();
@@ -144,7 +147,10 @@ mod tests {
         // Characters, not bytes: a cut never splits one.
         assert_eq!(text(&"é".repeat(70)).chars().count(), MAX_CHARS + 1);
         let m = message(&format!("invalid value '{long}' for '--beta'"));
-        assert!(m.starts_with("invalid value '") && m.ends_with("… for '--beta'"), "{m}");
+        assert!(
+            m.starts_with("invalid value '") && m.ends_with("… for '--beta'"),
+            "{m}"
+        );
         assert!(m.len() < 200);
         let many = "word ".repeat(100_000);
         assert!(message(&many).chars().count() <= 20 * MAX_CHARS + 1);

@@ -4,7 +4,7 @@
 //!
 //! All in e^{+iωt}, s/kg, so a passive bridge has Re Y ≥ 0 (§0.2, §7.3).
 
-use crate::input::{self, BodyArgs, Grid, check_beta, ensure_option};
+use crate::input::{self, BodyArgs, Grid, check_beta};
 use crate::output::PendingFile;
 use crate::plot::{self, Axis, Chart, Line, Series};
 use anyhow::{Context, Result};
@@ -113,10 +113,7 @@ fn bow_point(args: &AdmittanceArgs) -> Result<Option<(Bow, String)>> {
     let set = input::resolve_set(&args.strings)?;
     let string = input::resolve_string(set, &args.string, "--string")?;
     check_beta(args.beta, "--beta")?;
-    let f_play = args.stop_at.unwrap_or(string.open_freq_hz);
-    ensure_option(f_play.is_finite() && f_play > 0.0, "--stop-at", || {
-        format!("must be a positive frequency in Hz, got {f_play}")
-    })?;
+    let f_play = input::check_stop_at(string, args.stop_at)?;
     let bp = Bow {
         point: BowPoint::new(string, string.stopped_length_m(f_play), args.beta),
         torsion_q: string.torsion_q,
@@ -145,12 +142,32 @@ pub fn compute(modes: &[Mode], grid: &Grid, bow: Option<&Bow>) -> Vec<Row> {
         .collect()
 }
 
+/// An error (exit 2) at the first row with a non-finite value.
+pub fn check_finite(rows: &[Row]) -> Result<()> {
+    for r in rows {
+        let mut v = vec![("re_y", r.y.re), ("im_y", r.y.im), ("abs_y", r.y.norm())];
+        if let Some((yt, ytr)) = r.bow {
+            v.extend([
+                ("re_yt", yt.re),
+                ("im_yt", yt.im),
+                ("abs_yt", yt.norm()),
+                ("re_ytr", ytr.re),
+                ("im_ytr", ytr.im),
+                ("abs_ytr", ytr.norm()),
+            ]);
+        }
+        input::ensure_finite(|| format!("freq_hz = {}", r.freq_hz), &v)?;
+    }
+    Ok(())
+}
+
 /// Run `rosin admittance`.
 pub fn run(args: &AdmittanceArgs) -> Result<()> {
     let body = args.body.resolve()?;
     let grid = Grid::new(args.from, args.to, args.step)?;
     let bow = bow_point(args)?;
     let rows = compute(&body.modes, &grid, bow.as_ref().map(|(b, _)| b));
+    check_finite(&rows)?;
 
     let csv = write_csv(&args.csv, &rows)?;
     let png = match &args.png {

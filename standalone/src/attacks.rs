@@ -2,10 +2,12 @@
 //! through the player exactly as the plugin plays them, each measured for the latency of
 //! its first slip, the time to steady Helmholtz motion, the class it ends in and its
 //! sustained loudness; CSV (resumable like the other studies; `--shard K/N` computes a
-//! part, which `rosin merge` does not join yet) and PNG.
+//! part, which `rosin merge` joins) and PNG.
 
 use crate::plot::{Axis, Chart, LegendAt, Line, Marker, Series};
-use crate::sweep_io::{RunArgs, StudySpec, key_value, require, shard, usage, usage_bail};
+use crate::sweep_io::{
+    Column, RunArgs, StudySpec, columns, key_value, require, shard, usage, usage_bail,
+};
 use anyhow::Result;
 use clap::Args;
 use plotters::style::RGBColor;
@@ -15,6 +17,7 @@ use rosin::analysis::attacks::{
 };
 use rosin::body::body_preset;
 use rosin::string::string_set;
+use rosin::util::shown;
 use std::path::Path;
 
 /// Arguments of `rosin attacks`.
@@ -101,14 +104,31 @@ where
     }
 }
 
-fn parse_list<T>(what: &str, s: &str, item: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
-    let v = s
-        .split(',')
-        .filter(|x| !x.trim().is_empty())
-        .map(item)
-        .collect::<Result<Vec<T>>>()?;
-    require(!v.is_empty(), format!("{what}: give at least one value"))?;
-    require(v.len() <= 1000, format!("{what}: at most 1000 values"))?;
+/// A comma-separated list of 1 to 1000 distinct values (a repeated value would be a
+/// repeated case).
+fn parse_list<T: PartialEq>(
+    what: &str,
+    s: &str,
+    item: impl Fn(&str) -> Result<T>,
+) -> Result<Vec<T>> {
+    let words: Vec<&str> = s.split(',').filter(|x| !x.trim().is_empty()).collect();
+    require(
+        !words.is_empty(),
+        format!("{what}: give at least one value"),
+    )?;
+    require(words.len() <= 1000, format!("{what}: at most 1000 values"))?;
+    let v = words.iter().map(|w| item(w)).collect::<Result<Vec<T>>>()?;
+    for (j, x) in v.iter().enumerate() {
+        if let Some(i) = v[..j].iter().position(|y| y == x) {
+            usage_bail!(
+                "{what}: `{}` repeats `{}` (value {} of the list is value {}); give each once",
+                shown::text(words[j].trim()),
+                shown::text(words[i].trim()),
+                j + 1,
+                i + 1
+            );
+        }
+    }
     Ok(v)
 }
 
@@ -195,6 +215,27 @@ impl AttacksArgs {
             kind: "attacks",
             params,
             header: format!("transition,key,velocity,beta,{RESULT_COLUMNS}"),
+            columns: columns(
+                4,
+                &[
+                    Column::NoteName,
+                    Column::OneOf(
+                        set.strings
+                            .iter()
+                            .map(|s| s.name)
+                            .chain(std::iter::once("-"))
+                            .collect(),
+                    ),
+                    Column::Number,
+                    Column::OptionalNumber,
+                    Column::OptionalNumber,
+                    Column::Class,
+                    Column::Number,
+                    Column::Number,
+                    Column::Number,
+                    Column::Number,
+                ],
+            ),
             key_columns: 4,
             keys: cases.iter().map(case_key).collect(),
         };
@@ -281,14 +322,7 @@ pub fn run(args: &AttacksArgs) -> Result<()> {
         args.run.csv.display()
     );
     if let Some(png) = &args.run.png {
-        let loudness = png.with_file_name(format!(
-            "{}-loudness.png",
-            png.file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("attacks")
-        ));
-        results.draw(png, &loudness)?;
-        println!("plots in `{}` and `{}`", png.display(), loudness.display());
+        results.plot(png)?;
     }
     Ok(())
 }
@@ -310,7 +344,7 @@ struct ResultRow {
 }
 
 impl Results {
-    fn from_rows(rows: &[String]) -> Result<Self> {
+    pub fn from_rows(rows: &[String]) -> Result<Self> {
         let opt = |s: &str| s.parse::<f64>().ok();
         let rows = rows
             .iter()
@@ -329,6 +363,19 @@ impl Results {
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { rows })
+    }
+
+    /// Draw the times to `png` and the loudness beside it (`NAME-loudness.png`), and say so.
+    pub fn plot(&self, png: &Path) -> Result<()> {
+        let loudness = png.with_file_name(format!(
+            "{}-loudness.png",
+            png.file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("attacks")
+        ));
+        self.draw(png, &loudness)?;
+        println!("plots in `{}` and `{}`", png.display(), loudness.display());
+        Ok(())
     }
 
     /// Per transition: how many cases meet each target, and the distributions.

@@ -14,6 +14,7 @@
 use crate::input::InputError;
 use anyhow::Result;
 use rosin::body::Mode;
+use rosin::util::shown;
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
@@ -21,6 +22,17 @@ use toml::de::{DeTable, DeValue};
 
 /// The keys of one `[[modes]]` table, in order.
 pub const MODE_KEYS: [&str; 3] = ["freq_hz", "q", "mass_kg"];
+
+/// The accepted range of each key of [`MODE_KEYS`] (inclusive) with its unit: a mode is a
+/// resonance of a bowed-string body, so
+/// - `freq_hz` 1 Hz to 20 kHz: the audible band, which holds every measured body mode and
+///   lies below the Nyquist frequency of every rate the engine plays at (≥ 44.1 kHz);
+/// - `q` 1 to 10⁵: below 1 a mode is no longer a resonance (Q < 1/2 is overdamped); wooden
+///   bodies have 5 to 100, and 10⁵ is beyond any solid at room temperature;
+/// - `mass_kg` 1 mg to 100 kg: a violin's modes have tens of grams, a cello's up to a few
+///   kilograms; outside this range |Y| overflows or vanishes in floating point.
+pub const MODE_RANGES: [(f64, f64, &str); 3] =
+    [(1.0, 20_000.0, " Hz"), (1.0, 1e5, ""), (1e-6, 100.0, " kg")];
 
 /// Most modes a body file may list.
 pub const MAX_MODES: usize = 10_000;
@@ -59,8 +71,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Mode>, InputError> {
         InputError {
             path: Some(path.to_path_buf()),
             line,
-            key: line.and_then(|l| key_guess_at_line(text, l)),
-            message: format!("not valid TOML: {}", e.message().trim()),
+            key: line
+                .and_then(|l| key_guess_at_line(text, l))
+                .map(|k| shown::text(&k)),
+            message: format!("not valid TOML: {}", shown::message(e.message().trim())),
         }
     })?;
     let doc = doc.get_ref();
@@ -74,7 +88,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Mode>, InputError> {
         } else {
             return Err(err(
                 Some(k.span()),
-                Some(k.get_ref().to_string()),
+                Some(shown::text(k.get_ref())),
                 "unknown key; a body file has only `[[modes]]` tables".into(),
             ));
         }
@@ -123,7 +137,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Mode>, InputError> {
         };
         let mut values: [Option<f64>; 3] = [None; 3];
         for (k, v) in table.iter() {
-            let key = format!("{prefix}.{}", k.get_ref());
+            let key = format!("{prefix}.{}", shown::text(k.get_ref()));
             let Some(slot) = MODE_KEYS.iter().position(|&m| m == k.get_ref()) else {
                 return Err(err(
                     Some(k.span()),
@@ -145,7 +159,21 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Mode>, InputError> {
                 return Err(err(
                     Some(v.span()),
                     Some(key),
-                    format!("must be positive and finite, got {x}"),
+                    format!("must be positive and finite, got {}", shown::num(x)),
+                ));
+            }
+            let (lo, hi, unit) = MODE_RANGES[slot];
+            if !(lo..=hi).contains(&x) {
+                return Err(err(
+                    Some(v.span()),
+                    Some(key),
+                    format!(
+                        "{}{unit} is out of range: must be from {}{unit} to {}{unit} \
+                         (docs/research-cli.md, \"Body files\")",
+                        shown::num(x),
+                        shown::num(lo),
+                        shown::num(hi)
+                    ),
                 ));
             }
             values[slot] = Some(x);
@@ -297,6 +325,49 @@ mod tests {
             assert!(e.line.is_some());
             let e = p("").unwrap_err();
             assert_eq!(e.key.as_deref(), Some("modes"));
+        }
+
+        /// Issue 14: values that are positive but outside a body's physics (they gave NaN or
+        /// inf admittances) are refused, naming the range; the ends of the ranges pass.
+        #[test]
+        fn values_outside_the_physical_ranges() {
+            let mode = |f: &str, q: &str, m: &str| {
+                format!("[[modes]]\nfreq_hz = {f}\nq = {q}\nmass_kg = {m}\n")
+            };
+            for (text, line, key, shown) in [
+                (
+                    mode("172", "40", "5e-324"),
+                    4,
+                    "mass_kg",
+                    "4.94065645841e-324 kg",
+                ),
+                (mode("172", "1e-300", "0.1"), 3, "q", "1e-300 is"),
+                (mode("172", "1e308", "0.1"), 3, "q", "1e308 is"),
+                (mode("0.5", "40", "0.1"), 2, "freq_hz", "0.5 Hz"),
+                (mode("30000", "40", "0.1"), 2, "freq_hz", "30000 Hz"),
+                (mode("172", "40", "101"), 4, "mass_kg", "101 kg"),
+            ] {
+                let e = p(&text).unwrap_err();
+                assert_eq!(e.line, Some(line), "{text}: {e}");
+                assert_eq!(e.key.as_deref(), Some(format!("modes[0].{key}").as_str()));
+                assert!(
+                    e.message.contains(shown) && e.message.contains("out of range: must be from"),
+                    "{text}: {e}"
+                );
+            }
+            let ends = mode("1", "1", "1e-6") + &mode("20000", "1e5", "100");
+            assert_eq!(p(&ends).unwrap().len(), 2);
+        }
+
+        /// A huge key or value is echoed cut short.
+        #[test]
+        fn long_input_is_echoed_short() {
+            let key = "k".repeat(100_000);
+            let e = p(&format!("[[modes]]\n{key} = 1.0\n")).unwrap_err();
+            assert!(e.to_string().len() < 300, "{}", e.to_string().len());
+            let digits = format!("1{}.0", "0".repeat(308));
+            let e = p(&format!("[[modes]]\nfreq_hz = {digits}\n")).unwrap_err();
+            assert!(e.message.contains("1e308 Hz"), "{e}");
         }
     }
 }

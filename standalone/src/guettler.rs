@@ -3,7 +3,8 @@
 //! shardable (see [`crate::sweep_io`]).
 
 use crate::sweep_io::{
-    InstrumentArgs, RunArgs, StudySpec, key_value, require, shard, usage, usage_bail,
+    Column, InstrumentArgs, RunArgs, StudySpec, columns, key_value, require, shard, usage,
+    usage_bail, usage_in,
 };
 use anyhow::Result;
 use clap::Args;
@@ -11,7 +12,7 @@ use rosin::analysis::guettler::{
     DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig,
     GuettlerOutcome, GuettlerStudy,
 };
-use rosin::analysis::sweep::RangeSpec;
+use rosin::analysis::sweep::{RangeSpec, check_cells};
 use std::path::PathBuf;
 
 /// Arguments of `rosin guettler`.
@@ -87,9 +88,13 @@ impl GuettlerArgs {
     pub fn prepare(&self) -> Result<Prepared> {
         let instrument = self.instrument.instrument(self.beta, self.pitch_hz)?;
         let gesture = self.gesture()?;
-        let xs = RangeSpec::parse(&self.accel).map_err(usage)?;
-        let fs = RangeSpec::parse(&self.force).map_err(usage)?;
-        let (xs, fs) = (xs.linear(), fs.linear());
+        let xs = RangeSpec::parse(&self.accel)
+            .and_then(|r| r.linear())
+            .map_err(|e| usage_in("--accel", e))?;
+        let fs = RangeSpec::parse(&self.force)
+            .and_then(|r| r.linear())
+            .map_err(|e| usage_in("--force", e))?;
+        check_cells(&[xs.len(), fs.len()], "--accel × --force").map_err(usage)?;
         require(
             xs.iter().all(|&x| x > 0.0 && x.is_finite()),
             "--accel: values must be > 0",
@@ -136,6 +141,7 @@ impl GuettlerArgs {
             kind: "guettler",
             params,
             header: format!("{},force_n,{RESULT_COLUMNS}", gesture.x_column()),
+            columns: columns(2, &[Column::Class, Column::OptionalNumber]),
             key_columns: 2,
             keys: cells.iter().map(cell_key).collect(),
         };
@@ -166,6 +172,11 @@ pub fn run(args: &GuettlerArgs) -> Result<()> {
             other.exists(),
             format!("--compare `{}`: no such file", other.display()),
         )?;
+        // Checked whole (every row) before any cell is computed.
+        if let (crate::merge::Study::Guettler(_), _) = crate::merge::load(other)? {
+        } else {
+            usage_bail!("--compare `{}`: not a Guettler study", other.display());
+        }
     }
     let rows = compute(&prepared, shard, args.run.threads, &args.run.csv)?;
     println!(

@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::Args;
 use rosin::body::{BODY_PRESETS, Mode, body_preset};
 use rosin::string::{STRING_SETS, StringParams, StringSet, string_set};
+use rosin::util::shown;
 use std::fmt;
 use std::path::PathBuf;
 
@@ -86,6 +87,21 @@ pub fn ensure_option(ok: bool, option: &str, message: impl FnOnce() -> String) -
         Ok(())
     } else {
         Err(InputError::option(option, message()).into())
+    }
+}
+
+/// An error (exit 2) unless every computed value of one output row is finite: `at` names
+/// the row (`freq_hz = 172`), `values` the columns. A NaN or an infinity is never written as
+/// a result; it means the inputs are outside what the formulas can evaluate.
+pub fn ensure_finite(at: impl FnOnce() -> String, values: &[(&str, f64)]) -> Result<()> {
+    match values.iter().find(|(_, v)| !v.is_finite()) {
+        None => Ok(()),
+        Some((column, v)) => Err(crate::sweep_io::UsageError(format!(
+            "the result is not finite at {}: {column} = {v}; the body or the options are \
+             outside what the formulas can evaluate, so nothing was written",
+            at()
+        ))
+        .into()),
     }
 }
 
@@ -237,6 +253,34 @@ impl Grid {
     }
 }
 
+/// The notes a string can be stopped to sound, Hz: from its open pitch (1 cent below it is
+/// still the open string, as in a score) up to [`rosin::score::MAX_PITCH_HZ`], the highest
+/// note a score or the engine is asked for. Below the open pitch the string would have to
+/// be longer than it is (the engine clamps there, `Waveguide::lowest_pitch_hz`).
+pub fn stop_range_hz(string: &StringParams) -> (f64, f64) {
+    let one_cent = (1.0f64 / 1200.0).exp2();
+    (string.open_freq_hz / one_cent, rosin::score::MAX_PITCH_HZ)
+}
+
+/// `--stop-at` (`stop_at`, default the open string) checked against [`stop_range_hz`],
+/// Hz.
+pub fn check_stop_at(string: &StringParams, stop_at: Option<f64>) -> Result<f64> {
+    let Some(hz) = stop_at else {
+        return Ok(string.open_freq_hz);
+    };
+    let (lo, hi) = stop_range_hz(string);
+    ensure_option(hz.is_finite() && hz >= lo && hz <= hi, "--stop-at", || {
+        format!(
+            "{} Hz is outside what the {} string can sound: from its open pitch {:.2} Hz up to \
+             {hi} Hz",
+            shown::num(hz),
+            string.name,
+            string.open_freq_hz
+        )
+    })?;
+    Ok(hz)
+}
+
 /// Check a bow position β on option `option`: 0 < β < 1/2.
 pub fn check_beta(beta: f64, option: &str) -> Result<()> {
     ensure_option(beta.is_finite() && beta > 0.0 && beta < 0.5, option, || {
@@ -261,6 +305,22 @@ mod tests {
             assert!(Grid::new(2.0, 1.0, 0.1).is_err());
             assert!(Grid::new(1.0, 2.0, -0.1).is_err());
             assert!(Grid::new(1.0, 2e4, 1e-3).is_err());
+        }
+    }
+
+    #[test]
+    fn non_finite_results_are_errors() {
+        assert!(ensure_finite(|| "f = 1".into(), &[("a", 1.0), ("b", -2.0)]).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let e =
+                ensure_finite(|| "freq_hz = 172".into(), &[("a", 1.0), ("re_y", bad)]).unwrap_err();
+            assert!(e.downcast_ref::<crate::sweep_io::UsageError>().is_some());
+            assert!(
+                e.to_string().starts_with(&format!(
+                    "the result is not finite at freq_hz = 172: re_y = {bad}"
+                )),
+                "{e}"
+            );
         }
     }
 

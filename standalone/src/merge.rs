@@ -1,14 +1,17 @@
 //! `rosin merge SHARD.csv... --csv OUT.csv [--png OUT.png]`: join the shard CSVs of one
-//! study (same parameter line) into the full result in the study's cell order, so the
-//! merged file equals an unsharded run byte for byte.
+//! study (`guettler`, `schelleng` or `attacks`; same parameter line) into the full result
+//! in the study's cell order, so the merged file equals an unsharded run byte for byte.
+//! Every row is checked first (fields, classes, grid points; [`crate::sweep_io::Column`]):
+//! a bad one is an error naming the file, line and field, and nothing is written.
 
 use crate::sweep_io::{
-    StudySpec, params_to_args, parse_params_line, read_csv, usage_bail, write_rows,
+    Rows, StudySpec, params_to_args, parse_params_line, read_csv, row_error, usage_bail, write_rows,
 };
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Parser};
+use rosin::util::shown;
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `rosin merge`.
 #[derive(Debug, Clone, Args)]
@@ -25,9 +28,21 @@ pub struct MergeArgs {
 }
 
 /// A study rebuilt from its parameter line.
-enum Study {
+pub enum Study {
     Guettler(crate::guettler::Prepared),
     Schelleng(crate::schelleng::Prepared),
+    Attacks(Box<crate::attacks::Prepared>),
+}
+
+impl Study {
+    /// The study's file spec.
+    pub fn spec(&self) -> &StudySpec {
+        match self {
+            Study::Guettler(p) => &p.spec,
+            Study::Schelleng(p) => &p.spec,
+            Study::Attacks(p) => &p.spec,
+        }
+    }
 }
 
 /// Parser for re-reading a parameter line through the subcommands' own options.
@@ -36,66 +51,117 @@ enum Study {
 enum Reparse {
     Guettler(crate::guettler::GuettlerArgs),
     Schelleng(crate::schelleng::SchellengArgs),
+    Attacks(crate::attacks::AttacksArgs),
 }
 
-fn rebuild(params_line: &str) -> Result<Study> {
+/// The study of a parameter line (read from `path`), checked as its own command would.
+pub fn rebuild(params_line: &str, path: &Path) -> Result<Study> {
     let Some((kind, pairs)) = parse_params_line(params_line) else {
-        usage_bail!("not a rosin study CSV (first line `{params_line}`)");
+        usage_bail!(
+            "{}:1: not a rosin study CSV (first line `{}`)",
+            path.display(),
+            shown::text(params_line)
+        );
     };
     let flags: &[&str] = match kind.as_str() {
         "guettler" => crate::guettler::FLAGS,
         "schelleng" => crate::schelleng::FLAGS,
-        other => usage_bail!("unknown study kind `{other}`"),
+        "attacks" => &[],
+        other => usage_bail!(
+            "{}:1: unknown study kind `{}`; valid: guettler, schelleng, attacks",
+            path.display(),
+            shown::text(other)
+        ),
     };
     let mut argv = params_to_args(&kind, &pairs, flags);
     argv.push("--csv=unused.csv".to_owned());
-    let parsed = Reparse::try_parse_from(&argv)
-        .with_context(|| format!("cannot re-read the parameter line `{params_line}`"))?;
-    Ok(match parsed {
+    let parsed = match Reparse::try_parse_from(&argv) {
+        Ok(p) => p,
+        Err(e) => usage_bail!(
+            "{}:1: the parameter line does not read back: {}",
+            path.display(),
+            shown::message(&e.render().to_string())
+        ),
+    };
+    let study = match parsed {
         Reparse::Guettler(a) => Study::Guettler(a.prepare()?),
         Reparse::Schelleng(a) => Study::Schelleng(a.prepare()?),
-    })
+        Reparse::Attacks(a) => Study::Attacks(Box::new(a.prepare()?)),
+    };
+    if study.spec().params_line() != params_line {
+        usage_bail!(
+            "{}:1: the parameter line does not round-trip; was the file edited?",
+            path.display()
+        );
+    }
+    Ok(study)
+}
+
+/// Read a study CSV and check it whole: its parameter line rebuilds a study, its header is
+/// that study's, and every row is well formed and a distinct point of its grid (the error
+/// names the file, line and field). Returns the study and the rows by key.
+pub fn load(path: &Path) -> Result<(Study, HashMap<String, String>)> {
+    let (params, header, rows) = read_csv(path)?;
+    let study = rebuild(&params, path)?;
+    let spec = study.spec();
+    if spec.header != header {
+        usage_bail!(
+            "{}:2: the header `{}` is not the {} study's `{}`",
+            path.display(),
+            shown::text(&header),
+            spec.kind,
+            spec.header
+        );
+    }
+    let by_key = check_rows(path, spec, rows, HashMap::new())?;
+    Ok((study, by_key))
+}
+
+/// Check `rows` of `path` against `spec` and add them to `by_key`: an error for a malformed
+/// row, a cell off the grid, or a cell given twice with different results.
+fn check_rows(
+    path: &Path,
+    spec: &StudySpec,
+    rows: Rows,
+    mut by_key: HashMap<String, String>,
+) -> Result<HashMap<String, String>> {
+    let grid = spec.grid();
+    for (line, r) in rows {
+        let k = spec
+            .check_row(&r, &grid)
+            .map_err(|m| row_error(path, line, &m))?;
+        if let Some(old) = by_key.get(&k)
+            && *old != r
+        {
+            return Err(row_error(
+                path,
+                line,
+                &format!(
+                    "the cell `{k}` has another result than before: `{}` vs `{}`",
+                    shown::text(old),
+                    shown::text(&r)
+                ),
+            ));
+        }
+        by_key.insert(k, r);
+    }
+    Ok(by_key)
 }
 
 /// Run `rosin merge`.
 pub fn run(args: &MergeArgs) -> Result<()> {
-    let mut first: Option<(String, String)> = None;
-    let mut rows: Vec<String> = Vec::new();
-    for path in &args.shards {
-        let (params, header, r) = read_csv(path)?;
-        match &first {
-            None => first = Some((params, header)),
-            Some((p, h)) => {
-                if *p != params || *h != header {
-                    usage_bail!(
-                        "`{}` is from another study than `{}` (parameter lines differ)",
-                        path.display(),
-                        args.shards[0].display()
-                    );
-                }
-            }
+    let (study, mut by_key) = load(&args.shards[0])?;
+    let spec = study.spec();
+    for path in &args.shards[1..] {
+        let (params, header, rows) = read_csv(path)?;
+        if params != spec.params_line() || header != spec.header {
+            usage_bail!(
+                "`{}` is from another study than `{}` (parameter lines differ)",
+                path.display(),
+                args.shards[0].display()
+            );
         }
-        rows.extend(r);
-    }
-    let (params, header) = first.expect("at least one shard");
-    let study = rebuild(&params)?;
-    let spec: &StudySpec = match &study {
-        Study::Guettler(p) => &p.spec,
-        Study::Schelleng(p) => &p.spec,
-    };
-    if spec.params_line() != params || spec.header != header {
-        usage_bail!("the parameter line does not round-trip; was the file edited?");
-    }
-    let mut by_key: HashMap<String, String> = HashMap::new();
-    for r in rows {
-        if let Some(k) = spec.row_key(&r) {
-            if let Some(old) = by_key.get(&k)
-                && *old != r
-            {
-                usage_bail!("two shards disagree on cell {k}: `{old}` vs `{r}`");
-            }
-            by_key.insert(k, r);
-        }
+        by_key = check_rows(path, spec, rows, by_key)?;
     }
     let missing = spec
         .keys
@@ -115,21 +181,23 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         }
     );
     if let Some(png) = &args.png {
+        let ordered: Vec<String> = spec
+            .keys
+            .iter()
+            .filter_map(|k| by_key.get(k).cloned())
+            .collect();
         match &study {
             Study::Guettler(_) => {
                 let map = crate::sweep_plot::GuettlerMap::from_csv(&args.csv)?;
                 crate::sweep_plot::draw_guettler(png, &map, None)?;
+                println!("plot in `{}`", png.display());
             }
             Study::Schelleng(p) => {
-                let ordered: Vec<String> = spec
-                    .keys
-                    .iter()
-                    .filter_map(|k| by_key.get(k).cloned())
-                    .collect();
                 crate::sweep_plot::draw_schelleng(png, &p.study, &ordered)?;
+                println!("plot in `{}`", png.display());
             }
+            Study::Attacks(_) => crate::attacks::Results::from_rows(&ordered)?.plot(png)?,
         }
-        println!("plot in `{}`", png.display());
     }
     Ok(())
 }

@@ -149,6 +149,16 @@ impl Sweep {
 pub fn run(args: &MinforceArgs) -> Result<()> {
     let sweep = Sweep::from_args(args)?;
     let points = sweep.run(true);
+    for p in &points {
+        input::ensure_finite(
+            || format!("f0_hz = {}", p.f0_hz),
+            &[
+                ("fmin_eq5_n", p.min_force_eq5_n),
+                ("fmin_eq11_n", p.min_force_eq11_n),
+                ("fmax_n", p.max_force_n),
+            ],
+        )?;
+    }
     let csv = write_csv(&args.csv, &points)?;
     let png = match &args.png {
         Some(path) => {

@@ -69,14 +69,30 @@ pub fn table(args: &QfactorsArgs) -> Result<Table> {
         "--num-modes",
         || format!("must be 1 to {MAX_MODES}, got {}", args.num_modes),
     )?;
-    let f_play = args.stop_at.unwrap_or(string.open_freq_hz);
-    ensure_option(f_play.is_finite() && f_play > 0.0, "--stop-at", || {
-        format!("must be a positive frequency in Hz, got {f_play}")
-    })?;
+    let f_play = input::check_stop_at(string, args.stop_at)?;
     let length = string.stopped_length_m(f_play);
     let modes = mode_q_table(string, length, args.num_modes, |f| {
         admittance(&body.modes, f)
     });
+    for m in &modes {
+        // Q_body alone is ∞ exactly when the body takes no energy (η_body = 0, rigid).
+        let q_body = if m.eta_body == 0.0 {
+            0.0
+        } else {
+            m.q_body_only()
+        };
+        input::ensure_finite(
+            || format!("mode n = {}", m.n),
+            &[
+                ("freq_hz", m.freq_hz),
+                ("q_rigid", m.q_rigid),
+                ("q_with_body", m.q_with_body),
+                ("q_body", q_body),
+                ("q_finger_stopped_rigid", m.q_finger_stopped_rigid),
+                ("q_finger_stopped_with_body", m.q_finger_stopped_with_body),
+            ],
+        )?;
+    }
     let what = format!(
         "string {} sounding {:.2} Hz (Z0 = {:.3} kg/s, L = {:.4} m), body `{}`",
         string.name,

@@ -3,14 +3,16 @@
 //! a list of played notes, to CSV and PNG with the Eq. 4, 5 and 11 lines; parallel,
 //! resumable and shardable (see [`crate::sweep_io`]).
 
-use crate::sweep_io::{InstrumentArgs, RunArgs, StudySpec, key_value, require, shard, usage};
+use crate::sweep_io::{
+    Column, InstrumentArgs, RunArgs, StudySpec, columns, key_value, require, shard, usage, usage_in,
+};
 use anyhow::Result;
 use clap::Args;
 use rosin::analysis::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS,
     SchellengCell, SchellengConfig, SchellengOutcome, SchellengStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes};
+use rosin::analysis::sweep::{RangeSpec, Shard, check_cells, parse_notes};
 
 /// Arguments of `rosin schelleng`.
 #[derive(Debug, Clone, Args)]
@@ -56,17 +58,24 @@ impl SchellengArgs {
     /// Check everything and build the study (no simulation yet).
     pub fn prepare(&self) -> Result<Prepared> {
         let betas = RangeSpec::parse(&self.beta)
-            .map_err(usage)?
-            .log()
-            .map_err(usage)?;
+            .and_then(|r| r.log())
+            .map_err(|e| usage_in("--beta", e))?;
         let forces = RangeSpec::parse(&self.force)
-            .map_err(usage)?
-            .log()
-            .map_err(usage)?;
+            .and_then(|r| r.log())
+            .map_err(|e| usage_in("--force", e))?;
         let given_notes = match &self.notes {
-            Some(n) => Some(parse_notes(n).map_err(usage)?),
+            Some(n) => Some(parse_notes(n).map_err(|e| usage_in("--notes", e))?),
             None => None,
         };
+        check_cells(
+            &[
+                given_notes.as_ref().map_or(1, Vec::len),
+                betas.len(),
+                forces.len(),
+            ],
+            "--notes × --beta × --force",
+        )
+        .map_err(usage)?;
         let lowest_beta = betas.iter().copied().fold(f64::INFINITY, f64::min);
         let highest_pitch = given_notes
             .as_ref()
@@ -111,6 +120,7 @@ impl SchellengArgs {
             kind: "schelleng",
             params,
             header: "f0_hz,beta,force_n,class,sawtoothness".to_owned(),
+            columns: columns(3, &[Column::Class, Column::OptionalNumber]),
             key_columns: 3,
             keys: cells.iter().map(cell_key).collect(),
         };

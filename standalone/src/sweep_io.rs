@@ -22,11 +22,13 @@ use crate::output::PendingFile;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use rosin::analysis::motion::MotionClass;
 use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, SweepError};
 use rosin::body::{BODY_PRESETS, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, string_set};
-use std::collections::HashMap;
+use rosin::util::shown;
+use std::collections::{HashMap, HashSet};
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -46,6 +48,11 @@ impl std::error::Error for UsageError {}
 /// A usage error from a core setup error.
 pub fn usage(e: SweepError) -> anyhow::Error {
     UsageError(e.to_string()).into()
+}
+
+/// A usage error from a core setup error in the value of option `option` (`--force`).
+pub fn usage_in(option: &str, e: SweepError) -> anyhow::Error {
+    UsageError(format!("{option}: {e}")).into()
 }
 
 /// Bail with a usage error (exit 2).
@@ -121,7 +128,7 @@ impl InstrumentArgs {
             usage_bail!(
                 "--strings `{}`: unknown; valid: {}",
                 self.strings,
-                names(STRING_SETS.iter().map(|s| s.name))
+                names_of(STRING_SETS.iter().map(|s| s.name))
             );
         };
         let Some((_, string)) = set.find(&self.string) else {
@@ -129,14 +136,14 @@ impl InstrumentArgs {
                 "--string `{}`: not in the {} set; valid: {}",
                 self.string,
                 set.name,
-                names(set.strings.iter().map(|s| s.name))
+                names_of(set.strings.iter().map(|s| s.name))
             );
         };
         let Some(body) = body_preset(&self.body) else {
             usage_bail!(
                 "--body `{}`: unknown; valid: {}",
                 self.body,
-                names(BODY_PRESETS.iter().map(|b| b.name))
+                names_of(BODY_PRESETS.iter().map(|b| b.name))
             );
         };
         let Some(&(_, kind)) = FRICTION_NAMES
@@ -146,7 +153,7 @@ impl InstrumentArgs {
             usage_bail!(
                 "--friction `{}`: unknown; valid: {}",
                 self.friction,
-                names(FRICTION_NAMES.iter().map(|f| f.0))
+                names_of(FRICTION_NAMES.iter().map(|f| f.0))
             );
         };
         let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
@@ -252,23 +259,50 @@ pub struct RunArgs {
     pub png: Option<PathBuf>,
 }
 
-fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
+fn names_of<'a>(it: impl Iterator<Item = &'a str>) -> String {
     it.collect::<Vec<_>>().join(", ")
+}
+
+/// What one column of a study CSV holds; every row read back (a resumed run, `rosin
+/// merge`, a `--compare` file) is checked against it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// A key column: the cell's key columns together must be a point of the study's grid.
+    Key,
+    /// A motion class of the analysis classifier ([`MotionClass::name`]).
+    Class,
+    /// A finite number.
+    Number,
+    /// A finite number, or empty (not measured).
+    OptionalNumber,
+    /// A note name (`C#3`).
+    NoteName,
+    /// One of these words.
+    OneOf(Vec<&'static str>),
 }
 
 /// A study as files see it: its kind, parameter line, header and cell keys in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudySpec {
-    /// `guettler` or `schelleng`.
+    /// `guettler`, `schelleng` or `attacks`.
     pub kind: &'static str,
     /// Every option that changes a result, in a fixed order.
     pub params: Vec<(String, String)>,
     /// The CSV header.
     pub header: String,
+    /// What each column of the header holds (the first `key_columns` are [`Column::Key`]).
+    pub columns: Vec<Column>,
     /// Number of leading columns that identify a cell.
     pub key_columns: usize,
     /// Cell keys (the leading columns joined by commas), in the study's fixed order.
     pub keys: Vec<String>,
+}
+
+/// The columns of a study: `key_columns` keys, then `results`.
+pub fn columns(key_columns: usize, results: &[Column]) -> Vec<Column> {
+    let mut c = vec![Column::Key; key_columns];
+    c.extend_from_slice(results);
+    c
 }
 
 impl StudySpec {
@@ -282,12 +316,73 @@ impl StudySpec {
         format!("# rosin {} {}", self.kind, body.join(" "))
     }
 
-    /// The key of a row (its leading columns), or `None` for a short row.
-    pub fn row_key(&self, row: &str) -> Option<String> {
+    /// The key of a well-formed row: the right number of fields, each what its column
+    /// holds, and the key a point of `grid` (the study's keys). The error names the field.
+    pub fn check_row(&self, row: &str, grid: &HashSet<&str>) -> Result<String, String> {
+        let names: Vec<&str> = self.header.split(',').collect();
         let fields: Vec<&str> = row.split(',').collect();
-        (fields.len() == self.header.split(',').count())
-            .then(|| fields[..self.key_columns].join(","))
+        if fields.len() != names.len() {
+            return Err(format!(
+                "{} fields where the header `{}` has {}",
+                fields.len(),
+                self.header,
+                names.len()
+            ));
+        }
+        for ((name, field), column) in names.iter().zip(&fields).zip(&self.columns) {
+            let bad =
+                |what: String| Err(format!("field `{name}`: `{}` {what}", shown::text(field)));
+            let number = |f: &str| f.parse::<f64>().ok().filter(|x| x.is_finite());
+            match column {
+                Column::Key => {}
+                Column::Class => {
+                    if MotionClass::by_name(field).is_none() {
+                        let valid = names_of(MotionClass::ALL.iter().map(|c| c.name()));
+                        return bad(format!("is not a motion class; valid: {valid}"));
+                    }
+                }
+                Column::Number => {
+                    if number(field).is_none() {
+                        return bad("is not a finite number".into());
+                    }
+                }
+                Column::OptionalNumber => {
+                    if !field.is_empty() && number(field).is_none() {
+                        return bad("is not a finite number (or empty)".into());
+                    }
+                }
+                Column::NoteName => {
+                    if rosin::score::note_name_to_midi(field).is_none() {
+                        return bad("is not a note name".into());
+                    }
+                }
+                Column::OneOf(words) => {
+                    if !words.contains(field) {
+                        return bad(format!("is not one of {}", names_of(words.iter().copied())));
+                    }
+                }
+            }
+        }
+        let key = fields[..self.key_columns].join(",");
+        if !grid.contains(key.as_str()) {
+            return Err(format!(
+                "fields `{}`: the cell `{}` is not a point of the grid in the parameter line",
+                names[..self.key_columns].join(","),
+                shown::text(&key)
+            ));
+        }
+        Ok(key)
     }
+
+    /// The keys as a set, for [`Self::check_row`].
+    pub fn grid(&self) -> HashSet<&str> {
+        self.keys.iter().map(String::as_str).collect()
+    }
+}
+
+/// A usage error (exit 2) at `line` of `path`.
+pub fn row_error(path: &Path, line: usize, message: &str) -> anyhow::Error {
+    UsageError(format!("{}:{line}: {message}", path.display())).into()
 }
 
 /// Parse a parameter line into (kind, pairs).
@@ -317,11 +412,16 @@ pub fn params_to_args(kind: &str, pairs: &[(String, String)], flags: &[&str]) ->
     args
 }
 
-/// Read a study CSV: (parameter line, header, complete rows). A last line without a newline
-/// (an interrupted write) is dropped.
-pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read `{}`", path.display()))?;
+/// A study CSV's rows with their 1-based line numbers.
+pub type Rows = Vec<(usize, String)>;
+
+/// Read a study CSV: (parameter line, header, complete rows with their line numbers). A last
+/// line without a newline (an interrupted write) is dropped; so are blank lines.
+pub fn read_csv(path: &Path) -> Result<(String, String, Rows)> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let Ok(text) = String::from_utf8(bytes) else {
+        usage_bail!("`{}` is not a study CSV (not UTF-8 text)", path.display());
+    };
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => "",
@@ -333,8 +433,9 @@ pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
         params,
         header,
         lines
-            .filter(|l| !l.trim().is_empty())
-            .map(str::to_owned)
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(i, l)| (i + 3, l.to_owned()))
             .collect(),
     ))
 }
@@ -347,25 +448,47 @@ pub struct StudyWriter {
 }
 
 impl StudyWriter {
-    /// Open `path` for `spec`: create it, or resume it when its parameter line and header
-    /// match (keeping its complete, well-formed rows). Errors (exit 2) when it exists with
-    /// other parameters.
-    pub fn open(path: &Path, spec: &StudySpec) -> Result<Self> {
+    /// Open `path` for `spec` (the cells of this shard of the study `grid`): create it, or
+    /// resume it when its parameter line and header match, keeping its complete rows. Errors
+    /// (exit 2, the file untouched) when it exists with other parameters or holds a row that
+    /// is malformed, off the grid, of another shard or a repeat (naming the line and field).
+    pub fn open(path: &Path, spec: &StudySpec, grid: &StudySpec) -> Result<Self> {
         let mut rows = HashMap::new();
         if path.exists() {
             let (params, header, existing) = read_csv(path)?;
             if params != spec.params_line() || header != spec.header {
                 usage_bail!(
-                    "`{}` exists with different parameters or columns; remove it or choose another --csv\n  file:     {params}\n  this run: {}",
+                    "`{}` exists with different parameters or columns; remove it or choose another --csv\n  file:     {}\n  this run: {}",
                     path.display(),
+                    shown::text(&params),
                     spec.params_line()
                 );
             }
-            let valid: std::collections::HashSet<&String> = spec.keys.iter().collect();
-            for row in existing {
-                if let Some(key) = spec.row_key(&row).filter(|k| valid.contains(k)) {
-                    rows.insert(key, row);
+            let all = grid.grid();
+            let mine = spec.grid();
+            let mut lines: HashMap<String, usize> = HashMap::new();
+            for (line, row) in existing {
+                let key = spec
+                    .check_row(&row, &all)
+                    .map_err(|m| row_error(path, line, &m))?;
+                if !mine.contains(key.as_str()) {
+                    return Err(row_error(
+                        path,
+                        line,
+                        &format!(
+                            "the cell `{key}` belongs to another shard than this run's; give \
+                             each shard its own --csv and join them with `rosin merge`"
+                        ),
+                    ));
                 }
+                if let Some(first) = lines.insert(key.clone(), line) {
+                    return Err(row_error(
+                        path,
+                        line,
+                        &format!("the cell `{key}` repeats line {first}"),
+                    ));
+                }
+                rows.insert(key, row);
             }
         }
         // Rewrite what is kept (this drops a truncated row), then append from there.
@@ -476,7 +599,7 @@ pub fn compute_shard<C: Sync, O: Send>(
     let mut spec_mine = spec.clone();
     let mine: Vec<usize> = (0..cells.len()).filter(|&i| shard.contains(i)).collect();
     spec_mine.keys = mine.iter().map(|&i| spec.keys[i].clone()).collect();
-    let mut writer = StudyWriter::open(csv, &spec_mine)?;
+    let mut writer = StudyWriter::open(csv, &spec_mine, spec)?;
     let todo: Vec<&C> = mine
         .iter()
         .map(|&i| &cells[i])

@@ -128,7 +128,7 @@ impl GuettlerMap {
             "bow acceleration (m/s²)"
         };
         let mut cells = Vec::new();
-        for r in rows {
+        for (_, r) in rows {
             let f: Vec<&str> = r.split(',').collect();
             if f.len() != 4 {
                 continue;
