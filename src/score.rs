@@ -23,6 +23,7 @@
 use crate::body::{BODY_PRESETS, Mode, body_preset};
 use crate::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use crate::string::{STRING_SETS, StringSet, string_set};
+use crate::util::shown::{num, text};
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -365,7 +366,7 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
                 return Err(cx.err(
                     Some(v.span()),
                     "sample_rate",
-                    format!("{sr} Hz is not a whole number of Hz"),
+                    format!("{} Hz is not a whole number of Hz", num(sr)),
                 ));
             }
             sr
@@ -386,7 +387,8 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
                     Some(v.span()),
                     "duration_s",
                     format!(
-                        "{d} s is out of range: must be above 0 s and at most {MAX_DURATION_S} s"
+                        "{} s is out of range: must be above 0 s and at most {MAX_DURATION_S} s",
+                        num(d)
                     ),
                 ));
             }
@@ -429,6 +431,15 @@ pub fn parse_score(text: &str, path: &Path) -> Result<Score, ScoreError> {
     })
 }
 
+/// A frequency for a message, to 0.01 Hz (a huge one in 12 significant digits).
+fn num2(hz: f64) -> String {
+    if hz.abs() < 1e12 {
+        format!("{hz:.2}")
+    } else {
+        num(hz)
+    }
+}
+
 /// "a, b, c" from a list of names.
 fn list(names: impl Iterator<Item = &'static str>) -> String {
     names.collect::<Vec<_>>().join(", ")
@@ -452,7 +463,8 @@ fn parse_instrument(
             span,
             "instrument.strings",
             format!(
-                "unknown string set `{strings_name}`; valid: {}",
+                "unknown string set `{}`; valid: {}",
+                text(&strings_name),
                 list(STRING_SETS.iter().map(|s| s.name))
             ),
         )
@@ -464,7 +476,8 @@ fn parse_instrument(
             span,
             "instrument.body",
             format!(
-                "unknown body `{body_name}`; valid: {}",
+                "unknown body `{}`; valid: {}",
+                text(&body_name),
                 list(BODY_PRESETS.iter().map(|b| b.name))
             ),
         )
@@ -476,7 +489,8 @@ fn parse_instrument(
             span,
             "instrument.friction",
             format!(
-                "unknown friction model `{friction_name}`; valid: {}",
+                "unknown friction model `{}`; valid: {}",
+                text(&friction_name),
                 list(FRICTION_MODELS.iter().map(|(n, _)| *n))
             ),
         )
@@ -491,7 +505,8 @@ fn parse_instrument(
             span,
             "instrument.friction_curve",
             format!(
-                "unknown friction curve `{curve_name}`; valid: {}",
+                "unknown friction curve `{}`; valid: {}",
+                text(&curve_name),
                 list(FRICTION_CURVE_NAMES.iter().copied())
             ),
         )
@@ -530,7 +545,8 @@ fn parse_contact(cx: &Ctx<'_>, raw: Option<&RawContact>) -> Result<ContactParams
                     Some(v.span()),
                     "contact.law",
                     format!(
-                        "unknown contact law `{name}`; valid: {}",
+                        "unknown contact law `{}`; valid: {}",
+                        text(name),
                         list(CONTACT_LAWS.iter().map(|(n, _)| *n))
                     ),
                 )
@@ -557,9 +573,9 @@ fn parse_contact(cx: &Ctx<'_>, raw: Option<&RawContact>) -> Result<ContactParams
 /// Describe a pitch for messages: `D2 (73.42 Hz)`, `MIDI 38 (73.42 Hz)` or `73.42 Hz`.
 fn describe_pitch(raw: &RawPitch, hz: f64) -> String {
     match raw {
-        RawPitch::Name(n) => format!("{} ({hz:.2} Hz)", n.trim()),
-        RawPitch::Midi(m) => format!("MIDI {m} ({hz:.2} Hz)"),
-        RawPitch::Hz(_) => format!("{hz:.2} Hz"),
+        RawPitch::Name(n) => format!("{} ({} Hz)", text(n.trim()), num2(hz)),
+        RawPitch::Midi(m) => format!("MIDI {m} ({} Hz)", num2(hz)),
+        RawPitch::Hz(_) => format!("{} Hz", num2(hz)),
     }
 }
 
@@ -590,7 +606,7 @@ fn parse_notes(
             return Err(cx.err(
                 Some(start.span()),
                 key("start_s"),
-                format!("{start_s} s is out of range: a note must start at or after 0 s and before the end of the score ({duration_s} s)"),
+                format!("{} s is out of range: a note must start at or after 0 s and before the end of the score ({} s)", num(start_s), num(duration_s)),
             ));
         }
         let end = n
@@ -602,7 +618,11 @@ fn parse_notes(
             return Err(cx.err(
                 Some(end.span()),
                 key("end_s"),
-                format!("{end_s} s must be after the note's start ({start_s} s)"),
+                format!(
+                    "{} s must be after the note's start ({} s)",
+                    num(end_s),
+                    num(start_s)
+                ),
             ));
         }
         if ends_extend_render && end_s > MAX_DURATION_S {
@@ -623,7 +643,8 @@ fn parse_notes(
         let pitch_hz = match pitch.get_ref() {
             RawPitch::Name(name) => note_name_to_hz(name).ok_or_else(|| {
                 pitch_err(format!(
-                    "`{name}` is not a note name: write a letter A-G, optional # or b, and an octave, like \"D3\", \"F#3\" or \"Bb2\""
+                    "`{}` is not a note name: write a letter A-G, optional # or b, and an octave, like \"D3\", \"F#3\" or \"Bb2\"",
+                    text(name)
                 ))
             })?,
             RawPitch::Midi(m) => {
@@ -663,7 +684,7 @@ fn parse_notes(
                     return Err(cx.err(
                         Some(v.span()),
                         key("velocity"),
-                        format!("{x} is out of range: a velocity is above 0 and at most 1 (MIDI velocity / 127)"),
+                        format!("{} is out of range: a velocity is above 0 and at most 1 (MIDI velocity / 127)", num(x)),
                     ));
                 }
                 x
@@ -679,7 +700,10 @@ fn parse_notes(
                     cx.err(
                         Some(a.span()),
                         key("articulation"),
-                        format!("unknown articulation `{}`; valid: arco, pizz", a.get_ref()),
+                        format!(
+                            "unknown articulation `{}`; valid: arco, pizz",
+                            text(a.get_ref())
+                        ),
                     )
                 })?,
         };
@@ -692,7 +716,7 @@ fn parse_notes(
                         key("string"),
                         format!(
                             "no string `{}` in the {} set; valid: {}",
-                            s.get_ref(),
+                            text(s.get_ref()),
                             set.name,
                             list(set.strings.iter().map(|p| p.name))
                         ),
@@ -752,10 +776,10 @@ fn parse_notes(
                 format!(
                     "this note starts at {} s, before the note at line {} on the same {} string ends ({} s); \
                      end that note earlier or give this one another `string`",
-                    later.start_s,
+                    num(later.start_s),
                     line_of(cx.text, prev_span.start),
                     set.strings[later.string_idx].name,
-                    prev.end_s
+                    num(prev.end_s)
                 ),
             ));
         }
@@ -805,7 +829,7 @@ fn parse_lane(
                         return Err(cx.err(
                             Some(p.span()),
                             key,
-                            format!("lane time {t} s must be at or after 0 s"),
+                            format!("lane time {} s must be at or after 0 s", num(t)),
                         ));
                     }
                     if let Some(&(t_prev, _)) = out.last()
@@ -814,7 +838,11 @@ fn parse_lane(
                         return Err(cx.err(
                             Some(p.span()),
                             key,
-                            format!("lane times must increase strictly: {t} s follows {t_prev} s"),
+                            format!(
+                                "lane times must increase strictly: {} s follows {} s",
+                                num(t),
+                                num(t_prev)
+                            ),
                         ));
                     }
                     let x =

@@ -2,6 +2,7 @@
 //! builder [`Ctx`].
 
 use super::ScoreError;
+use crate::util::shown;
 use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
@@ -155,7 +156,7 @@ impl Ctx<'_> {
         ScoreError {
             path: self.path.to_path_buf(),
             line: span.map(|s| line_of(self.text, s.start)),
-            key: Some(key.into()),
+            key: Some(shown::text(&key.into())),
             message: message.into(),
         }
     }
@@ -170,8 +171,8 @@ impl Ctx<'_> {
         ScoreError {
             path: self.path.to_path_buf(),
             line,
-            key,
-            message: tidy_message(e.message()),
+            key: key.map(|k| shown::text(&k)),
+            message: shown::message(&tidy_message(e.message())),
         }
     }
 
@@ -194,7 +195,10 @@ impl Ctx<'_> {
                 Some(v.span()),
                 key,
                 format!(
-                    "{x}{unit} is out of range: must be at least {lo}{unit} and {upper} {hi}{unit}"
+                    "{}{unit} is out of range: must be at least {}{unit} and {upper} {}{unit}",
+                    shown::num(x),
+                    shown::num(lo),
+                    shown::num(hi)
                 ),
             ))
         }

@@ -184,7 +184,7 @@ pub(super) fn parse_output(
                 "output.mode",
                 format!(
                     "unknown output mode `{}`; valid: {}",
-                    m.get_ref(),
+                    crate::util::shown::text(m.get_ref()),
                     names.join(", ")
                 ),
             )

@@ -45,7 +45,8 @@ pub(super) fn parse_tuning(
                 Some(v.span()),
                 "tuning",
                 format!(
-                    "unknown tuning `{name}`; valid: {}",
+                    "unknown tuning `{}`; valid: {}",
+                    crate::util::shown::text(name),
                     PITCH_TUNINGS
                         .iter()
                         .map(|(n, _)| *n)

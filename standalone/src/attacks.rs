@@ -77,12 +77,15 @@ fn parse_key(s: &str) -> Result<u8> {
         Err(_) => match rosin::score::note_name_to_midi(s) {
             Some(k) => i64::from(k),
             None => {
-                usage_bail!("--notes: `{s}` is neither a note name (C2, F#3) nor a MIDI number")
+                usage_bail!(
+                    "--notes: `{}` is neither a note name (C2, F#3) nor a MIDI number",
+                    shown::text(s)
+                )
             }
         },
     };
     if !(0..=127).contains(&key) {
-        usage_bail!("--notes: `{s}` is outside MIDI 0..=127");
+        usage_bail!("--notes: `{}` is outside MIDI 0..=127", shown::text(s));
     }
     Ok(key as u8)
 }
@@ -96,8 +99,9 @@ where
     match s.parse::<T>() {
         Ok(v) if range.contains(&v) => Ok(v),
         _ => usage_bail!(
-            "--{}: `{s}` is not a number within {}..={}",
+            "--{}: `{}` is not a number within {}..={}",
             what.trim_start_matches('-'),
+            shown::text(s),
             range.start(),
             range.end()
         ),
@@ -157,7 +161,7 @@ impl AttacksArgs {
             Transition::by_name(s.trim()).ok_or_else(|| {
                 crate::sweep_io::UsageError(format!(
                     "--transitions: `{}` unknown; valid: detached, legato, bow-change",
-                    s.trim()
+                    shown::text(s.trim())
                 ))
                 .into()
             })
@@ -165,13 +169,13 @@ impl AttacksArgs {
         let Some(set) = string_set(&self.strings) else {
             usage_bail!(
                 "--strings `{}`: unknown; valid: cello, viola, violin",
-                self.strings
+                shown::text(&self.strings)
             );
         };
         let Some(body) = body_preset(&self.body) else {
             usage_bail!(
                 "--body `{}`: unknown; valid: rigid, wolf, wolf-mild, cello",
-                self.body
+                shown::text(&self.body)
             );
         };
         let mut config = AttackConfig::new(self.rate);

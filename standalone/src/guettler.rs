@@ -13,6 +13,7 @@ use rosin::analysis::guettler::{
     GuettlerOutcome, GuettlerStudy,
 };
 use rosin::analysis::sweep::{RangeSpec, check_cells};
+use rosin::util::shown;
 use std::path::PathBuf;
 
 /// Arguments of `rosin guettler`.
@@ -79,7 +80,10 @@ impl GuettlerArgs {
                 rise_time_s: self.rise_time_s,
             },
             other => {
-                usage_bail!("--gesture `{other}`: unknown; valid: guettler, modified, force-onset")
+                usage_bail!(
+                    "--gesture `{}`: unknown; valid: guettler, modified, force-onset",
+                    shown::text(other)
+                )
             }
         })
     }

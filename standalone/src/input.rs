@@ -142,7 +142,7 @@ impl BodyArgs {
                 "--body",
                 format!(
                     "unknown body `{}`; the presets are {}",
-                    self.body,
+                    shown::text(&self.body),
                     names.join(", ")
                 ),
             )
@@ -161,7 +161,8 @@ pub fn resolve_set(name: &str) -> Result<&'static StringSet> {
         InputError::option(
             "--strings",
             format!(
-                "unknown string set `{name}`; the sets are {}",
+                "unknown string set `{}`; the sets are {}",
+                shown::text(name),
                 names.join(", ")
             ),
         )
@@ -197,7 +198,8 @@ pub fn resolve_string(
     Err(InputError::option(
         option,
         format!(
-            "no string `{name}` in the `{}` set; its strings are {}",
+            "no string `{}` in the `{}` set; its strings are {}",
+            shown::text(name),
             set.name,
             names.join(", ")
         ),
@@ -220,18 +222,30 @@ impl Grid {
     /// Check `0 < from < to`, `step > 0` and the number of points, naming the options.
     pub fn new(from_hz: f64, to_hz: f64, step_hz: f64) -> Result<Self> {
         ensure_option(from_hz.is_finite() && from_hz > 0.0, "--from", || {
-            format!("must be a positive frequency in Hz, got {from_hz}")
+            format!(
+                "must be a positive frequency in Hz, got {}",
+                shown::num(from_hz)
+            )
         })?;
         ensure_option(to_hz.is_finite() && to_hz > from_hz, "--to", || {
-            format!("must be above --from ({from_hz} Hz), got {to_hz}")
+            format!(
+                "must be above --from ({} Hz), got {}",
+                shown::num(from_hz),
+                shown::num(to_hz)
+            )
         })?;
         ensure_option(step_hz.is_finite() && step_hz > 0.0, "--step", || {
-            format!("must be a positive step in Hz, got {step_hz}")
+            format!("must be a positive step in Hz, got {}", shown::num(step_hz))
         })?;
         // The last point is `to` when the span is a whole number of steps (to 1e-9).
         let steps = ((to_hz - from_hz) / step_hz + 1e-9).floor();
         ensure_option(steps < MAX_POINTS as f64, "--step", || {
-            format!("{steps} steps from {from_hz} to {to_hz} Hz is more than {MAX_POINTS} points")
+            format!(
+                "{} steps from {} to {} Hz is more than {MAX_POINTS} points",
+                shown::num(steps),
+                shown::num(from_hz),
+                shown::num(to_hz)
+            )
         })?;
         Ok(Self {
             from_hz,
@@ -284,7 +298,10 @@ pub fn check_stop_at(string: &StringParams, stop_at: Option<f64>) -> Result<f64>
 /// Check a bow position β on option `option`: 0 < β < 1/2.
 pub fn check_beta(beta: f64, option: &str) -> Result<()> {
     ensure_option(beta.is_finite() && beta > 0.0 && beta < 0.5, option, || {
-        format!("the bow position β must be in (0, 0.5), got {beta}")
+        format!(
+            "the bow position β must be in (0, 0.5), got {}",
+            shown::num(beta)
+        )
     })
 }
 

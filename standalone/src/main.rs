@@ -75,7 +75,16 @@ const EXIT_BAD_SCORE: u8 = 2;
 const EXIT_FAILURE: u8 = 1;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // Help and version print as clap has them; a bad command line (exit 2) has every
+        // echoed value cut short (a 100 000-character option value is not repeated whole).
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            eprint!("{}", rosin::util::shown::message(&e.render().to_string()));
+            return ExitCode::from(EXIT_BAD_SCORE);
+        }
+    };
     let result = match &cli.command {
         Command::Render(args) => render::run(args),
         Command::Minforce(args) => minforce::run(args),

@@ -17,6 +17,7 @@ use rosin::playability::{
     Bowing, DeltaMu, MinForcePoint, MinForceSolver, SympatheticString, Torsion,
     admittance_with_sympathetic,
 };
+use rosin::util::shown;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -92,10 +93,15 @@ impl Sweep {
         ensure_option(
             args.bow_speed.is_finite() && args.bow_speed > 0.0,
             "--bow-speed",
-            || format!("must be a positive speed in m/s, got {}", args.bow_speed),
+            || {
+                format!(
+                    "must be a positive speed in m/s, got {}",
+                    shown::num(args.bow_speed)
+                )
+            },
         )?;
         ensure_option(args.dmu.is_finite() && args.dmu > 0.0, "--dmu", || {
-            format!("Δμ must be positive, got {}", args.dmu)
+            format!("Δμ must be positive, got {}", shown::num(args.dmu))
         })?;
         let grid = Grid::new(args.from, args.to, args.step)?;
         let mut sympathetic = Vec::new();
@@ -105,7 +111,10 @@ impl Sweep {
             if std::ptr::eq(s, string) {
                 return Err(InputError::option(
                     "--sympathetic",
-                    format!("`{name}` is the bowed string; it cannot also ring open"),
+                    format!(
+                        "`{}` is the bowed string; it cannot also ring open",
+                        shown::text(name)
+                    ),
                 )
                 .into());
             }

@@ -204,7 +204,8 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
         InputError::option(
             "--friction",
             format!(
-                "unknown friction model `{friction_name}`; valid: {}",
+                "unknown friction model `{}`; valid: {}",
+                rosin::util::shown::text(friction_name),
                 names.join(", ")
             ),
         )
@@ -218,7 +219,11 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
                 .collect();
             InputError::option(
                 "--output-mode",
-                format!("unknown output mode `{name}`; valid: {}", names.join(", ")),
+                format!(
+                    "unknown output mode `{}`; valid: {}",
+                    rosin::util::shown::text(name),
+                    names.join(", ")
+                ),
             )
         })?,
     };
@@ -229,7 +234,12 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
     crate::input::ensure_option(
         rate >= lo && rate <= hi && rate.fract() == 0.0,
         "--sample-rate",
-        || format!("must be a whole number of Hz in {lo}..={hi}, got {rate}"),
+        || {
+            format!(
+                "must be a whole number of Hz in {lo}..={hi}, got {}",
+                rosin::util::shown::num(rate)
+            )
+        },
     )?;
     let musician = rosin::player::PlayerConfig::new(rate).engine;
     let impulse_response = match &args.impulse_response {
@@ -273,7 +283,12 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
     crate::input::ensure_option(
         tail_s.is_finite() && (0.0..=MAX_TAIL_S).contains(&tail_s),
         "--tail-s",
-        || format!("must be 0..={MAX_TAIL_S} s, got {tail_s}"),
+        || {
+            format!(
+                "must be 0..={MAX_TAIL_S} s, got {}",
+                rosin::util::shown::num(tail_s)
+            )
+        },
     )?;
     let bytes = std::fs::read(&args.score)
         .with_context(|| format!("cannot read the MIDI file `{}`", args.score.display()))?;
@@ -285,8 +300,9 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
             line: None,
             key: None,
             message: format!(
-                "the file lasts {:.3} s (+ {tail_s} s tail): a render must be above 0 s and at most {MAX_DURATION_S} s",
-                midi.end_s
+                "the file lasts {:.3} s (+ {} s tail): a render must be above 0 s and at most {MAX_DURATION_S} s",
+                midi.end_s,
+                rosin::util::shown::num(tail_s)
             ),
         }
         .into());

@@ -127,14 +127,14 @@ impl InstrumentArgs {
         let Some(set) = string_set(&self.strings) else {
             usage_bail!(
                 "--strings `{}`: unknown; valid: {}",
-                self.strings,
+                shown::text(&self.strings),
                 names_of(STRING_SETS.iter().map(|s| s.name))
             );
         };
         let Some((_, string)) = set.find(&self.string) else {
             usage_bail!(
                 "--string `{}`: not in the {} set; valid: {}",
-                self.string,
+                shown::text(&self.string),
                 set.name,
                 names_of(set.strings.iter().map(|s| s.name))
             );
@@ -142,7 +142,7 @@ impl InstrumentArgs {
         let Some(body) = body_preset(&self.body) else {
             usage_bail!(
                 "--body `{}`: unknown; valid: {}",
-                self.body,
+                shown::text(&self.body),
                 names_of(BODY_PRESETS.iter().map(|b| b.name))
             );
         };
@@ -152,20 +152,20 @@ impl InstrumentArgs {
         else {
             usage_bail!(
                 "--friction `{}`: unknown; valid: {}",
-                self.friction,
+                shown::text(&self.friction),
                 names_of(FRICTION_NAMES.iter().map(|f| f.0))
             );
         };
         let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
             usage_bail!(
                 "--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg",
-                self.friction_curve
+                shown::text(&self.friction_curve)
             );
         };
         let Some(law) = ContactLaw::by_name(&self.contact_law) else {
             usage_bail!(
                 "--contact-law `{}`: unknown; valid: coulomb, hertz",
-                self.contact_law
+                shown::text(&self.contact_law)
             );
         };
         for (name, v) in [
@@ -174,7 +174,7 @@ impl InstrumentArgs {
             ("--rosin-thickness-m", self.rosin_thickness_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                usage_bail!("{name} {v}: must be a number > 0");
+                usage_bail!("{name} {}: must be a number > 0", shown::num(v));
             }
         }
         let pitch_hz = highest_pitch_hz.unwrap_or(string.open_freq_hz);
@@ -182,11 +182,12 @@ impl InstrumentArgs {
             StudyInstrument::default_rate_hz(string, self.torsion, lowest_beta, pitch_hz)
         });
         if !(rate.is_finite() && rate >= 8_000.0) {
-            usage_bail!("--rate {rate}: must be at least 8000 Hz");
+            usage_bail!("--rate {}: must be at least 8000 Hz", shown::num(rate));
         }
         if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
             usage_bail!(
-                "--rate {rate}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)"
+                "--rate {}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)",
+                shown::num(rate)
             );
         }
         Ok(StudyInstrument {
