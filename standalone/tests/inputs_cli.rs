@@ -114,6 +114,18 @@ fn resume_refuses_every_bad_row_and_keeps_the_file() {
         );
     }
     assert_eq!(files_in(&dir), ["bad.csv", "good.csv"]);
+    // A `--compare` file is checked whole before any cell is computed.
+    fs::write(&bad, with_line(&good, 3, "1,1,banana,")).unwrap();
+    let fresh = dir.join("fresh.csv");
+    let out = guettler(
+        &fresh,
+        &["--compare", s(&bad), "--png", s(&dir.join("f.png"))],
+    );
+    refused(
+        &out,
+        &format!("{}:3: field `class`: `banana`", bad.display()),
+    );
+    assert_eq!(files_in(&dir), ["bad.csv", "good.csv"]);
     // Another shard's cells in this shard's file: refused, not silently dropped.
     let before = fs::read(&good).unwrap();
     refused(
