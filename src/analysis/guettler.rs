@@ -150,7 +150,7 @@ impl GuettlerStudy {
         if !(config.duration_s > 0.0 && config.duration_s.is_finite()) {
             return Err(SweepError::BadParameter(format!(
                 "duration {} s: need > 0",
-                config.duration_s
+                crate::util::shown::num(config.duration_s)
             )));
         }
         match config.gesture {

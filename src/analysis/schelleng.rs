@@ -100,7 +100,7 @@ impl SchellengStudy {
         if !(config.bow_speed_mps > 0.0 && config.bow_speed_mps.is_finite()) {
             return Err(SweepError::BadParameter(format!(
                 "bow speed {} m/s: need > 0",
-                config.bow_speed_mps
+                crate::util::shown::num(config.bow_speed_mps)
             )));
         }
         if config.analyse_periods < super::motion::ANALYSIS_PERIODS {
@@ -145,14 +145,16 @@ impl SchellengStudy {
                 let mut inst = self.prototype.clone();
                 if f0 < self.config.instrument.string.open_freq_hz * 0.9999 {
                     return Err(SweepError::BadParameter(format!(
-                        "note {f0} Hz is below the open {} string ({} Hz)",
+                        "note {} Hz is below the open {} string ({} Hz)",
+                        crate::util::shown::num(f0),
                         self.config.instrument.string.name,
                         self.config.instrument.string.open_freq_hz
                     )));
                 }
                 if !(b > 0.0 && b < 0.5) {
                     return Err(SweepError::BadParameter(format!(
-                        "beta {b}: need 0 < beta < 0.5"
+                        "beta {}: need 0 < beta < 0.5",
+                        crate::util::shown::num(b)
                     )));
                 }
                 self.config.instrument.check_torsion_rate(f0, b)?;

@@ -12,6 +12,7 @@ use crate::bow::FrictionConfig;
 use crate::instrument::Instrument;
 use crate::string::StringParams;
 use crate::string::waveguide::{FingerDamping, WaveguideOptions};
+use crate::util::shown::num;
 use rayon::prelude::*;
 
 /// Default internal rate without torsion, Hz (§5.4: 96 kHz covers β ≥ 0.01 for cello strings
@@ -81,8 +82,14 @@ pub fn check_cells(counts: &[usize], what: &str) -> Result<usize, SweepError> {
 /// An error unless `values` (the points of one axis, named `what`) are finite and strictly
 /// increasing, so that every cell of a study is a distinct point with a distinct CSV key.
 pub fn check_increasing(values: &[f64], what: &str) -> Result<(), SweepError> {
+    if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+        return Err(SweepError::BadSpec(format!(
+            "{what}: point {} is not finite",
+            crate::util::shown::num(*x)
+        )));
+    }
     for (i, w) in values.windows(2).enumerate() {
-        if !(w[0] < w[1]) {
+        if w[0] >= w[1] {
             return Err(SweepError::BadSpec(format!(
                 "{what}: points {i} and {} ({} and {}) are not distinct and increasing; \
                  widen the range or use fewer points",
@@ -92,12 +99,7 @@ pub fn check_increasing(values: &[f64], what: &str) -> Result<(), SweepError> {
             )));
         }
     }
-    match values.iter().find(|x| !x.is_finite()) {
-        Some(x) => Err(SweepError::BadSpec(format!(
-            "{what}: point {x} is not finite"
-        ))),
-        None => Ok(()),
-    }
+    Ok(())
 }
 
 /// A `from:to:count` range: `count` ≥ 2 points from `from` to `to` (inclusive, `from < to`),
@@ -152,7 +154,7 @@ impl RangeSpec {
                 if count == 1 && from != to {
                     return Err(bad("one point (COUNT 1) needs FROM = TO"));
                 }
-                if count > 1 && !(from < to) {
+                if count > 1 && from >= to {
                     return Err(bad("FROM must be below TO"));
                 }
                 Ok(Self { from, to, count })
@@ -345,11 +347,13 @@ impl StudyInstrument {
         let need = crate::engine::torsion_rate_floor_hz(&self.string, beta, pitch_hz);
         if self.sample_rate_hz < need * (1.0 - 1e-9) {
             return Err(SweepError::BadParameter(format!(
-                "torsion at beta {beta} and {pitch_hz} Hz needs an internal rate of at least \
+                "torsion at beta {} and {} Hz needs an internal rate of at least \
                  {need:.0} Hz ({} samples in the torsional bridge-side round trip, §5.4), not \
                  {} Hz",
+                num(beta),
+                num(pitch_hz),
                 crate::engine::TORSION_ROUND_TRIP_SAMPLES,
-                self.sample_rate_hz
+                num(self.sample_rate_hz)
             )));
         }
         Ok(())
@@ -362,18 +366,21 @@ impl StudyInstrument {
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz >= 8_000.0) {
             return Err(SweepError::BadParameter(format!(
                 "sample rate {} Hz: need ≥ 8000 Hz",
-                self.sample_rate_hz
+                num(self.sample_rate_hz)
             )));
         }
         if !(beta > 0.0 && beta < 0.5) {
             return Err(SweepError::BadParameter(format!(
-                "beta {beta}: need 0 < beta < 0.5"
+                "beta {}: need 0 < beta < 0.5",
+                num(beta)
             )));
         }
         if !(pitch_hz.is_finite() && pitch_hz >= self.string.open_freq_hz * 0.9999) {
             return Err(SweepError::BadParameter(format!(
-                "pitch {pitch_hz} Hz is below the open {} string ({} Hz)",
-                self.string.name, self.string.open_freq_hz
+                "pitch {} Hz is below the open {} string ({} Hz)",
+                num(pitch_hz),
+                self.string.name,
+                self.string.open_freq_hz
             )));
         }
         self.check_torsion_rate(pitch_hz, beta)?;
@@ -406,7 +413,9 @@ pub fn set_note(inst: &mut Instrument, pitch_hz: f64, beta: f64) -> Result<(), S
     w.set_pitch(pitch_hz);
     if beta < w.min_beta() {
         return Err(SweepError::BadParameter(format!(
-            "beta {beta} is below the smallest this sample rate allows at {pitch_hz} Hz ({:.4})",
+            "beta {} is below the smallest this sample rate allows at {} Hz ({:.4})",
+            num(beta),
+            num(pitch_hz),
             w.min_beta()
         )));
     }

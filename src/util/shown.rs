@@ -120,7 +120,7 @@ mod tests {
         assert_eq!(num(999_999_999_999.5), "1e12");
         assert_eq!(num(f64::NAN), "NaN");
         assert_eq!(num(f64::INFINITY), "inf");
-        for x in [1e308, 5e-324, 123456789.123456789, -0.1 / 3.0, 6.02e23] {
+        for x in [1e308, 5e-324, 123_456_789.123_456_79, -0.1 / 3.0, 6.02e23] {
             let shown = num(x);
             let digits = shown
                 .split('e')

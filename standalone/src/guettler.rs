@@ -111,6 +111,14 @@ impl GuettlerArgs {
             self.duration > 0.0 && self.duration <= 10.0,
             "--duration: must be in (0, 10] s",
         )?;
+        require(
+            self.final_speed_mps > 0.0 && self.final_speed_mps <= 5.0,
+            "--final-speed-mps: must be in (0, 5] m/s",
+        )?;
+        require(
+            self.rise_time_s > 0.0 && self.rise_time_s <= 10.0,
+            "--rise-time-s: must be in (0, 10] s",
+        )?;
         let pitch_hz = self.pitch_hz.unwrap_or(instrument.string.open_freq_hz);
         let config = GuettlerConfig {
             instrument,

@@ -44,6 +44,9 @@ pub struct SchellengArgs {
     pub run: RunArgs,
 }
 
+/// Most periods of each phase of a cell (10 000 periods of C2 are 2.5 minutes of sound).
+pub const MAX_PERIODS: usize = 10_000;
+
 /// Flags (no value) among the parameter keys.
 pub const FLAGS: &[&str] = &["finger-stopped", "torsion"];
 
@@ -84,9 +87,19 @@ impl SchellengArgs {
         let open = instrument.string.open_freq_hz;
         let notes = given_notes.unwrap_or_else(|| vec![open]);
         require(
-            self.bow_speed > 0.0 && self.bow_speed.is_finite(),
-            "--bow-speed: must be > 0",
+            self.bow_speed > 0.0 && self.bow_speed <= 5.0,
+            "--bow-speed: must be in (0, 5] m/s",
         )?;
+        for (name, n) in [
+            ("--prime-periods", self.prime_periods),
+            ("--discard-periods", self.discard_periods),
+            ("--analyse-periods", self.analyse_periods),
+        ] {
+            require(
+                n <= MAX_PERIODS,
+                format!("{name}: at most {MAX_PERIODS} periods"),
+            )?;
+        }
         let config = SchellengConfig {
             instrument,
             bow_speed_mps: self.bow_speed,

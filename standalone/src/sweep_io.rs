@@ -61,6 +61,26 @@ macro_rules! usage_bail {
 }
 pub(crate) use usage_bail;
 
+/// Highest internal rate of a study, Hz: 32 × 48 kHz, what torsion needs at β = 0.005 on
+/// the highest strings, and delay lines of a few hundred thousand samples at most.
+pub const MAX_STUDY_RATE_HZ: f64 = 1_536_000.0;
+
+/// A usage error unless `hz` (named `what`) is a note `string` can be stopped to sound:
+/// [`crate::input::stop_range_hz`].
+pub fn check_pitch(string: &rosin::string::StringParams, hz: f64, what: &str) -> Result<()> {
+    let (lo, hi) = crate::input::stop_range_hz(string);
+    if !(hz >= lo && hz <= hi) {
+        usage_bail!(
+            "{what} {} Hz is outside what the {} string can sound: from its open pitch {:.2} Hz \
+             up to {hi} Hz",
+            shown::num(hz),
+            string.name,
+            string.open_freq_hz
+        );
+    }
+    Ok(())
+}
+
 /// The friction models by command-line name (the score's `friction-curve` and the thermal
 /// names of [`FrictionKind::by_name`]).
 pub const FRICTION_NAMES: &[(&str, FrictionKind)] = &[
@@ -168,21 +188,51 @@ impl InstrumentArgs {
                 shown::text(&self.contact_law)
             );
         };
-        for (name, v) in [
-            ("--contact-area-scale", self.contact_area_scale),
-            ("--aspect-ratio", self.aspect_ratio),
-            ("--rosin-thickness-m", self.rosin_thickness_m),
+        // The score's `[contact]` ranges (docs/score-format.md).
+        for (name, v, (lo, hi)) in [
+            (
+                "--contact-area-scale",
+                self.contact_area_scale,
+                rosin::score::AREA_SCALE_RANGE,
+            ),
+            (
+                "--aspect-ratio",
+                self.aspect_ratio,
+                rosin::score::ASPECT_RATIO_RANGE,
+            ),
+            (
+                "--rosin-thickness-m",
+                self.rosin_thickness_m,
+                rosin::score::ROSIN_THICKNESS_RANGE_M,
+            ),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                usage_bail!("{name} {}: must be a number > 0", shown::num(v));
+            if !(v >= lo && v <= hi) {
+                usage_bail!(
+                    "{name} {}: must be from {} to {}",
+                    shown::num(v),
+                    shown::num(lo),
+                    shown::num(hi)
+                );
             }
+        }
+        if !(lowest_beta > 0.0 && lowest_beta < 0.5) {
+            usage_bail!(
+                "the bow position β {} (--beta) must be in (0, 0.5)",
+                shown::num(lowest_beta)
+            );
+        }
+        if let Some(hz) = highest_pitch_hz {
+            check_pitch(string, hz, "the played note (--pitch-hz, --notes)")?;
         }
         let pitch_hz = highest_pitch_hz.unwrap_or(string.open_freq_hz);
         let rate = self.rate.unwrap_or_else(|| {
             StudyInstrument::default_rate_hz(string, self.torsion, lowest_beta, pitch_hz)
         });
-        if !(rate.is_finite() && rate >= 8_000.0) {
-            usage_bail!("--rate {}: must be at least 8000 Hz", shown::num(rate));
+        if !(rate.is_finite() && (8_000.0..=MAX_STUDY_RATE_HZ).contains(&rate)) {
+            usage_bail!(
+                "--rate {}: must be from 8000 to {MAX_STUDY_RATE_HZ} Hz",
+                shown::num(rate)
+            );
         }
         if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
             usage_bail!(

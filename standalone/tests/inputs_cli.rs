@@ -596,3 +596,68 @@ fn huge_values_are_echoed_short() {
     let files = files_in(&dir);
     assert!(files.iter().all(|f| f.ends_with(".toml")), "{files:?}");
 }
+
+/// The other numbers of a study are bounded too: a note the string can sound, the score's
+/// contact ranges, an internal rate the delay lines can hold, gesture and run lengths
+/// (`--pitch-hz 1e308` and `--rate 1e308` panicked before).
+#[test]
+fn study_options_are_bounded() {
+    let dir = scratch("study-options");
+    let csv = dir.join("x.csv");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["guettler", "--pitch-hz", "1e308"],
+            "the played note (--pitch-hz, --notes) 1e308 Hz is outside what the D string can sound: from its open pitch 146.80 Hz up to 20000 Hz",
+        ),
+        (&["guettler", "--pitch-hz", "100"], "100 Hz is outside"),
+        (
+            &["schelleng", "--notes", "1e6:1:2"],
+            "1000001 Hz is outside",
+        ),
+        (
+            &["guettler", "--rate", "1e308"],
+            "--rate 1e308: must be from 8000 to 1536000 Hz",
+        ),
+        (
+            &["guettler", "--beta", "1e308"],
+            "the bow position β 1e308 (--beta) must be in (0, 0.5)",
+        ),
+        (&["schelleng", "--beta", "0.6:0.7:2"], "β 0.6 (--beta)"),
+        (
+            &["guettler", "--rosin-thickness-m", "1e308"],
+            "--rosin-thickness-m 1e308: must be from 5e-8 to 0.0001",
+        ),
+        (
+            &["guettler", "--contact-area-scale", "100"],
+            "--contact-area-scale 100: must be from 0.1 to 10",
+        ),
+        (
+            &[
+                "guettler",
+                "--gesture",
+                "modified",
+                "--final-speed-mps",
+                "1e308",
+            ],
+            "--final-speed-mps: must be in (0, 5] m/s",
+        ),
+        (
+            &["guettler", "--gesture", "force-onset", "--rise-time-s", "0"],
+            "--rise-time-s: must be in (0, 10] s",
+        ),
+        (
+            &["schelleng", "--bow-speed", "1e308"],
+            "--bow-speed: must be in (0, 5] m/s",
+        ),
+        (
+            &["schelleng", "--analyse-periods", "100000"],
+            "--analyse-periods: at most 10000 periods",
+        ),
+    ];
+    for (args, want) in cases {
+        let mut argv = args.to_vec();
+        argv.extend(["--csv", s(&csv)]);
+        refused(&rosin(&argv), want);
+    }
+    assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+}
