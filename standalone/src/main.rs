@@ -25,6 +25,7 @@ mod schelleng;
 mod schelleng_figure;
 mod sweep_io;
 mod sweep_plot;
+mod sweep_rows;
 
 use clap::{Parser, Subcommand};
 use rosin::score::ScoreError;

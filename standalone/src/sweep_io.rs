@@ -1,6 +1,6 @@
-//! Study CSV files shared by `rosin guettler`, `rosin schelleng` and `rosin merge`: the
-//! instrument options, the parameter line, resumable writing, canonical order and the
-//! progress bar.
+//! Study CSV files shared by `rosin guettler`, `rosin schelleng`, `rosin attacks` and
+//! `rosin merge`: the instrument options, the parameter line, resumable writing, the check
+//! of every row read back, canonical order and the progress bar.
 //!
 //! A study CSV is
 //!
@@ -12,23 +12,25 @@
 //!
 //! Rows are appended and flushed as cells finish, so an interrupted run keeps what it had
 //! done; run again with the same options, it checks the parameter line, drops a truncated
-//! last row, skips the cells already written and appends the rest. When every cell of the
+//! last row, checks every other row ([`Column`]: field count, classes, finite numbers, the
+//! cell a point of this shard's grid, no repeats; an error names the file, line and field),
+//! skips the cells already written and appends the rest. When every cell of the
 //! shard is done the file is rewritten in the study's fixed cell order, so a finished run,
 //! a resumed run and merged shards are byte-identical. The parameter line never contains
 //! `--shard`, `--threads` or output paths: shards of one study share it and `rosin merge`
 //! checks it.
 
 use crate::output::PendingFile;
+pub use crate::sweep_rows::{Column, Rows, columns, read_csv, row_error};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rosin::analysis::motion::MotionClass;
 use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, SweepError};
 use rosin::body::{BODY_PRESETS, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, string_set};
 use rosin::util::shown;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -314,24 +316,6 @@ fn names_of<'a>(it: impl Iterator<Item = &'a str>) -> String {
     it.collect::<Vec<_>>().join(", ")
 }
 
-/// What one column of a study CSV holds; every row read back (a resumed run, `rosin
-/// merge`, a `--compare` file) is checked against it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Column {
-    /// A key column: the cell's key columns together must be a point of the study's grid.
-    Key,
-    /// A motion class of the analysis classifier ([`MotionClass::name`]).
-    Class,
-    /// A finite number.
-    Number,
-    /// A finite number, or empty (not measured).
-    OptionalNumber,
-    /// A note name (`C#3`).
-    NoteName,
-    /// One of these words.
-    OneOf(Vec<&'static str>),
-}
-
 /// A study as files see it: its kind, parameter line, header and cell keys in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudySpec {
@@ -349,13 +333,6 @@ pub struct StudySpec {
     pub keys: Vec<String>,
 }
 
-/// The columns of a study: `key_columns` keys, then `results`.
-pub fn columns(key_columns: usize, results: &[Column]) -> Vec<Column> {
-    let mut c = vec![Column::Key; key_columns];
-    c.extend_from_slice(results);
-    c
-}
-
 impl StudySpec {
     /// The parameter line (without newline).
     pub fn params_line(&self) -> String {
@@ -366,74 +343,6 @@ impl StudySpec {
             .collect();
         format!("# rosin {} {}", self.kind, body.join(" "))
     }
-
-    /// The key of a well-formed row: the right number of fields, each what its column
-    /// holds, and the key a point of `grid` (the study's keys). The error names the field.
-    pub fn check_row(&self, row: &str, grid: &HashSet<&str>) -> Result<String, String> {
-        let names: Vec<&str> = self.header.split(',').collect();
-        let fields: Vec<&str> = row.split(',').collect();
-        if fields.len() != names.len() {
-            return Err(format!(
-                "{} fields where the header `{}` has {}",
-                fields.len(),
-                self.header,
-                names.len()
-            ));
-        }
-        for ((name, field), column) in names.iter().zip(&fields).zip(&self.columns) {
-            let bad =
-                |what: String| Err(format!("field `{name}`: `{}` {what}", shown::text(field)));
-            let number = |f: &str| f.parse::<f64>().ok().filter(|x| x.is_finite());
-            match column {
-                Column::Key => {}
-                Column::Class => {
-                    if MotionClass::by_name(field).is_none() {
-                        let valid = names_of(MotionClass::ALL.iter().map(|c| c.name()));
-                        return bad(format!("is not a motion class; valid: {valid}"));
-                    }
-                }
-                Column::Number => {
-                    if number(field).is_none() {
-                        return bad("is not a finite number".into());
-                    }
-                }
-                Column::OptionalNumber => {
-                    if !field.is_empty() && number(field).is_none() {
-                        return bad("is not a finite number (or empty)".into());
-                    }
-                }
-                Column::NoteName => {
-                    if rosin::score::note_name_to_midi(field).is_none() {
-                        return bad("is not a note name".into());
-                    }
-                }
-                Column::OneOf(words) => {
-                    if !words.contains(field) {
-                        return bad(format!("is not one of {}", names_of(words.iter().copied())));
-                    }
-                }
-            }
-        }
-        let key = fields[..self.key_columns].join(",");
-        if !grid.contains(key.as_str()) {
-            return Err(format!(
-                "fields `{}`: the cell `{}` is not a point of the grid in the parameter line",
-                names[..self.key_columns].join(","),
-                shown::text(&key)
-            ));
-        }
-        Ok(key)
-    }
-
-    /// The keys as a set, for [`Self::check_row`].
-    pub fn grid(&self) -> HashSet<&str> {
-        self.keys.iter().map(String::as_str).collect()
-    }
-}
-
-/// A usage error (exit 2) at `line` of `path`.
-pub fn row_error(path: &Path, line: usize, message: &str) -> anyhow::Error {
-    UsageError(format!("{}:{line}: {message}", path.display())).into()
 }
 
 /// Parse a parameter line into (kind, pairs).
@@ -461,34 +370,6 @@ pub fn params_to_args(kind: &str, pairs: &[(String, String)], flags: &[&str]) ->
         }
     }
     args
-}
-
-/// A study CSV's rows with their 1-based line numbers.
-pub type Rows = Vec<(usize, String)>;
-
-/// Read a study CSV: (parameter line, header, complete rows with their line numbers). A last
-/// line without a newline (an interrupted write) is dropped; so are blank lines.
-pub fn read_csv(path: &Path) -> Result<(String, String, Rows)> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read `{}`", path.display()))?;
-    let Ok(text) = String::from_utf8(bytes) else {
-        usage_bail!("`{}` is not a study CSV (not UTF-8 text)", path.display());
-    };
-    let complete = match text.rfind('\n') {
-        Some(i) => &text[..=i],
-        None => "",
-    };
-    let mut lines = complete.lines();
-    let params = lines.next().unwrap_or_default().to_owned();
-    let header = lines.next().unwrap_or_default().to_owned();
-    Ok((
-        params,
-        header,
-        lines
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty())
-            .map(|(i, l)| (i + 3, l.to_owned()))
-            .collect(),
-    ))
 }
 
 /// Rows of a study being written: the file, and every row so far by key.
