@@ -15,6 +15,10 @@ use std::path::PathBuf;
 /// Most rows a sweep may ask for (a 0.01 Hz grid over 10 kHz).
 pub const MAX_POINTS: usize = 1_000_000;
 
+/// Highest frequency of a sweep (`--to`), Hz: five times the top of the audible band, far
+/// past every body mode (at most 20 kHz) and every played note.
+pub const MAX_FREQ_HZ: f64 = 100_000.0;
+
 /// Malformed input: a bad body file (with its line and key) or a bad option value. `main`
 /// turns it into exit code 2.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,12 +223,19 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// Check `0 < from < to`, `step > 0` and the number of points, naming the options.
+    /// Check `0 < from < to ≤` [`MAX_FREQ_HZ`], `step > 0` and the number of points,
+    /// naming the options.
     pub fn new(from_hz: f64, to_hz: f64, step_hz: f64) -> Result<Self> {
         ensure_option(from_hz.is_finite() && from_hz > 0.0, "--from", || {
             format!(
                 "must be a positive frequency in Hz, got {}",
                 shown::num(from_hz)
+            )
+        })?;
+        ensure_option(to_hz <= MAX_FREQ_HZ, "--to", || {
+            format!(
+                "must be at most {MAX_FREQ_HZ} Hz, got {}",
+                shown::num(to_hz)
             )
         })?;
         ensure_option(to_hz.is_finite() && to_hz > from_hz, "--to", || {
@@ -322,6 +333,9 @@ mod tests {
             assert!(Grid::new(2.0, 1.0, 0.1).is_err());
             assert!(Grid::new(1.0, 2.0, -0.1).is_err());
             assert!(Grid::new(1.0, 2e4, 1e-3).is_err());
+            assert!(Grid::new(1.0, 1e5, 1.0).is_ok());
+            assert!(Grid::new(1.0, 1.000001e5, 1.0).is_err());
+            assert!(Grid::new(1e300, 1e307, 1e305).is_err());
         }
     }
 

@@ -659,5 +659,15 @@ fn study_options_are_bounded() {
         argv.extend(["--csv", s(&csv)]);
         refused(&rosin(&argv), want);
     }
+    // Frequency sweeps end at 100 kHz (beyond, 1e307 Hz rounded to inf and gave NaN).
+    for cmd in ["admittance", "minforce"] {
+        let args = [cmd, "--from", "1e300", "--to", "1e307", "--step", "1e305"];
+        let mut argv = args.to_vec();
+        argv.extend(["--csv", s(&csv)]);
+        refused(
+            &rosin(&argv),
+            "option `--to`: must be at most 100000 Hz, got 1e307",
+        );
+    }
     assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
 }
