@@ -630,7 +630,9 @@ fn parse_notes(
                 Some(end.span()),
                 key("end_s"),
                 format!(
-                    "{end_s} s is out of range: the render runs to the last note's end plus                      `tail_s`, and a note must end by {MAX_DURATION_S} s"
+                    "{} s is out of range: the render runs to the last note's end plus `tail_s`, and a \
+                     note must end by {MAX_DURATION_S} s",
+                    num(end_s)
                 ),
             ));
         }

@@ -167,6 +167,85 @@ mod parse_score {
 mod errors {
     use super::*;
 
+    /// Issue 14: a 309-digit number is echoed in 12 significant digits at most, a
+    /// 100 000-character text or key cut to 60 characters and "…".
+    #[test]
+    fn huge_values_are_echoed_short() {
+        let big = format!("1{}.0", "0".repeat(308));
+        let long = "x".repeat(100_000);
+        let note = |k: &str, v: &str| {
+            let mut n = vec![
+                ("start_s", "0.0".to_owned()),
+                ("end_s", "0.5".to_owned()),
+                ("pitch", "\"D3\"".to_owned()),
+            ];
+            match n.iter_mut().find(|(key, _)| *key == k) {
+                Some(slot) => slot.1 = v.to_owned(),
+                None => n.push((k, v.to_owned())),
+            }
+            let body: String = n.iter().map(|(k, v)| format!("{k} = {v}\n")).collect();
+            format!("{MIN}[[notes]]\n{body}")
+        };
+        for (text, line, key, shown) in [
+            (
+                note("pitch", &big),
+                5,
+                "notes[0].pitch",
+                "1e308 Hz is out of range",
+            ),
+            (
+                note("end_s", &big),
+                4,
+                "notes[0].end_s",
+                "1e308 s is out of range",
+            ),
+            (
+                format!("duration_s = {big}\n"),
+                1,
+                "duration_s",
+                "1e308 s is out of range",
+            ),
+            (
+                format!("{MIN}sample_rate = {big}\n"),
+                2,
+                "sample_rate",
+                "1e308 Hz is out of range",
+            ),
+            (
+                note("string", &format!("\"{long}\"")),
+                6,
+                "notes[0].string",
+                "no string `x",
+            ),
+            (
+                note("pitch", &format!("\"{long}\"")),
+                5,
+                "notes[0].pitch",
+                "is not a note name",
+            ),
+            (
+                format!("{MIN}[instrument]\nbody = \"{long}\"\n"),
+                3,
+                "instrument.body",
+                "unknown body `x",
+            ),
+        ] {
+            let e = expect_err(&text, line, key);
+            let shown_text = e.to_string();
+            assert!(
+                shown_text.contains(shown),
+                "{}",
+                &shown_text[..200.min(shown_text.len())]
+            );
+            assert!(shown_text.len() < 400, "{} bytes", shown_text.len());
+            assert!(!shown_text.contains(&"0".repeat(13)) && !shown_text.contains(&"x".repeat(61)));
+        }
+        // An unknown key of 100 000 characters: the key and serde's message are cut.
+        let e = parse(&format!("{MIN}{long} = 1\n")).unwrap_err();
+        assert!(e.to_string().len() < 600, "{} bytes", e.to_string().len());
+        assert!(e.message.contains("unknown field"), "{}", e.message);
+    }
+
     #[test]
     fn display_format() {
         let e = ScoreError {
