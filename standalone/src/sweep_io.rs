@@ -63,8 +63,8 @@ macro_rules! usage_bail {
 }
 pub(crate) use usage_bail;
 
-/// Highest internal rate of a study, Hz: 32 × 48 kHz, what torsion needs at β = 0.005 on
-/// the highest strings, and delay lines of a few hundred thousand samples at most.
+/// Highest internal rate of a study, Hz: 32 × 48 kHz, eight times the 192 kHz the torsion
+/// studies at β = 0.02 use, with delay lines of a few tens of thousands of samples.
 pub const MAX_STUDY_RATE_HZ: f64 = 1_536_000.0;
 
 /// A usage error unless `hz` (named `what`) is a note `string` can be stopped to sound:
@@ -232,8 +232,13 @@ impl InstrumentArgs {
         });
         if !(rate.is_finite() && (8_000.0..=MAX_STUDY_RATE_HZ).contains(&rate)) {
             usage_bail!(
-                "--rate {}: must be from 8000 to {MAX_STUDY_RATE_HZ} Hz",
-                shown::num(rate)
+                "--rate {}{}: must be from 8000 to {MAX_STUDY_RATE_HZ} Hz",
+                shown::num(rate),
+                if self.rate.is_none() {
+                    " (what torsion needs at this β and note)"
+                } else {
+                    ""
+                }
             );
         }
         if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
