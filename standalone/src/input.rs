@@ -8,11 +8,16 @@ use anyhow::Result;
 use clap::Args;
 use rosin::body::{BODY_PRESETS, Mode, body_preset};
 use rosin::string::{STRING_SETS, StringParams, StringSet, string_set};
+use rosin::util::shown;
 use std::fmt;
 use std::path::PathBuf;
 
 /// Most rows a sweep may ask for (a 0.01 Hz grid over 10 kHz).
 pub const MAX_POINTS: usize = 1_000_000;
+
+/// Highest frequency of a sweep (`--to`), Hz: five times the top of the audible band, far
+/// past every body mode (at most 20 kHz) and every played note.
+pub const MAX_FREQ_HZ: f64 = 100_000.0;
 
 /// Malformed input: a bad body file (with its line and key) or a bad option value. `main`
 /// turns it into exit code 2.
@@ -89,6 +94,21 @@ pub fn ensure_option(ok: bool, option: &str, message: impl FnOnce() -> String) -
     }
 }
 
+/// An error (exit 2) unless every computed value of one output row is finite: `at` names
+/// the row (`freq_hz = 172`), `values` the columns. A NaN or an infinity is never written as
+/// a result; it means the inputs are outside what the formulas can evaluate.
+pub fn ensure_finite(at: impl FnOnce() -> String, values: &[(&str, f64)]) -> Result<()> {
+    match values.iter().find(|(_, v)| !v.is_finite()) {
+        None => Ok(()),
+        Some((column, v)) => Err(crate::sweep_io::UsageError(format!(
+            "the result is not finite at {}: {column} = {v}; the body or the options are \
+             outside what the formulas can evaluate, so nothing was written",
+            at()
+        ))
+        .into()),
+    }
+}
+
 /// `--body NAME` or `--body-file MODES.toml`.
 #[derive(Debug, Clone, Args)]
 pub struct BodyArgs {
@@ -126,7 +146,7 @@ impl BodyArgs {
                 "--body",
                 format!(
                     "unknown body `{}`; the presets are {}",
-                    self.body,
+                    shown::text(&self.body),
                     names.join(", ")
                 ),
             )
@@ -145,7 +165,8 @@ pub fn resolve_set(name: &str) -> Result<&'static StringSet> {
         InputError::option(
             "--strings",
             format!(
-                "unknown string set `{name}`; the sets are {}",
+                "unknown string set `{}`; the sets are {}",
+                shown::text(name),
                 names.join(", ")
             ),
         )
@@ -181,7 +202,8 @@ pub fn resolve_string(
     Err(InputError::option(
         option,
         format!(
-            "no string `{name}` in the `{}` set; its strings are {}",
+            "no string `{}` in the `{}` set; its strings are {}",
+            shown::text(name),
             set.name,
             names.join(", ")
         ),
@@ -201,21 +223,40 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// Check `0 < from < to`, `step > 0` and the number of points, naming the options.
+    /// Check `0 < from < to ≤` [`MAX_FREQ_HZ`], `step > 0` and the number of points,
+    /// naming the options.
     pub fn new(from_hz: f64, to_hz: f64, step_hz: f64) -> Result<Self> {
         ensure_option(from_hz.is_finite() && from_hz > 0.0, "--from", || {
-            format!("must be a positive frequency in Hz, got {from_hz}")
+            format!(
+                "must be a positive frequency in Hz, got {}",
+                shown::num(from_hz)
+            )
+        })?;
+        ensure_option(to_hz <= MAX_FREQ_HZ, "--to", || {
+            format!(
+                "must be at most {MAX_FREQ_HZ} Hz, got {}",
+                shown::num(to_hz)
+            )
         })?;
         ensure_option(to_hz.is_finite() && to_hz > from_hz, "--to", || {
-            format!("must be above --from ({from_hz} Hz), got {to_hz}")
+            format!(
+                "must be above --from ({} Hz), got {}",
+                shown::num(from_hz),
+                shown::num(to_hz)
+            )
         })?;
         ensure_option(step_hz.is_finite() && step_hz > 0.0, "--step", || {
-            format!("must be a positive step in Hz, got {step_hz}")
+            format!("must be a positive step in Hz, got {}", shown::num(step_hz))
         })?;
         // The last point is `to` when the span is a whole number of steps (to 1e-9).
         let steps = ((to_hz - from_hz) / step_hz + 1e-9).floor();
         ensure_option(steps < MAX_POINTS as f64, "--step", || {
-            format!("{steps} steps from {from_hz} to {to_hz} Hz is more than {MAX_POINTS} points")
+            format!(
+                "{} steps from {} to {} Hz is more than {MAX_POINTS} points",
+                shown::num(steps),
+                shown::num(from_hz),
+                shown::num(to_hz)
+            )
         })?;
         Ok(Self {
             from_hz,
@@ -237,10 +278,41 @@ impl Grid {
     }
 }
 
+/// The notes a string can be stopped to sound, Hz: from its open pitch (1 cent below it is
+/// still the open string, as in a score) up to [`rosin::score::MAX_PITCH_HZ`], the highest
+/// note a score or the engine is asked for. Below the open pitch the string would have to
+/// be longer than it is (the engine clamps there, `Waveguide::lowest_pitch_hz`).
+pub fn stop_range_hz(string: &StringParams) -> (f64, f64) {
+    let one_cent = (1.0f64 / 1200.0).exp2();
+    (string.open_freq_hz / one_cent, rosin::score::MAX_PITCH_HZ)
+}
+
+/// `--stop-at` (`stop_at`, default the open string) checked against [`stop_range_hz`],
+/// Hz.
+pub fn check_stop_at(string: &StringParams, stop_at: Option<f64>) -> Result<f64> {
+    let Some(hz) = stop_at else {
+        return Ok(string.open_freq_hz);
+    };
+    let (lo, hi) = stop_range_hz(string);
+    ensure_option(hz.is_finite() && hz >= lo && hz <= hi, "--stop-at", || {
+        format!(
+            "{} Hz is outside what the {} string can sound: from its open pitch {:.2} Hz up to \
+             {hi} Hz",
+            shown::num(hz),
+            string.name,
+            string.open_freq_hz
+        )
+    })?;
+    Ok(hz)
+}
+
 /// Check a bow position β on option `option`: 0 < β < 1/2.
 pub fn check_beta(beta: f64, option: &str) -> Result<()> {
     ensure_option(beta.is_finite() && beta > 0.0 && beta < 0.5, option, || {
-        format!("the bow position β must be in (0, 0.5), got {beta}")
+        format!(
+            "the bow position β must be in (0, 0.5), got {}",
+            shown::num(beta)
+        )
     })
 }
 
@@ -261,6 +333,25 @@ mod tests {
             assert!(Grid::new(2.0, 1.0, 0.1).is_err());
             assert!(Grid::new(1.0, 2.0, -0.1).is_err());
             assert!(Grid::new(1.0, 2e4, 1e-3).is_err());
+            assert!(Grid::new(1.0, 1e5, 1.0).is_ok());
+            assert!(Grid::new(1.0, 1.000001e5, 1.0).is_err());
+            assert!(Grid::new(1e300, 1e307, 1e305).is_err());
+        }
+    }
+
+    #[test]
+    fn non_finite_results_are_errors() {
+        assert!(ensure_finite(|| "f = 1".into(), &[("a", 1.0), ("b", -2.0)]).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let e =
+                ensure_finite(|| "freq_hz = 172".into(), &[("a", 1.0), ("re_y", bad)]).unwrap_err();
+            assert!(e.downcast_ref::<crate::sweep_io::UsageError>().is_some());
+            assert!(
+                e.to_string().starts_with(&format!(
+                    "the result is not finite at freq_hz = 172: re_y = {bad}"
+                )),
+                "{e}"
+            );
         }
     }
 

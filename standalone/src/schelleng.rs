@@ -3,14 +3,16 @@
 //! a list of played notes, to CSV and PNG with the Eq. 4, 5 and 11 lines; parallel,
 //! resumable and shardable (see [`crate::sweep_io`]).
 
-use crate::sweep_io::{InstrumentArgs, RunArgs, StudySpec, key_value, require, shard, usage};
+use crate::sweep_io::{
+    Column, InstrumentArgs, RunArgs, StudySpec, columns, key_value, require, shard, usage, usage_in,
+};
 use anyhow::Result;
 use clap::Args;
 use rosin::analysis::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS,
     SchellengCell, SchellengConfig, SchellengOutcome, SchellengStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, Shard, parse_notes};
+use rosin::analysis::sweep::{RangeSpec, Shard, check_cells, parse_notes};
 
 /// Arguments of `rosin schelleng`.
 #[derive(Debug, Clone, Args)]
@@ -42,6 +44,9 @@ pub struct SchellengArgs {
     pub run: RunArgs,
 }
 
+/// Most periods of each phase of a cell (10 000 periods of C2 are 2.5 minutes of sound).
+pub const MAX_PERIODS: usize = 10_000;
+
 /// Flags (no value) among the parameter keys.
 pub const FLAGS: &[&str] = &["finger-stopped", "torsion"];
 
@@ -56,17 +61,24 @@ impl SchellengArgs {
     /// Check everything and build the study (no simulation yet).
     pub fn prepare(&self) -> Result<Prepared> {
         let betas = RangeSpec::parse(&self.beta)
-            .map_err(usage)?
-            .log()
-            .map_err(usage)?;
+            .and_then(|r| r.log())
+            .map_err(|e| usage_in("--beta", e))?;
         let forces = RangeSpec::parse(&self.force)
-            .map_err(usage)?
-            .log()
-            .map_err(usage)?;
+            .and_then(|r| r.log())
+            .map_err(|e| usage_in("--force", e))?;
         let given_notes = match &self.notes {
-            Some(n) => Some(parse_notes(n).map_err(usage)?),
+            Some(n) => Some(parse_notes(n).map_err(|e| usage_in("--notes", e))?),
             None => None,
         };
+        check_cells(
+            &[
+                given_notes.as_ref().map_or(1, Vec::len),
+                betas.len(),
+                forces.len(),
+            ],
+            "--notes × --beta × --force",
+        )
+        .map_err(usage)?;
         let lowest_beta = betas.iter().copied().fold(f64::INFINITY, f64::min);
         let highest_pitch = given_notes
             .as_ref()
@@ -75,9 +87,19 @@ impl SchellengArgs {
         let open = instrument.string.open_freq_hz;
         let notes = given_notes.unwrap_or_else(|| vec![open]);
         require(
-            self.bow_speed > 0.0 && self.bow_speed.is_finite(),
-            "--bow-speed: must be > 0",
+            self.bow_speed > 0.0 && self.bow_speed <= 5.0,
+            "--bow-speed: must be in (0, 5] m/s",
         )?;
+        for (name, n) in [
+            ("--prime-periods", self.prime_periods),
+            ("--discard-periods", self.discard_periods),
+            ("--analyse-periods", self.analyse_periods),
+        ] {
+            require(
+                n <= MAX_PERIODS,
+                format!("{name}: at most {MAX_PERIODS} periods"),
+            )?;
+        }
         let config = SchellengConfig {
             instrument,
             bow_speed_mps: self.bow_speed,
@@ -111,6 +133,7 @@ impl SchellengArgs {
             kind: "schelleng",
             params,
             header: "f0_hz,beta,force_n,class,sawtoothness".to_owned(),
+            columns: columns(3, &[Column::Class, Column::OptionalNumber]),
             key_columns: 3,
             keys: cells.iter().map(cell_key).collect(),
         };

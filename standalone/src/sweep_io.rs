@@ -1,6 +1,6 @@
-//! Study CSV files shared by `rosin guettler`, `rosin schelleng` and `rosin merge`: the
-//! instrument options, the parameter line, resumable writing, canonical order and the
-//! progress bar.
+//! Study CSV files shared by `rosin guettler`, `rosin schelleng`, `rosin attacks` and
+//! `rosin merge`: the instrument options, the parameter line, resumable writing, the check
+//! of every row read back, canonical order and the progress bar.
 //!
 //! A study CSV is
 //!
@@ -12,13 +12,16 @@
 //!
 //! Rows are appended and flushed as cells finish, so an interrupted run keeps what it had
 //! done; run again with the same options, it checks the parameter line, drops a truncated
-//! last row, skips the cells already written and appends the rest. When every cell of the
+//! last row, checks every other row ([`Column`]: field count, classes, finite numbers, the
+//! cell a point of this shard's grid, no repeats; an error names the file, line and field),
+//! skips the cells already written and appends the rest. When every cell of the
 //! shard is done the file is rewritten in the study's fixed cell order, so a finished run,
 //! a resumed run and merged shards are byte-identical. The parameter line never contains
 //! `--shard`, `--threads` or output paths: shards of one study share it and `rosin merge`
 //! checks it.
 
 use crate::output::PendingFile;
+pub use crate::sweep_rows::{Column, Rows, columns, read_csv, row_error};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,6 +29,7 @@ use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, SweepError
 use rosin::body::{BODY_PRESETS, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, string_set};
+use rosin::util::shown;
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -48,11 +52,36 @@ pub fn usage(e: SweepError) -> anyhow::Error {
     UsageError(e.to_string()).into()
 }
 
+/// A usage error from a core setup error in the value of option `option` (`--force`).
+pub fn usage_in(option: &str, e: SweepError) -> anyhow::Error {
+    UsageError(format!("{option}: {e}")).into()
+}
+
 /// Bail with a usage error (exit 2).
 macro_rules! usage_bail {
     ($($t:tt)*) => { return Err(anyhow::Error::new($crate::sweep_io::UsageError(format!($($t)*)))) };
 }
 pub(crate) use usage_bail;
+
+/// Highest internal rate of a study, Hz: 32 × 48 kHz, eight times the 192 kHz the torsion
+/// studies at β = 0.02 use, with delay lines of a few tens of thousands of samples.
+pub const MAX_STUDY_RATE_HZ: f64 = 1_536_000.0;
+
+/// A usage error unless `hz` (named `what`) is a note `string` can be stopped to sound:
+/// [`crate::input::stop_range_hz`].
+pub fn check_pitch(string: &rosin::string::StringParams, hz: f64, what: &str) -> Result<()> {
+    let (lo, hi) = crate::input::stop_range_hz(string);
+    if !(hz >= lo && hz <= hi) {
+        usage_bail!(
+            "{what} {} Hz is outside what the {} string can sound: from its open pitch {:.2} Hz \
+             up to {hi} Hz",
+            shown::num(hz),
+            string.name,
+            string.open_freq_hz
+        );
+    }
+    Ok(())
+}
 
 /// The friction models by command-line name (the score's `friction-curve` and the thermal
 /// names of [`FrictionKind::by_name`]).
@@ -120,23 +149,23 @@ impl InstrumentArgs {
         let Some(set) = string_set(&self.strings) else {
             usage_bail!(
                 "--strings `{}`: unknown; valid: {}",
-                self.strings,
-                names(STRING_SETS.iter().map(|s| s.name))
+                shown::text(&self.strings),
+                names_of(STRING_SETS.iter().map(|s| s.name))
             );
         };
         let Some((_, string)) = set.find(&self.string) else {
             usage_bail!(
                 "--string `{}`: not in the {} set; valid: {}",
-                self.string,
+                shown::text(&self.string),
                 set.name,
-                names(set.strings.iter().map(|s| s.name))
+                names_of(set.strings.iter().map(|s| s.name))
             );
         };
         let Some(body) = body_preset(&self.body) else {
             usage_bail!(
                 "--body `{}`: unknown; valid: {}",
-                self.body,
-                names(BODY_PRESETS.iter().map(|b| b.name))
+                shown::text(&self.body),
+                names_of(BODY_PRESETS.iter().map(|b| b.name))
             );
         };
         let Some(&(_, kind)) = FRICTION_NAMES
@@ -145,41 +174,77 @@ impl InstrumentArgs {
         else {
             usage_bail!(
                 "--friction `{}`: unknown; valid: {}",
-                self.friction,
-                names(FRICTION_NAMES.iter().map(|f| f.0))
+                shown::text(&self.friction),
+                names_of(FRICTION_NAMES.iter().map(|f| f.0))
             );
         };
         let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
             usage_bail!(
                 "--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg",
-                self.friction_curve
+                shown::text(&self.friction_curve)
             );
         };
         let Some(law) = ContactLaw::by_name(&self.contact_law) else {
             usage_bail!(
                 "--contact-law `{}`: unknown; valid: coulomb, hertz",
-                self.contact_law
+                shown::text(&self.contact_law)
             );
         };
-        for (name, v) in [
-            ("--contact-area-scale", self.contact_area_scale),
-            ("--aspect-ratio", self.aspect_ratio),
-            ("--rosin-thickness-m", self.rosin_thickness_m),
+        // The score's `[contact]` ranges (docs/score-format.md).
+        for (name, v, (lo, hi)) in [
+            (
+                "--contact-area-scale",
+                self.contact_area_scale,
+                rosin::score::AREA_SCALE_RANGE,
+            ),
+            (
+                "--aspect-ratio",
+                self.aspect_ratio,
+                rosin::score::ASPECT_RATIO_RANGE,
+            ),
+            (
+                "--rosin-thickness-m",
+                self.rosin_thickness_m,
+                rosin::score::ROSIN_THICKNESS_RANGE_M,
+            ),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                usage_bail!("{name} {v}: must be a number > 0");
+            if !(v >= lo && v <= hi) {
+                usage_bail!(
+                    "{name} {}: must be from {} to {}",
+                    shown::num(v),
+                    shown::num(lo),
+                    shown::num(hi)
+                );
             }
+        }
+        if !(lowest_beta > 0.0 && lowest_beta < 0.5) {
+            usage_bail!(
+                "the bow position β {} (--beta) must be in (0, 0.5)",
+                shown::num(lowest_beta)
+            );
+        }
+        if let Some(hz) = highest_pitch_hz {
+            check_pitch(string, hz, "the played note (--pitch-hz, --notes)")?;
         }
         let pitch_hz = highest_pitch_hz.unwrap_or(string.open_freq_hz);
         let rate = self.rate.unwrap_or_else(|| {
             StudyInstrument::default_rate_hz(string, self.torsion, lowest_beta, pitch_hz)
         });
-        if !(rate.is_finite() && rate >= 8_000.0) {
-            usage_bail!("--rate {rate}: must be at least 8000 Hz");
+        if !(rate.is_finite() && (8_000.0..=MAX_STUDY_RATE_HZ).contains(&rate)) {
+            usage_bail!(
+                "--rate {}{}: must be from 8000 to {MAX_STUDY_RATE_HZ} Hz",
+                shown::num(rate),
+                if self.rate.is_none() {
+                    " (what torsion needs at this β and note)"
+                } else {
+                    ""
+                }
+            );
         }
         if kind != FrictionKind::Curve && rate < DEFAULT_SAMPLE_RATE_HZ {
             usage_bail!(
-                "--rate {rate}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)"
+                "--rate {}: the thermal models need at least 96000 Hz (PHYSICS.md §5.4)",
+                shown::num(rate)
             );
         }
         Ok(StudyInstrument {
@@ -252,19 +317,21 @@ pub struct RunArgs {
     pub png: Option<PathBuf>,
 }
 
-fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
+fn names_of<'a>(it: impl Iterator<Item = &'a str>) -> String {
     it.collect::<Vec<_>>().join(", ")
 }
 
 /// A study as files see it: its kind, parameter line, header and cell keys in order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudySpec {
-    /// `guettler` or `schelleng`.
+    /// `guettler`, `schelleng` or `attacks`.
     pub kind: &'static str,
     /// Every option that changes a result, in a fixed order.
     pub params: Vec<(String, String)>,
     /// The CSV header.
     pub header: String,
+    /// What each column of the header holds (the first `key_columns` are [`Column::Key`]).
+    pub columns: Vec<Column>,
     /// Number of leading columns that identify a cell.
     pub key_columns: usize,
     /// Cell keys (the leading columns joined by commas), in the study's fixed order.
@@ -280,13 +347,6 @@ impl StudySpec {
             .map(|(k, v)| format!("{k}={v}"))
             .collect();
         format!("# rosin {} {}", self.kind, body.join(" "))
-    }
-
-    /// The key of a row (its leading columns), or `None` for a short row.
-    pub fn row_key(&self, row: &str) -> Option<String> {
-        let fields: Vec<&str> = row.split(',').collect();
-        (fields.len() == self.header.split(',').count())
-            .then(|| fields[..self.key_columns].join(","))
     }
 }
 
@@ -317,28 +377,6 @@ pub fn params_to_args(kind: &str, pairs: &[(String, String)], flags: &[&str]) ->
     args
 }
 
-/// Read a study CSV: (parameter line, header, complete rows). A last line without a newline
-/// (an interrupted write) is dropped.
-pub fn read_csv(path: &Path) -> Result<(String, String, Vec<String>)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read `{}`", path.display()))?;
-    let complete = match text.rfind('\n') {
-        Some(i) => &text[..=i],
-        None => "",
-    };
-    let mut lines = complete.lines();
-    let params = lines.next().unwrap_or_default().to_owned();
-    let header = lines.next().unwrap_or_default().to_owned();
-    Ok((
-        params,
-        header,
-        lines
-            .filter(|l| !l.trim().is_empty())
-            .map(str::to_owned)
-            .collect(),
-    ))
-}
-
 /// Rows of a study being written: the file, and every row so far by key.
 pub struct StudyWriter {
     path: PathBuf,
@@ -347,25 +385,47 @@ pub struct StudyWriter {
 }
 
 impl StudyWriter {
-    /// Open `path` for `spec`: create it, or resume it when its parameter line and header
-    /// match (keeping its complete, well-formed rows). Errors (exit 2) when it exists with
-    /// other parameters.
-    pub fn open(path: &Path, spec: &StudySpec) -> Result<Self> {
+    /// Open `path` for `spec` (the cells of this shard of the study `grid`): create it, or
+    /// resume it when its parameter line and header match, keeping its complete rows. Errors
+    /// (exit 2, the file untouched) when it exists with other parameters or holds a row that
+    /// is malformed, off the grid, of another shard or a repeat (naming the line and field).
+    pub fn open(path: &Path, spec: &StudySpec, grid: &StudySpec) -> Result<Self> {
         let mut rows = HashMap::new();
         if path.exists() {
             let (params, header, existing) = read_csv(path)?;
             if params != spec.params_line() || header != spec.header {
                 usage_bail!(
-                    "`{}` exists with different parameters or columns; remove it or choose another --csv\n  file:     {params}\n  this run: {}",
+                    "`{}` exists with different parameters or columns; remove it or choose another --csv\n  file:     {}\n  this run: {}",
                     path.display(),
+                    shown::text(&params),
                     spec.params_line()
                 );
             }
-            let valid: std::collections::HashSet<&String> = spec.keys.iter().collect();
-            for row in existing {
-                if let Some(key) = spec.row_key(&row).filter(|k| valid.contains(k)) {
-                    rows.insert(key, row);
+            let all = grid.grid();
+            let mine = spec.grid();
+            let mut lines: HashMap<String, usize> = HashMap::new();
+            for (line, row) in existing {
+                let key = spec
+                    .check_row(&row, &all)
+                    .map_err(|m| row_error(path, line, &m))?;
+                if !mine.contains(key.as_str()) {
+                    return Err(row_error(
+                        path,
+                        line,
+                        &format!(
+                            "the cell `{key}` belongs to another shard than this run's; give \
+                             each shard its own --csv and join them with `rosin merge`"
+                        ),
+                    ));
                 }
+                if let Some(first) = lines.insert(key.clone(), line) {
+                    return Err(row_error(
+                        path,
+                        line,
+                        &format!("the cell `{key}` repeats line {first}"),
+                    ));
+                }
+                rows.insert(key, row);
             }
         }
         // Rewrite what is kept (this drops a truncated row), then append from there.
@@ -476,7 +536,7 @@ pub fn compute_shard<C: Sync, O: Send>(
     let mut spec_mine = spec.clone();
     let mine: Vec<usize> = (0..cells.len()).filter(|&i| shard.contains(i)).collect();
     spec_mine.keys = mine.iter().map(|&i| spec.keys[i].clone()).collect();
-    let mut writer = StudyWriter::open(csv, &spec_mine)?;
+    let mut writer = StudyWriter::open(csv, &spec_mine, spec)?;
     let todo: Vec<&C> = mine
         .iter()
         .map(|&i| &cells[i])
