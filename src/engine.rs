@@ -26,8 +26,17 @@ pub const OUTPUT_GAIN_PER_N: f32 = 0.25;
 /// strings), Hz.
 pub const DEFAULT_MIN_INTERNAL_RATE_HZ: f64 = 96_000.0;
 
-/// Least time between two β-driven loop redesigns of one string, s.
+/// Least time between the starts of two loop redesigns of one string (pitch glided or β
+/// moved far from the design), s.
 pub const REDESIGN_INTERVAL_S: f64 = 0.05;
+
+/// Output samples per step of loop-design work (issue 14): a redesign is spread over the
+/// blocks as one [`crate::string::design::LoopDesigner`] step (a few µs) per this many
+/// samples, shared by all strings (one string's design at a time, round robin), so a
+/// 64-sample block does at most 4 steps of design work however many strings redesign,
+/// and never a whole design. A stiff cello string's design is about 300–500 steps
+/// (0.1–0.2 s of audio at 48 kHz), during which the old design plays on the glide path.
+pub const DESIGN_STEP_SAMPLES: usize = 16;
 
 /// Lowest internal rate with torsion when the lowest β is not known, Hz (§5.4: 192 kHz
 /// gives the torsional bridge-side line ≥ 5 samples for β ≥ 0.02 on the cello D3; the
@@ -197,8 +206,14 @@ pub struct Engine {
     reset_events: u64,
     /// Output samples since each string's last β redesign.
     since_redesign: [usize; MAX_STRINGS],
-    /// Least output samples between β redesigns of one string.
+    /// Least output samples between the starts of redesigns of one string.
     redesign_interval: usize,
+    /// Output samples of design work not yet spent ([`DESIGN_STEP_SAMPLES`] per step).
+    design_credit: usize,
+    /// The string whose redesign the next step advances (round robin).
+    design_turn: usize,
+    /// Redesign all at once inside the block, as before issue 14 (benchmarks only).
+    synchronous_redesign: bool,
     started: bool,
 }
 
@@ -242,6 +257,9 @@ impl Engine {
             reset_events: 0,
             since_redesign: [usize::MAX / 2; MAX_STRINGS],
             redesign_interval: (REDESIGN_INTERVAL_S * config.output_rate_hz) as usize,
+            design_credit: 0,
+            design_turn: 0,
+            synchronous_redesign: false,
             started: false,
         }
     }
@@ -320,7 +338,7 @@ impl Engine {
         );
     }
 
-    fn begin_block(&mut self, controls: &BowControls) {
+    fn begin_block(&mut self, controls: &BowControls, len: usize) {
         let n = self.instrument.num_strings();
         // The probes follow the string bowed hardest; with every bow lifted they stay on
         // the string they followed (so its contact temperature is seen relaxing).
@@ -372,10 +390,17 @@ impl Engine {
                 w.set_pitch(c.pitch_hz);
                 s.glided = (f64::NAN, f64::NAN);
             }
-            // The pitch glided, or β moved, far from the loop's design: redesign (keeping
-            // the pitch), at most every REDESIGN_INTERVAL_S per string (bounded cost per
-            // block). Within a block the pitch ramps on the cheap path (`Waveguide::glide`).
-            if self.since_redesign[i] >= self.redesign_interval && w.refresh_design() {
+            // The pitch glided, or β moved, far from the loop's design: begin a redesign
+            // (keeping the pitch), at most every REDESIGN_INTERVAL_S per string; its work is
+            // spread over the blocks below. Within a block the pitch ramps on the cheap
+            // path (`Waveguide::glide`).
+            if self.since_redesign[i] >= self.redesign_interval
+                && if self.synchronous_redesign {
+                    w.refresh_design()
+                } else {
+                    w.start_redesign()
+                }
+            {
                 self.since_redesign[i] = 0;
             }
             if c.bow_force_n > loudest.1 {
@@ -384,6 +409,40 @@ impl Engine {
         }
         self.probe_string = loudest.0;
         self.started = true;
+        self.advance_redesigns(len);
+    }
+
+    /// Run each redesign whole inside the block that finds the design stale, as the engine
+    /// did before issue 14 (`benches/blocks.rs` measures the difference; not for use).
+    #[doc(hidden)]
+    pub fn set_synchronous_redesign(&mut self, on: bool) {
+        self.synchronous_redesign = on;
+    }
+
+    /// Spend this block's design credit ([`DESIGN_STEP_SAMPLES`] output samples per step)
+    /// on the strings' redesigns in progress, one step at a time, round robin. Credit is
+    /// kept only while some design is in progress, so an idle engine never saves up a
+    /// burst. Deterministic: the steps depend only on the block lengths.
+    fn advance_redesigns(&mut self, len: usize) {
+        let n = self.instrument.num_strings();
+        let strings = self.instrument.strings_mut();
+        if !strings.iter().any(|w| w.redesign_pending()) {
+            self.design_credit = 0;
+            return;
+        }
+        self.design_credit += len;
+        while self.design_credit >= DESIGN_STEP_SAMPLES {
+            let Some(k) = (0..n)
+                .map(|d| (self.design_turn + d) % n)
+                .find(|&k| strings[k].redesign_pending())
+            else {
+                self.design_credit = 0;
+                return;
+            };
+            strings[k].advance_redesign();
+            self.design_credit -= DESIGN_STEP_SAMPLES;
+            self.design_turn = (k + 1) % n;
+        }
     }
 
     /// One block of `len` output samples; `write(j, f)` receives the bridge force of output
@@ -395,7 +454,7 @@ impl Engine {
         mut write: impl FnMut(usize, f64),
         mut probes: Option<&mut [Probe]>,
     ) {
-        self.begin_block(controls);
+        self.begin_block(controls, len);
         let n_strings = self.instrument.num_strings();
         let total = (len * self.factor).max(1) as f64;
         let a = self.smoothing_coeff;

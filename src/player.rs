@@ -262,6 +262,12 @@ impl Player {
         &self.engine
     }
 
+    /// The engine, mutably (benchmarks: `Engine::set_synchronous_redesign`).
+    #[doc(hidden)]
+    pub fn engine_mut(&mut self) -> &mut Engine {
+        &mut self.engine
+    }
+
     /// The finger correction in use (measured at `new` / `with_live`).
     pub fn finger_tuning(&self) -> &FingerTuning {
         self.performer.finger_tuning()

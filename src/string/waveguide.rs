@@ -36,7 +36,8 @@ pub use tap::{FRAC_MAX, FRAC_MIN};
 use super::allpass::{self, Allpass1};
 use super::delay_line::DelayLine;
 use super::design::{
-    self, BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES, TorsionLoss,
+    self, BridgeLoss, LoopDesign, LoopDesigner, LoopSpec, MAX_DISPERSION_SECTIONS, NUM_SHELVES,
+    TorsionLoss,
 };
 use super::presets::StringParams;
 use crate::bow::{ContactSolution, FrictionConfig, FrictionModel};
@@ -370,6 +371,9 @@ pub struct Waveguide {
     dispersion: [Allpass1; MAX_DISPERSION_SECTIONS],
     num_dispersion: usize,
     design: LoopDesign,
+    /// A redesign in progress ([`Self::start_redesign`]): the design and the pitch, β and
+    /// stopped state it is for. The current design plays until it is complete.
+    pending: Option<(LoopDesigner, f64, f64, bool)>,
     /// Bridge read index: the bridge reads `to_bridge.read(d_b1_idx)`, D_b1 = idx + 1.
     d_b1_idx: usize,
     /// Current playing length L, m.
@@ -399,15 +403,6 @@ impl Waveguide {
         let round_trip =
             2.0 * params.open_length_m() / params.wave_speed_mps() * sample_rate_hz * peg_factor();
         let max = round_trip.ceil() as usize + 4;
-        let dummy = design::design_loop(&LoopSpec {
-            params,
-            length_m: params.open_length_m(),
-            sample_rate_hz,
-            stiffness: options.stiffness,
-            finger_stopped: false,
-            lossless: options.lossless,
-            beta: 0.1,
-        });
         // Torsional lines: allocated only when torsion is on (round trip 2L/c_R at most).
         let torsion_max = if options.torsion {
             (2.0 * params.open_length_m() / params.torsion_speed_mps()
@@ -456,7 +451,9 @@ impl Waveguide {
             loss: LossFilter::default(),
             dispersion: [Allpass1::new(0.0); MAX_DISPERSION_SECTIONS],
             num_dispersion: 0,
-            design: dummy,
+            // Designed by set_pitch below (one design per string).
+            design: LoopDesign::PLACEHOLDER,
+            pending: None,
             d_b1_idx: 0,
             length_m: params.open_length_m(),
             pitch_hz: 0.0,
@@ -507,9 +504,10 @@ impl Waveguide {
 
     /// Stop the string to sound `pitch_hz` (clamped at or above the open pitch): L =
     /// c/(2f), loop filters redesigned (§5.3 "changing the note"). The bow keeps its
-    /// distance from the bridge, so β = x_b/L changes. Never allocates; costs a loop
-    /// design (about a millisecond for a stiff string). For continuous finger moves use
-    /// [`Self::glide`].
+    /// distance from the bridge, so β = x_b/L changes. Never allocates; costs a whole
+    /// loop design at once (a few hundred µs to a few ms for a stiff string; a redesign in
+    /// progress is dropped). For continuous finger moves use [`Self::glide`], which the
+    /// engine follows with [`Self::start_redesign`].
     pub fn set_pitch(&mut self, pitch_hz: f64) {
         let pitch = self.clamp_pitch(pitch_hz);
         if pitch == self.pitch_hz {
@@ -615,16 +613,59 @@ impl Waveguide {
             || self.is_stopped() != self.design_stopped
     }
 
-    /// Redesign the loop for the current pitch and β if it is stale; returns whether it
-    /// did. The redesign keeps the pitch (the glide path and the design agree on it to
-    /// their accuracy, well under a cent). Costs a loop design (about a millisecond for a
-    /// stiff string), so callers rate-limit it.
-    // TODO: move the redesign off the audio thread for β automation (issue 7).
+    /// Redesign the loop for the current pitch and β if it is stale, all at once; returns
+    /// whether it did (a redesign in progress is dropped). The redesign keeps the pitch
+    /// (the glide path and the design agree on it to their accuracy, well under a cent).
+    /// Costs a whole loop design: offline callers only. The engine uses
+    /// [`Self::start_redesign`] and [`Self::advance_redesign`] instead.
     pub fn refresh_design(&mut self) -> bool {
         if !self.design_is_stale() {
             return false;
         }
         self.redesign();
+        self.retune(false);
+        true
+    }
+
+    /// Begin a redesign for the current pitch and β if the design is stale and none is in
+    /// progress; returns whether one began. No design work is done here: it is spread
+    /// over [`Self::advance_redesign`] calls (issue 14: a pitch or β move must not run a
+    /// whole design inside one audio block), while the current design keeps playing on
+    /// the glide path. Never allocates.
+    pub fn start_redesign(&mut self) -> bool {
+        if self.pending.is_some() || !self.design_is_stale() {
+            return false;
+        }
+        let stopped = self.is_stopped();
+        let designer = LoopDesigner::new(&self.spec(stopped));
+        self.pending = Some((designer, self.pitch_hz, self.beta, stopped));
+        true
+    }
+
+    /// True while a redesign begun by [`Self::start_redesign`] is in progress.
+    pub fn redesign_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Do one bounded step of the redesign in progress ([`LoopDesigner::step`], a few µs);
+    /// when it completes, the new design replaces the old at once, click-free as a note
+    /// change's (the delays are retuned on the glide path from the design's pitch to the
+    /// current one, which may have moved on meanwhile). Returns whether a step was done.
+    /// The result depends only on the spec taken at the start, not on how the steps were
+    /// spread. Never allocates.
+    pub fn advance_redesign(&mut self) -> bool {
+        let Some((designer, pitch, beta, stopped)) = &mut self.pending else {
+            return false;
+        };
+        if !designer.step() {
+            return true;
+        }
+        let (pitch, beta, stopped) = (*pitch, *beta, *stopped);
+        let Some(design) = designer.result().copied() else {
+            return true;
+        };
+        self.pending = None;
+        self.install(design, pitch, beta, stopped);
         self.retune(false);
         true
     }
@@ -639,14 +680,28 @@ impl Waveguide {
         }
     }
 
-    /// Design the loop for the current length and β.
+    /// Design the loop for the current length and β, all at once.
     fn redesign(&mut self) {
         let stopped = self.is_stopped();
-        self.design = design::design_loop(&self.spec(stopped));
-        self.design_beta = self.beta;
-        self.design_pitch_hz = self.pitch_hz;
+        self.pending = None;
+        let design = design::design_loop(&self.spec(stopped));
+        self.install(design, self.pitch_hz, self.beta, stopped);
+    }
+
+    /// Put `design`, made for `pitch_hz`, `beta` and `stopped`, in the loop (the caller
+    /// retunes the delays). At the design pitch the fundamental is the design's own w_1;
+    /// away from it (a redesign that finished after the finger moved on) the current
+    /// length's, as on the glide path.
+    fn install(&mut self, design: LoopDesign, pitch_hz: f64, beta: f64, stopped: bool) {
+        self.design = design;
+        self.design_beta = beta;
+        self.design_pitch_hz = pitch_hz;
         self.design_stopped = stopped;
-        self.w1 = self.design.w1;
+        self.w1 = if pitch_hz == self.pitch_hz {
+            self.design.w1
+        } else {
+            self.current_w1()
+        };
         self.bridge_loss_x_b = f64::NAN;
         self.loss.set(&self.design);
         self.num_dispersion = self.design.num_dispersion;

@@ -1,0 +1,62 @@
+//! Cost of building the engine and of one loop design (issue 14): `Engine::new` at the
+//! plugin's defaults (`PlayerConfig::new(rate).engine`: four cello strings, torsion on,
+//! internal rate ≥ 192 kHz, stiffness, finger-stopped damping) at 44.1, 48 and 96 kHz
+//! output, and `design::design_loop` for each cello string at 192 kHz (open and stopped
+//! a fifth up), against the straightforward search it replaced
+//! (`design::reference::design_loop`, kept as the tests' oracle), in the same run.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rosin::engine::Engine;
+use rosin::player::PlayerConfig;
+use rosin::string::design::{self, LoopSpec};
+use rosin::string::string_set;
+use std::hint::black_box;
+
+fn engine_new(c: &mut Criterion) {
+    let mut group = c.benchmark_group("engine_new");
+    group.sample_size(20);
+    for rate in [44_100.0, 48_000.0, 96_000.0] {
+        let config = PlayerConfig::new(rate).engine;
+        group.bench_function(format!("{rate} Hz"), |b| {
+            b.iter(|| black_box(Engine::new(black_box(&config))))
+        });
+    }
+    group.finish();
+}
+
+fn specs() -> Vec<(String, LoopSpec<'static>)> {
+    let set = string_set("cello").expect("built-in set");
+    let mut out = Vec::new();
+    for p in set.strings {
+        for (label, semitones) in [("open", 0.0), ("fifth", 7.0)] {
+            let length_m = p.open_length_m() / 2f64.powf(semitones / 12.0);
+            out.push((
+                format!("{} {label}", p.name),
+                LoopSpec {
+                    params: p,
+                    length_m,
+                    sample_rate_hz: 192_000.0,
+                    stiffness: true,
+                    finger_stopped: semitones > 0.0,
+                    lossless: false,
+                    beta: 0.1,
+                },
+            ));
+        }
+    }
+    out
+}
+
+fn design_loop(c: &mut Criterion) {
+    let mut group = c.benchmark_group("design_loop");
+    group.sample_size(20);
+    for (label, spec) in specs() {
+        group.bench_function(format!("{label}, 192 kHz"), |b| {
+            b.iter(|| black_box(design::design_loop(black_box(&spec))))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, engine_new, design_loop);
+criterion_main!(benches);
