@@ -54,9 +54,41 @@ fn design_loop(c: &mut Criterion) {
         group.bench_function(format!("{label}, 192 kHz"), |b| {
             b.iter(|| black_box(design::design_loop(black_box(&spec))))
         });
+        group.bench_function(format!("{label}, 192 kHz, reference (before)"), |b| {
+            b.iter(|| black_box(design::reference::design_loop(black_box(&spec))))
+        });
     }
     group.finish();
 }
 
-criterion_group!(benches, engine_new, design_loop);
+/// The longest single step of a design (what one audio block may do per
+/// `DESIGN_STEP_SAMPLES`): the whole D3 design stepped, each step timed, the maximum and
+/// mean printed.
+fn design_steps(_: &mut Criterion) {
+    for (label, spec) in specs() {
+        let (mut worst, mut total, mut steps) = (0.0f64, 0.0, 0usize);
+        for _ in 0..5 {
+            let mut d = design::LoopDesigner::new(&spec);
+            loop {
+                let t0 = std::time::Instant::now();
+                let done = d.step();
+                let t = t0.elapsed().as_secs_f64();
+                worst = worst.max(t);
+                total += t;
+                steps += 1;
+                if done {
+                    break;
+                }
+            }
+        }
+        println!(
+            "design_steps/{label}, 192 kHz: {} steps per design, mean {:.2} µs, max {:.1} µs",
+            steps / 5,
+            total / steps as f64 * 1e6,
+            worst * 1e6
+        );
+    }
+}
+
+criterion_group!(benches, design_steps, engine_new, design_loop);
 criterion_main!(benches);

@@ -445,26 +445,30 @@ impl LoopDesigner {
         jac: Option<&mut [f64; NUM_SHELVES]>,
     ) -> f64 {
         let (s2, c) = (self.loss_s2[i], self.loss_cos[i]);
-        let mut m = lg + self.loss_pole_part[i];
+        // Σ_k ½ ln den_k as ½ ln Π_k den_k: one logarithm per point (each den_k lies in
+        // [(1 − |q|)², 4], so the product of eight neither overflows nor underflows).
+        let mut prod = 1.0;
+        let mut dc = 0.0;
         match jac {
             None => {
                 for k in 0..NUM_SHELVES {
                     let qk = q[k];
-                    let den = (1.0 - qk) * (1.0 - qk) + 4.0 * qk * s2;
-                    m += 0.5 * den.ln() - ln_dc[k];
+                    prod *= (1.0 - qk) * (1.0 - qk) + 4.0 * qk * s2;
+                    dc += ln_dc[k];
                 }
             }
             Some(d) => {
                 for k in 0..NUM_SHELVES {
                     let qk = q[k];
                     let den = (1.0 - qk) * (1.0 - qk) + 4.0 * qk * s2;
-                    m += 0.5 * den.ln() - ln_dc[k];
+                    prod *= den;
+                    dc += ln_dc[k];
                     // Shelf::dlog_mag_dq, times dq/du = −(1 − p).
                     d[k] = -(1.0 / (1.0 - qk) + (qk - c) / den) * (1.0 - self.poles[k]);
                 }
             }
         }
-        m
+        lg + self.loss_pole_part[i] + 0.5 * prod.ln() - dc
     }
 
     /// The weighted sum of squared relative residuals (the reference's cost).

@@ -111,7 +111,6 @@ fn design_loss(
             break;
         }
     }
-    if std::env::var("DEBUG_OLD").is_ok() { eprintln!("old cost {c:e} theta {:?}", theta.as_slice()); }
     let (mut log_gain, shelves) = build(&theta);
     // Passivity of the product: |H| ≤ 1 at every frequency. Boost sections can lift the
     // response between or above the fitted harmonics; lower the gain by any excess.
