@@ -46,7 +46,10 @@ fn note_off(key: u8) -> Event {
 /// The performance: the events of each block (built before any timing).
 fn script() -> Vec<Vec<TimedEvent>> {
     let mut blocks = vec![Vec::new(); 4 * BPS];
-    let at = |e: Event| TimedEvent { sample: 0, event: e };
+    let at = |e: Event| TimedEvent {
+        sample: 0,
+        event: e,
+    };
     blocks[0].push(at(note_on(50)));
     // Glides: a 0.5 Hz bend of ±2 semitones, updated every 4 blocks.
     for b in (4..BPS).step_by(4) {
@@ -99,12 +102,13 @@ fn thread_cpu_s() -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
-/// Per-block times of one render: CPU and wall, s.
+/// Per-block times of one render: CPU and wall, s; CPU per phase of the script.
 #[derive(Default)]
 struct Times {
     cpu: Vec<f64>,
     wall: Vec<f64>,
     first_cpu: Vec<f64>,
+    phases: [Vec<f64>; 4],
 }
 
 /// Render the performance from a reset.
@@ -120,6 +124,7 @@ fn render(player: &mut Player, script: &[Vec<TimedEvent>], times: &mut Times) {
         } else {
             times.cpu.push(cpu);
             times.wall.push(wall);
+            times.phases[(b / BPS).min(3)].push(cpu);
         }
         black_box((&left, &right));
     }
@@ -151,6 +156,19 @@ fn report(label: &str, times: &mut Times) {
         wall_max * 1e6,
         first * 1e6
     );
+    for (name, phase) in ["glides", "beta sweeps", "note storm", "re-attacks"]
+        .iter()
+        .zip(&mut times.phases)
+    {
+        let (mean, p99, max) = stats(phase);
+        println!(
+            "  {name}: mean {:.1} µs, p99 {:.1} µs, max {:.1} µs, max/mean {:.2}",
+            mean * 1e6,
+            p99 * 1e6,
+            max * 1e6,
+            max / mean
+        );
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -176,6 +194,7 @@ fn bench(c: &mut Criterion) {
                 scratch.cpu.clear();
                 scratch.wall.clear();
                 scratch.first_cpu.clear();
+                scratch.phases.iter_mut().for_each(Vec::clear);
                 render(player, &script, &mut scratch);
             })
         });

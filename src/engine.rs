@@ -33,10 +33,14 @@ pub const REDESIGN_INTERVAL_S: f64 = 0.05;
 /// Output samples per step of loop-design work (issue 14): a redesign is spread over the
 /// blocks as one [`crate::string::design::LoopDesigner`] step (a few µs) per this many
 /// samples, shared by all strings (one string's design at a time, round robin), so a
-/// 64-sample block does at most 4 steps of design work however many strings redesign,
-/// and never a whole design. A stiff cello string's design is about 300–500 steps
-/// (0.1–0.2 s of audio at 48 kHz), during which the old design plays on the glide path.
-pub const DESIGN_STEP_SAMPLES: usize = 16;
+/// 64-sample block does at most 8 steps of design work however many strings redesign,
+/// and never a whole design. A stiff cello string's design is about 150 steps (about
+/// 25 ms of audio at 48 kHz), during which the old design plays on the glide path.
+pub const DESIGN_STEP_SAMPLES: usize = 8;
+
+/// Distance of the smoothed pitch from its target below which the finger counts as at rest
+/// (log2 units: 0.01 cent).
+const SETTLED_LOG2_PITCH: f64 = 1e-5 / 1.2;
 
 /// Lowest internal rate with torsion when the lowest β is not known, Hz (§5.4: 192 kHz
 /// gives the torsional bridge-side line ≥ 5 samples for β ≥ 0.02 on the cello D3; the
@@ -386,19 +390,29 @@ impl Engine {
                 s.speed_mps = c.bow_speed_mps;
                 s.beta = c.beta;
                 s.log2_pitch = s.to_log2_pitch;
-                // The first block: stop the string at once (a loop design).
+                // The first block: stop the string at once and design its loop for the
+                // block's pitch and β, whole (the one block after a start or reset that
+                // runs whole designs; every later move is redesigned in steps).
+                // A redesign still in progress from before the reset is for other controls.
+                w.cancel_redesign();
                 w.set_pitch(c.pitch_hz);
+                w.set_beta(c.beta);
+                w.refresh_design();
                 s.glided = (f64::NAN, f64::NAN);
             }
             // The pitch glided, or β moved, far from the loop's design: begin a redesign
             // (keeping the pitch), at most every REDESIGN_INTERVAL_S per string; its work is
             // spread over the blocks below. Within a block the pitch ramps on the cheap
             // path (`Waveguide::glide`).
+            // A finger at rest (target reached, smoothing settled) gets a design at its
+            // own pitch (`SETTLED_REDESIGN_CENTS`).
+            let settled = s.from.pitch_hz == s.to.pitch_hz
+                && (s.log2_pitch - s.to_log2_pitch).abs() < SETTLED_LOG2_PITCH;
             if self.since_redesign[i] >= self.redesign_interval
                 && if self.synchronous_redesign {
                     w.refresh_design()
                 } else {
-                    w.start_redesign()
+                    w.start_redesign(settled)
                 }
             {
                 self.since_redesign[i] = 0;

@@ -30,11 +30,15 @@ fn spread_redesign_equals_whole_redesign() {
     let pitch = CELLO_D3.open_freq_hz * 1.5;
     w.glide(pitch, 0.12);
     assert!(w.design_is_stale());
-    assert!(w.start_redesign());
-    assert!(!w.start_redesign(), "one redesign at a time");
+    assert!(w.start_redesign(false));
+    assert!(!w.start_redesign(true), "one redesign at a time");
     let mut steps = 0;
     while w.redesign_pending() {
-        assert_eq!(w.design(), &open, "the old design plays until the new one is done");
+        assert_eq!(
+            w.design(),
+            &open,
+            "the old design plays until the new one is done"
+        );
         assert!(w.advance_redesign());
         steps += 1;
     }
@@ -51,7 +55,7 @@ fn spread_redesign_equals_whole_redesign() {
         beta: 0.12,
     });
     assert_eq!(w.design(), &want);
-    assert!((100..2000).contains(&steps), "{steps} steps");
+    assert!((50..1000).contains(&steps), "{steps} steps");
 }
 
 /// The engine at the plugin's defaults: a jump of a fifth on the bowed D string is
@@ -95,7 +99,7 @@ fn engine_redesigns_within_blocks_and_deterministically() {
     // The smoothed pitch reaches the new note within a few blocks; the design then takes
     // its steps at 64/DESIGN_STEP_SAMPLES per block.
     let steps_per_block = 64 / DESIGN_STEP_SAMPLES;
-    assert!(done * steps_per_block > 100, "done after {done} blocks");
+    assert!(done * steps_per_block > 50, "done after {done} blocks");
     assert!(done < 1000, "done after {done} blocks");
     assert!(ya.iter().all(|v| v.is_finite()));
 }

@@ -23,10 +23,9 @@
 
 use super::{
     BridgeLoss, DISPERSION_FIT_HARMONICS, DISPERSION_TARGET_CENTS, FUNDAMENTAL_WEIGHT,
-    GUARD_WEIGHT, LOSS_FIT_HARMONICS, LOSS_POINTS, LoopDesign, LoopSpec,
-    MAX_DISPERSION_SECTIONS, MAX_FIT_HARMONICS, MAX_GUARD_LOSS_NEPERS, NUM_GUARD_POINTS,
-    NUM_SHELVES, PASSIVITY_GRID, Shelf, num_fit_harmonics, partial_omega, partial_q,
-    valette_loop_log_mag,
+    GUARD_WEIGHT, LOSS_FIT_HARMONICS, LOSS_POINTS, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS,
+    MAX_FIT_HARMONICS, MAX_GUARD_LOSS_NEPERS, NUM_GUARD_POINTS, NUM_SHELVES, PASSIVITY_GRID, Shelf,
+    num_fit_harmonics, partial_omega, partial_q, valette_loop_log_mag,
 };
 use crate::string::presets::StringParams;
 use nalgebra::{SMatrix, SVector};
@@ -39,6 +38,9 @@ const P: usize = NUM_SHELVES + 1;
 const MAX_GN_ITERATIONS: usize = 200;
 /// Most tries (damping increases) per iteration.
 const MAX_TRIES: usize = 10;
+
+/// Loss-fit iterations or retries per step.
+const LOSS_WORK_PER_STEP: usize = 4;
 
 /// Passivity grid points scanned per step.
 const PASSIVITY_CHUNK: usize = 512;
@@ -303,8 +305,17 @@ impl LoopDesigner {
     pub fn step(&mut self) -> bool {
         match self.stage {
             Stage::Targets => self.targets(),
-            Stage::LossFit { iteration } => self.loss_iteration(iteration),
-            Stage::LossStep { iteration, tries } => self.try_step(iteration, tries),
+            Stage::LossFit { .. } | Stage::LossStep { .. } => {
+                // Up to LOSS_WORK_PER_STEP iterations or retries (each a few dozen
+                // logarithms): the fit's 200 iterations are most of a design's work.
+                for _ in 0..LOSS_WORK_PER_STEP {
+                    match self.stage {
+                        Stage::LossFit { iteration } => self.loss_iteration(iteration),
+                        Stage::LossStep { iteration, tries } => self.try_step(iteration, tries),
+                        _ => break,
+                    }
+                }
+            }
             Stage::Passivity { next } => self.passivity_scan(next),
             Stage::PassivityRefine => self.passivity_refine(),
             Stage::Need => self.need(),
@@ -370,8 +381,7 @@ impl LoopDesigner {
                 continue;
             }
             self.loss_w[m] = wg;
-            self.loss_target[m] = valette_loop_log_mag(&spec, wg * fs)
-                .max(-MAX_GUARD_LOSS_NEPERS)
+            self.loss_target[m] = valette_loop_log_mag(&spec, wg * fs).max(-MAX_GUARD_LOSS_NEPERS)
                 - bridge_loss.log_mag(wg);
             self.loss_scale[m] = GUARD_WEIGHT;
             m += 1;
@@ -654,9 +664,8 @@ impl LoopDesigner {
         let nd = self.n.min(DISPERSION_FIT_HARMONICS);
         for i in 0..nd {
             let w = self.w[i];
-            self.need[i] = self.total[i]
-                - self.design.loss_phase_delay(w)
-                - self.bridge_loss.phase_delay(w);
+            self.need[i] =
+                self.total[i] - self.design.loss_phase_delay(w) - self.bridge_loss.phase_delay(w);
             self.sin_w[i] = w.sin();
             self.cos_w[i] = w.cos();
         }
@@ -699,7 +708,11 @@ impl LoopDesigner {
 
     /// As [`Self::dispersion_error`], from the single-section delays `pd`; fills
     /// `self.err` with the cents errors (the reference's `dispersion_errors`).
-    fn dispersion_error_with(&mut self, m: usize, pd: &[f64; DISPERSION_FIT_HARMONICS]) -> (f64, f64) {
+    fn dispersion_error_with(
+        &mut self,
+        m: usize,
+        pd: &[f64; DISPERSION_FIT_HARMONICS],
+    ) -> (f64, f64) {
         let nd = self.nd;
         self.evaluations += 1;
         for i in 0..nd {
@@ -837,4 +850,3 @@ impl LoopDesigner {
             self.design.loss_phase_delay(self.w[0]) + self.design.dispersion_phase_delay(self.w[0]);
     }
 }
-

@@ -7,9 +7,8 @@
 //! Not for use in the instrument: it is slow and only here to be compared against.
 
 use super::{
-    BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, MAX_FIT_HARMONICS,
-    NUM_SHELVES, Shelf, allpass, num_fit_harmonics, partial_omega, partial_q,
-    valette_loop_log_mag,
+    BridgeLoss, LoopDesign, LoopSpec, MAX_DISPERSION_SECTIONS, MAX_FIT_HARMONICS, NUM_SHELVES,
+    Shelf, allpass, num_fit_harmonics, partial_omega, partial_q, valette_loop_log_mag,
 };
 use super::{
     DISPERSION_FIT_HARMONICS, DISPERSION_TARGET_CENTS, FUNDAMENTAL_WEIGHT, GUARD_WEIGHT,
@@ -126,7 +125,6 @@ fn design_loss(
     (log_gain.exp(), shelves)
 }
 
-
 /// Cents error of partial `i` for dispersion (M, a): given the required phase delays
 /// `need[i]` of (dispersion + pure delay) and the loop targets `total[i]`, with the pure
 /// delay (returned) chosen to balance the errors.
@@ -185,7 +183,6 @@ fn dispersion_errors(
     }
     mid
 }
-
 
 fn max_abs(x: &[f64], upto: usize) -> f64 {
     x.iter().take(upto).fold(0.0f64, |m, v| m.max(v.abs()))
@@ -339,4 +336,3 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
     let _ = design.filter_delay_fundamental; // NOTE: the bridge filter's delay is counted in set_beta
     design
 }
-
