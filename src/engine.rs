@@ -38,10 +38,6 @@ pub const REDESIGN_INTERVAL_S: f64 = 0.05;
 /// 25 ms of audio at 48 kHz), during which the old design plays on the glide path.
 pub const DESIGN_STEP_SAMPLES: usize = 8;
 
-/// Distance of the smoothed pitch from its target below which the finger counts as at rest
-/// (log2 units: 0.01 cent).
-const SETTLED_LOG2_PITCH: f64 = 1e-5 / 1.2;
-
 /// Lowest internal rate with torsion when the lowest β is not known, Hz (§5.4: 192 kHz
 /// gives the torsional bridge-side line ≥ 5 samples for β ≥ 0.02 on the cello D3; the
 /// waveguide clamps β so that it always holds
@@ -404,15 +400,11 @@ impl Engine {
             // (keeping the pitch), at most every REDESIGN_INTERVAL_S per string; its work is
             // spread over the blocks below. Within a block the pitch ramps on the cheap
             // path (`Waveguide::glide`).
-            // A finger at rest (target reached, smoothing settled) gets a design at its
-            // own pitch (`SETTLED_REDESIGN_CENTS`).
-            let settled = s.from.pitch_hz == s.to.pitch_hz
-                && (s.log2_pitch - s.to_log2_pitch).abs() < SETTLED_LOG2_PITCH;
             if self.since_redesign[i] >= self.redesign_interval
                 && if self.synchronous_redesign {
                     w.refresh_design()
                 } else {
-                    w.start_redesign(settled)
+                    w.start_redesign()
                 }
             {
                 self.since_redesign[i] = 0;

@@ -30,8 +30,8 @@ fn spread_redesign_equals_whole_redesign() {
     let pitch = CELLO_D3.open_freq_hz * 1.5;
     w.glide(pitch, 0.12);
     assert!(w.design_is_stale());
-    assert!(w.start_redesign(false));
-    assert!(!w.start_redesign(true), "one redesign at a time");
+    assert!(w.start_redesign());
+    assert!(!w.start_redesign(), "one redesign at a time");
     let mut steps = 0;
     while w.redesign_pending() {
         assert_eq!(

@@ -216,15 +216,6 @@ pub const BETA_REDESIGN_TOLERANCE: f64 = 0.02;
 /// cents) never redesigns.
 pub const GLIDE_REDESIGN_CENTS: f64 = 50.0;
 
-/// Pitch distance from the design pitch beyond which a string whose finger has come to
-/// rest is redesigned ([`Waveguide::start_redesign`] with `settled`), cents. [ENG] A held
-/// note is then played on a design made at its own pitch, as a note stopped at once
-/// (`set_pitch`) is and as the finger calibration (`performer::tuning`) measured it: a
-/// design up to [`GLIDE_REDESIGN_CENTS`] away moves the bowed pitch by a few cents (the
-/// upper partials' tuning shapes the Helmholtz corner). Moving fingers (vibrato) keep the
-/// wider tolerance.
-pub const SETTLED_REDESIGN_CENTS: f64 = 3.0;
-
 /// Relative change of the bow–bridge distance βL beyond which the bridge shelf is
 /// redesigned while β or the pitch glides.
 const BRIDGE_LOSS_RETUNE_TOLERANCE: f64 = 1e-3;
@@ -616,14 +607,9 @@ impl Waveguide {
     /// pitch more than [`GLIDE_REDESIGN_CENTS`] from the design pitch, or the string
     /// became stopped or open (finger-stopped damping).
     pub fn design_is_stale(&self) -> bool {
-        self.stale_within(GLIDE_REDESIGN_CENTS)
-    }
-
-    /// As [`Self::design_is_stale`] with a pitch tolerance of `cents`.
-    fn stale_within(&self, cents: f64) -> bool {
-        let off = 1200.0 * (self.pitch_hz / self.design_pitch_hz).log2();
+        let cents = 1200.0 * (self.pitch_hz / self.design_pitch_hz).log2();
         (self.beta / self.design_beta - 1.0).abs() > BETA_REDESIGN_TOLERANCE
-            || off.abs() > cents
+            || cents.abs() > GLIDE_REDESIGN_CENTS
             || self.is_stopped() != self.design_stopped
     }
 
@@ -646,16 +632,8 @@ impl Waveguide {
     /// over [`Self::advance_redesign`] calls (issue 14: a pitch or β move must not run a
     /// whole design inside one audio block), while the current design keeps playing on
     /// the glide path. Never allocates.
-    ///
-    /// `settled` (the finger at rest) tightens the pitch tolerance from
-    /// [`GLIDE_REDESIGN_CENTS`] to [`SETTLED_REDESIGN_CENTS`].
-    pub fn start_redesign(&mut self, settled: bool) -> bool {
-        let cents = if settled {
-            SETTLED_REDESIGN_CENTS
-        } else {
-            GLIDE_REDESIGN_CENTS
-        };
-        if self.pending.is_some() || !self.stale_within(cents) {
+    pub fn start_redesign(&mut self) -> bool {
+        if self.pending.is_some() || !self.design_is_stale() {
             return false;
         }
         let stopped = self.is_stopped();

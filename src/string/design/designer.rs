@@ -715,8 +715,8 @@ impl LoopDesigner {
     ) -> (f64, f64) {
         let nd = self.nd;
         self.evaluations += 1;
-        for i in 0..nd {
-            self.err[i] = self.need[i] - m as f64 * pd[i];
+        for ((e, need), d) in self.err.iter_mut().zip(&self.need).zip(pd).take(nd) {
+            *e = need - m as f64 * d;
         }
         // Weighted minimax: the fundamental's error counts FUNDAMENTAL_WEIGHT times, so a
         // string whose dispersion cannot be fitted exactly keeps its pitch and spreads the
