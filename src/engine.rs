@@ -34,8 +34,9 @@ pub const REDESIGN_INTERVAL_S: f64 = 0.05;
 /// blocks as one [`crate::string::design::LoopDesigner`] step (a few µs) per this many
 /// samples, shared by all strings (one string's design at a time, round robin), so a
 /// 64-sample block does at most 8 steps of design work however many strings redesign,
-/// and never a whole design. A stiff cello string's design is about 150 steps (about
-/// 25 ms of audio at 48 kHz), during which the old design plays on the glide path.
+/// and never a whole design. A stiff cello string's design at 192 kHz is about 216 steps
+/// of about 7 µs (about 36 ms of audio at 48 kHz), during which the old design plays on
+/// the glide path (`BENCHMARKS.md`, issue 14).
 pub const DESIGN_STEP_SAMPLES: usize = 8;
 
 /// Lowest internal rate with torsion when the lowest β is not known, Hz (§5.4: 192 kHz
