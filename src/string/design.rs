@@ -29,7 +29,7 @@
 //! to back (engine build, offline callers; a few ms for a stiff cello string at 192 kHz),
 //! and the engine spreads a redesign over the audio blocks while the old design plays on
 //! (`Waveguide::start_redesign`), so no block runs a whole design. The designer evaluates
-//! the same fits as the search it replaced ([`reference`], kept as the tests' oracle), more
+//! the same fits as the search it replaced ([`reference`](mod@reference), kept as the tests' oracle), more
 //! cheaply: the harmonics' sin w, cos w and the fixed poles' part of the loss model are
 //! computed once (one logarithm per shelf and point per evaluation, none in the passivity
 //! scan, one atan2 per harmonic per dispersion trial), the coarse scan's single-section

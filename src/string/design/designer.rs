@@ -7,14 +7,15 @@
 //!
 //! What one step does (each a few µs in release):
 //! 1. the targets at the harmonics and the guard points (§5.2, as the module doc says);
-//! 2. one Gauss–Newton iteration of the loss fit, or one halving of its step;
+//! 2. up to four iterations (or retries with more damping) of the loss fit;
 //! 3. a slice of the passivity scan, then its local refinement;
 //! 4. the phase that dispersion and pure delay must supply at the harmonics;
-//! 5. up to [`EVALS_PER_STEP`] evaluations of the dispersion fit.
+//! 5. up to [`EVALS_PER_STEP`] fresh evaluations of the dispersion fit (or, once the
+//!    scan's single-section delays are tabulated, a whole scan of one section count).
 //!
-//! It computes the same fits as [`super::reference`] (see the parent module doc for what
+//! It computes the same fits as [`super::reference`](mod@super::reference) (see the parent module doc for what
 //! is cheaper): the loss by the reference's damped Gauss–Newton (same parameters, start,
-//! damping schedule and 200-iteration cap, one iteration or retry per step), the passivity
+//! damping schedule and 200-iteration cap), the passivity
 //! scan on the same 2049-point grid (as products of |H|² ratios, refined by a golden
 //! section around the largest point), and the dispersion by the reference's coarse scan
 //! and golden section for M = 1, 2, … until [`DISPERSION_TARGET_CENTS`] is reached.
