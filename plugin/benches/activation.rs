@@ -17,7 +17,10 @@ use rosin_plugin::switch::{BuildRequest, VoiceSlot};
 use rosin_plugin::voice::Voice;
 
 fn build(request: &BuildRequest) -> Voice {
-    Voice::new(&rosin_plugin::voice_config(&request.structure, request.rate_hz))
+    Voice::new(&rosin_plugin::voice_config(
+        &request.structure,
+        request.rate_hz,
+    ))
 }
 
 fn bench(c: &mut Criterion) {

@@ -251,6 +251,8 @@ fn finger_table() -> Result<()> {
             "--",
             "--nocapture",
         ]))?;
+    // The generated source in the repository's format (the check compares values only).
+    run(Command::new("rustfmt").args(["--edition", "2024", "src/player/finger_table_data.rs"]))?;
     println!("finger-table: wrote src/player/finger_table_data.rs");
     Ok(())
 }
