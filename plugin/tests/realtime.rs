@@ -95,11 +95,15 @@ fn activated(sample_rate: f32) -> Rosin {
     plugin
 }
 
-/// Process one stereo block of `len` samples with `events` under `assert_no_alloc` and
-/// return the output.
-fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> [Vec<f32>; 2] {
-    let mut left = vec![f32::NAN; len];
-    let mut right = vec![f32::NAN; len];
+/// Process one block of `channels` (each `len` samples long, filled with NaN first) with
+/// `events` under `assert_no_alloc`, then run the wake-ups the plugin asked for as a host's
+/// main thread would.
+fn process_channels<const N: usize>(
+    plugin: &mut Rosin,
+    len: usize,
+    events: Vec<NoteEvent<()>>,
+) -> [Vec<f32>; N] {
+    let mut out: [Vec<f32>; N] = std::array::from_fn(|_| vec![f32::NAN; len]);
     let mut context = EventList {
         events,
         next_idx: 0,
@@ -108,11 +112,12 @@ fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> 
     };
     {
         let mut buffer = Buffer::default();
-        // SAFETY: the slices outlive `buffer`, and both are `len` long.
+        // SAFETY: the slices outlive `buffer`, and all are `len` long.
         unsafe {
             buffer.set_slices(len, |slices| {
-                slices.push(&mut left);
-                slices.push(&mut right);
+                for channel in &mut out {
+                    slices.push(channel);
+                }
             });
         }
         let mut aux = AuxiliaryBuffers {
@@ -124,37 +129,20 @@ fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> 
         });
         assert!(!matches!(status, ProcessStatus::Error(_)), "{status:?}");
     }
-    // What the host's main thread does with the plugin's wake-up requests.
     if context.wakes.get() > 0 {
         (plugin.task_executor())(Task::WakeBuilder);
     }
-    [left, right]
+    out
 }
 
-/// Process one mono block (the plugin's second layout) of `len` samples with `events`
-/// under `assert_no_alloc` and return the output.
+/// One stereo block (see [`process_channels`]).
+fn process_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> [Vec<f32>; 2] {
+    process_channels::<2>(plugin, len, events)
+}
+
+/// One mono block, the plugin's second layout (see [`process_channels`]).
 fn process_mono_block(plugin: &mut Rosin, len: usize, events: Vec<NoteEvent<()>>) -> Vec<f32> {
-    let mut mono = vec![f32::NAN; len];
-    let mut context = EventList {
-        events,
-        next_idx: 0,
-        transport: Transport::new(48_000.0),
-        wakes: Cell::new(0),
-    };
-    let mut buffer = Buffer::default();
-    // SAFETY: the slice outlives `buffer` and is `len` long.
-    unsafe {
-        buffer.set_slices(len, |slices| slices.push(&mut mono));
-    }
-    let mut aux = AuxiliaryBuffers {
-        inputs: &mut [],
-        outputs: &mut [],
-    };
-    let status = nice_assert_no_alloc::assert_no_alloc(|| {
-        plugin.process(&mut buffer, &mut aux, &mut context)
-    });
-    assert!(!matches!(status, ProcessStatus::Error(_)), "{status:?}");
-    drop(buffer);
+    let [mono] = process_channels::<1>(plugin, len, events);
     mono
 }
 
