@@ -70,8 +70,38 @@ impl ThermalContact<TierB> {
         params: &ThermalParams,
         sample_rate_hz: f64,
     ) -> Self {
-        Self::with_integrator(law, contact, params, TierB::new(params, sample_rate_hz))
+        Self::with_integrator(law, contact, params, fresh_tier_b(params, sample_rate_hz))
     }
+}
+
+/// Most Tier B fits [`fresh_tier_b`] keeps (oldest dropped first).
+const TIER_B_CACHE_CAPACITY: usize = 64;
+
+/// Fresh Tier B fits already made in this process, by their exact parameters and rate.
+static TIER_B_CACHE: std::sync::LazyLock<std::sync::Mutex<Vec<(String, TierB)>>> =
+    std::sync::LazyLock::new(|| std::sync::Mutex::new(Vec::new()));
+
+/// A fresh [`TierB`] for `params` at `sample_rate_hz`: a clone of one fitted before in this
+/// process when there is one (the fit is a pure function of its arguments and a fresh
+/// integrator's state is zero, so the clone is exactly what [`TierB::new`] returns). The
+/// NNLS fit costs about a quarter of building a thermal voice, and a plugin builds one per
+/// string at every activation and switch (issue 14). Off the audio thread only: it locks.
+fn fresh_tier_b(params: &ThermalParams, sample_rate_hz: f64) -> TierB {
+    // `Debug` prints every `f64` so that it reads back to the same bits: an exact key.
+    let key = format!("{params:?}|{sample_rate_hz:?}");
+    let lock = || TIER_B_CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, b)) = lock().iter().find(|(k, _)| *k == key) {
+        return b.clone();
+    }
+    let b = TierB::new(params, sample_rate_hz);
+    let mut cache = lock();
+    if !cache.iter().any(|(k, _)| *k == key) {
+        if cache.len() == TIER_B_CACHE_CAPACITY {
+            cache.remove(0);
+        }
+        cache.push((key, b.clone()));
+    }
+    b
 }
 
 impl ThermalContact<TierA> {
@@ -315,5 +345,25 @@ impl<I: HeatIntegrator> ThermalContact<I> {
         self.stuck = false;
         self.started = self.law == ThermalLaw::Original;
         // NOTE: `last_force_n` is a control, not state: kept so priming can follow a reset.
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cached Tier B fit is exactly a new one, the first time and from the cache.
+    #[test]
+    fn cached_tier_b_equals_a_new_fit() {
+        let params = ThermalParams::default();
+        for rate in [96_000.0, 192_000.0] {
+            let new = format!("{:?}", TierB::new(&params, rate));
+            assert_eq!(format!("{:?}", fresh_tier_b(&params, rate)), new, "{rate}");
+            assert_eq!(
+                format!("{:?}", fresh_tier_b(&params, rate)),
+                new,
+                "{rate} cached"
+            );
+        }
     }
 }
