@@ -216,6 +216,9 @@ pub struct Engine {
     /// Redesign all at once inside the block, as before issue 14 (benchmarks only).
     synchronous_redesign: bool,
     started: bool,
+    /// The first block after [`Self::reset_in_process`]: stale loops are redesigned in
+    /// steps, not whole.
+    spread_after_reset: bool,
 }
 
 impl Engine {
@@ -262,6 +265,7 @@ impl Engine {
             design_turn: 0,
             synchronous_redesign: false,
             started: false,
+            spread_after_reset: false,
         }
     }
 
@@ -392,9 +396,16 @@ impl Engine {
                 // runs whole designs; every later move is redesigned in steps).
                 // A redesign still in progress from before the reset is for other controls.
                 w.cancel_redesign();
-                w.set_pitch(c.pitch_hz);
-                w.set_beta(c.beta);
-                w.refresh_design();
+                if self.spread_after_reset {
+                    // After an audio-thread reset ([`Self::reset_in_process`]): the finger
+                    // and the bow move at once on the cheap path; a stale loop is then
+                    // redesigned in steps like any other move (below).
+                    w.glide(c.pitch_hz, c.beta);
+                } else {
+                    w.set_pitch(c.pitch_hz);
+                    w.set_beta(c.beta);
+                    w.refresh_design();
+                }
                 s.glided = (f64::NAN, f64::NAN);
             }
             // The pitch glided, or β moved, far from the loop's design: begin a redesign
@@ -416,6 +427,7 @@ impl Engine {
         }
         self.probe_string = loudest.0;
         self.started = true;
+        self.spread_after_reset = false;
         self.advance_redesigns(len);
     }
 
@@ -580,6 +592,20 @@ impl Engine {
         self.instrument.reset();
         self.decimator.reset();
         self.started = false;
+        self.spread_after_reset = false;
+    }
+
+    /// [`Self::reset`] for the audio thread (a host's reset, an all-sound-off): the first
+    /// block after it still stops every string at its pitch and β at once, but a loop
+    /// whose design is stale there is redesigned in steps over the following blocks
+    /// (about 36 ms of audio at 48 kHz), not whole inside that block as after
+    /// [`Self::reset`] (1–2 ms a string: it would overrun a short block). Meanwhile the
+    /// string plays on its old design with the new delays (the cheap path's accuracy).
+    /// Offline runs that want the exact design from the first sample (the finger
+    /// calibration, studies) use [`Self::reset`]. Never allocates.
+    pub fn reset_in_process(&mut self) {
+        self.reset();
+        self.spread_after_reset = true;
     }
 
     /// Output latency of the decimation filter, in output samples.

@@ -188,7 +188,7 @@ impl Player {
                 ev += 1;
             }
             if self.performer.take_sound_off() {
-                self.engine.reset();
+                self.engine.reset_in_process();
                 self.output.reset();
             }
             for (i, pluck) in self
@@ -236,7 +236,7 @@ impl Player {
     pub fn reset(&mut self) {
         self.performer.reset();
         self.performer.set_live(&self.live);
-        self.engine.reset();
+        self.engine.reset_in_process();
         self.output.reset();
         self.clock = 0;
     }

@@ -103,3 +103,76 @@ fn engine_redesigns_within_blocks_and_deterministically() {
     assert!(done < 1000, "done after {done} blocks");
     assert!(ya.iter().all(|v| v.is_finite()));
 }
+
+/// After the player's reset (the host's reset or an all-sound-off, on the audio thread) the
+/// strings stop at once but a stale loop is redesigned in steps, not whole inside the first
+/// block; `Engine::reset` (offline) still designs the first block's loops whole.
+#[test]
+fn a_reset_on_the_audio_thread_spreads_the_redesign() {
+    use rosin::performer::{Event, TimedEvent};
+    use rosin::player::Player;
+    let rate = 48_000.0;
+    let mut player = Player::new(&PlayerConfig::new(rate));
+    let (mut l, mut r) = ([0.0f32; 64], [0.0f32; 64]);
+    // F3 held: its string's loop is redesigned for the stopped pitch.
+    let note = [TimedEvent {
+        sample: 0,
+        event: Event::NoteOn {
+            channel: 0,
+            key: 53,
+            velocity: 0.6,
+            note_id: None,
+            string: None,
+        },
+    }];
+    player.process(&note, &mut l, &mut r);
+    for _ in 0..(0.3 * rate) as usize / 64 {
+        player.process(&[], &mut l, &mut r);
+    }
+    let stopped: Vec<usize> = (0..4)
+        .filter(|&i| {
+            let s = &player.engine().instrument().strings()[i];
+            (s.design_pitch_hz() / s.params().open_freq_hz - 1.0).abs() > 0.01
+        })
+        .collect();
+    assert_eq!(stopped.len(), 1, "F3 stops one string");
+    let i = stopped[0];
+    let design_before = player.engine().instrument().strings()[i].design_pitch_hz();
+    player.reset();
+    player.process(&[], &mut l, &mut r);
+    let s = &player.engine().instrument().strings()[i];
+    assert!(
+        s.redesign_pending(),
+        "the open string's loop is being redesigned in steps"
+    );
+    assert_eq!(
+        s.design_pitch_hz(),
+        design_before,
+        "and the old design still plays"
+    );
+    for _ in 0..(0.1 * rate) as usize / 64 {
+        player.process(&[], &mut l, &mut r);
+    }
+    let s = &player.engine().instrument().strings()[i];
+    assert!(!s.redesign_pending());
+    // (The open string is tuned by its pegs: the finger correction's open offset.)
+    assert_eq!(
+        s.design_pitch_hz(),
+        s.pitch_hz(),
+        "designed for the open string"
+    );
+    assert!((s.pitch_hz() / s.params().open_freq_hz - 1.0).abs() < 0.01);
+    // The offline reset: the same move is designed whole in the first block.
+    let config = PlayerConfig::new(rate).engine;
+    let mut engine = Engine::new(&config);
+    let mut controls = BowControls::default();
+    controls.strings[i].pitch_hz = design_before;
+    let mut y = [0.0f64; 64];
+    engine.process_force(&controls, &mut y);
+    engine.reset();
+    controls.strings[i].pitch_hz = 0.0;
+    engine.process_force(&controls, &mut y);
+    let s = &engine.instrument().strings()[i];
+    assert!(!s.redesign_pending());
+    assert_eq!(s.design_pitch_hz(), s.params().open_freq_hz);
+}
