@@ -26,13 +26,7 @@ const BLOCK: usize = 64;
 const BPS: usize = RATE as usize / BLOCK;
 
 fn note_on(key: u8) -> Event {
-    Event::NoteOn {
-        channel: 0,
-        key,
-        velocity: 0.7,
-        note_id: None,
-        string: None,
-    }
+    Event::note_on(key, 0.7)
 }
 
 fn note_off(key: u8) -> Event {

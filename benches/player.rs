@@ -24,13 +24,7 @@ fn bench(c: &mut Criterion) {
     let mut player = Player::new(&PlayerConfig::new(RATE));
     let note = [TimedEvent {
         sample: 0,
-        event: Event::NoteOn {
-            channel: 0,
-            key: 50,
-            velocity: 0.7,
-            note_id: None,
-            string: None,
-        },
+        event: Event::note_on(50, 0.7),
     }];
     let (mut left, mut right) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
     player.process(&note, &mut left, &mut right);

@@ -623,13 +623,7 @@ fn every_host_rate_gives_finite_output() {
             let mut player = Player::new(&config);
             let note = [TimedEvent {
                 sample: 0,
-                event: Event::NoteOn {
-                    channel: 0,
-                    key: 62,
-                    velocity: 0.8,
-                    note_id: None,
-                    string: None,
-                },
+                event: Event::note_on(62, 0.8),
             }];
             let n = (0.05 * rate) as usize;
             let (mut left, mut right) = (vec![f32::NAN; n], vec![f32::NAN; n]);

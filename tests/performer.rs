@@ -49,16 +49,6 @@ fn play(
     (left, probes)
 }
 
-fn note_on(key: u8, velocity: f64) -> Event {
-    Event::NoteOn {
-        channel: 0,
-        key,
-        velocity,
-        note_id: None,
-        string: None,
-    }
-}
-
 fn note_off(key: u8) -> Event {
     Event::NoteOff {
         channel: 0,
@@ -115,7 +105,7 @@ fn render_scale_at(force_n: f64, note_s: f64) -> Vec<NoteResult> {
     let overlap = (LEGATO_OVERLAP_S * FS) as usize;
     let mut events = Vec::new();
     for (k, &key) in keys.iter().enumerate() {
-        events.push((k * n, note_on(key, 64.0 / 127.0)));
+        events.push((k * n, Event::note_on(key, 64.0 / 127.0)));
         // Legato: the next note on the same string is pressed before this one is
         // released; the last note of a string is released before the next string starts.
         let off = if strings.get(k + 1) == Some(&strings[k]) {
@@ -298,7 +288,7 @@ fn c_major_scale_robustness() {
 fn note_off_decays_not_cut() {
     let n_on = (0.5 * FS) as usize;
     let total = (1.0 * FS) as usize;
-    let events = [(0, note_on(50, 0.6)), (n_on, note_off(50))];
+    let events = [(0, Event::note_on(50, 0.6)), (n_on, note_off(50))];
     let mut player = cello_player();
     let (_, probes) = play(&mut player, &events, total, 128);
     let f: Vec<f64> = probes.iter().map(|p| p.bridge_force_n).collect();
@@ -341,7 +331,7 @@ fn note_off_decays_not_cut() {
 #[test]
 fn events_are_sample_accurate() {
     let total = 2048;
-    let events = [(100, note_on(57, 0.7))];
+    let events = [(100, Event::note_on(57, 0.7))];
     let mut a = cello_player();
     let latency = a.latency_samples();
     let (la, _) = play(&mut a, &events, total, 512);

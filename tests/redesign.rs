@@ -117,13 +117,7 @@ fn a_reset_on_the_audio_thread_spreads_the_redesign() {
     // F3 held: its string's loop is redesigned for the stopped pitch.
     let note = [TimedEvent {
         sample: 0,
-        event: Event::NoteOn {
-            channel: 0,
-            key: 53,
-            velocity: 0.6,
-            note_id: None,
-            string: None,
-        },
+        event: Event::note_on(53, 0.6),
     }];
     player.process(&note, &mut l, &mut r);
     for _ in 0..(0.3 * rate) as usize / 64 {

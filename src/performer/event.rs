@@ -103,6 +103,18 @@ pub enum Event {
 }
 
 impl Event {
+    /// A note on channel 0 with no host note id, on the string the performer chooses (what
+    /// a plain MIDI note on is).
+    pub fn note_on(key: u8, velocity: f64) -> Self {
+        Self::NoteOn {
+            channel: 0,
+            key,
+            velocity,
+            note_id: None,
+            string: None,
+        }
+    }
+
     /// The event's MIDI channel.
     pub fn channel(&self) -> u8 {
         match *self {
