@@ -132,6 +132,30 @@ pub fn trace_mesh(points: &[egui::Pos2], width: f32, colour: egui::Color32) -> e
     mesh
 }
 
+/// The window's clear colour that shows as `colour` on screen.
+///
+/// egui-baseview hands its clear colour (an [`egui::Rgba`]) to `glClearColor` unconverted,
+/// and the window's framebuffer holds the gamma-encoded (sRGB) values egui_glow's shader
+/// writes, so the clear must be `colour`'s sRGB bytes / 255. egui's `Rgba::from(Color32)`
+/// is the linear value instead, which showed the panel's grey 27 as 3 (near black; found
+/// by `standalone/tests/play_editor.rs`, which reads the `rosin play` window back).
+pub fn clear_colour(colour: egui::Color32) -> egui::Rgba {
+    let [r, g, b, _] = colour.to_array();
+    egui::Rgba::from_rgba_premultiplied(
+        f32::from(r) / 255.0,
+        f32::from(g) / 255.0,
+        f32::from(b) / 255.0,
+        1.0,
+    )
+}
+
+/// The panel's colour (egui's dark theme, the editor's): what the window is cleared to and
+/// the displays are drawn on; sRGB. The GUI tests look for it in screenshots.
+pub fn panel_rgb() -> [u8; 3] {
+    let [r, g, b, _] = egui::Visuals::dark().panel_fill.to_array();
+    [r, g, b]
+}
+
 /// A display's background: filled with `fill`, or with [`PaintFlags::FLAT`] only framed.
 pub(super) fn background(rect: egui::Rect, radius: f32, fill: egui::Color32) -> egui::Shape {
     if paint_flags().has(PaintFlags::FLAT) {
@@ -149,6 +173,14 @@ pub(super) fn background(rect: egui::Rect, radius: f32, fill: egui::Color32) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The clear colour is the sRGB value over 255, not egui's linear conversion.
+    #[test]
+    fn clear_colour_is_gamma_encoded() {
+        let c = clear_colour(egui::Color32::from_gray(27));
+        assert!((c.r() - 27.0 / 255.0).abs() < 1e-6 && c.a() == 1.0, "{c:?}");
+        assert!(egui::Rgba::from(egui::Color32::from_gray(27)).r() < 0.011);
+    }
 
     /// A trace's mesh: two triangles a segment, the band `width` wide around the line.
     #[test]

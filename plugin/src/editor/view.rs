@@ -239,13 +239,12 @@ impl RosinApp {
             ui.painter().add(paint::nearest_font_texels(rect));
         }
         if flags.has(paint::PaintFlags::BLANK) {
-            frame.set_clear_color(ui.style().visuals.panel_fill.into());
+            frame.set_clear_color(paint::clear_colour(ui.style().visuals.panel_fill));
             return;
         }
         let panel = if flags.has(paint::PaintFlags::PANEL_CLEAR) {
             // The window's clear is the panel's background (one full-window fill less).
-            let fill = ui.style().visuals.panel_fill;
-            frame.set_clear_color(fill.into());
+            frame.set_clear_color(paint::clear_colour(ui.style().visuals.panel_fill));
             egui::Frame::central_panel(ui.style()).fill(egui::Color32::TRANSPARENT)
         } else {
             frame.set_clear_color(egui::Rgba::BLACK);
