@@ -3,8 +3,11 @@
 //!
 //! - [`motion`]: slip onsets, the regime classifier, transient length, sawtoothness;
 //! - [`pitch`]: DTFT pitch, harmonic amplitudes, decay Q;
-//! - [`sweep`]: grids, shards, the study instrument and the parallel cell runner;
-//! - [`guettler`], [`schelleng`]: one cell of each study;
+//! - [`sweep`]: grids, shards, the study instrument and (with `offline`) the parallel cell
+//!   runner;
+//! - [`guettler`], [`schelleng`]: one cell of each study (the Schelleng cell without
+//!   `offline` too: the plugin's editor refines its playability map with it on a worker
+//!   thread);
 //! - [`attacks`]: the instrument's attacks through the player, and [`loudness`] (BS.1770).
 
 #[cfg(feature = "offline")]
@@ -16,7 +19,5 @@ pub mod level_residual;
 pub mod loudness;
 pub mod motion;
 pub mod pitch;
-#[cfg(feature = "offline")]
 pub mod schelleng;
-#[cfg(feature = "offline")]
 pub mod sweep;

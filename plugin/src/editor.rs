@@ -36,6 +36,7 @@ pub mod layout;
 mod map;
 pub mod pad;
 pub mod paint;
+pub mod refine;
 mod scope;
 pub mod system_scale;
 mod view;
@@ -179,6 +180,12 @@ pub fn map_recomputes() -> (u64, f64) {
         map::RECOMPUTES.load(Ordering::Relaxed),
         map::RECOMPUTE_NS.load(Ordering::Relaxed) as f64 * 1e-9,
     )
+}
+
+/// The playability map's refinement worker threads alive now (one per open window that
+/// has shown a note; each ends when its window closes).
+pub fn refine_workers() -> usize {
+    refine::workers()
 }
 
 /// Editor windows open now.

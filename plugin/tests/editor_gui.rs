@@ -12,8 +12,9 @@
 //! - a drag across the bow pad bows the pad's string; before it, with nothing sounding,
 //!   the window repaints at its idle rate;
 //! - with `Xft.dpi` 72 and 192 the size reported to a host is the window's, painted whole;
-//! - 50 open/close cycles with audio running: no crash, every window and telemetry reader
-//!   gone, resident memory bounded, no allocation on the audio thread;
+//! - 50 open/close cycles with audio running: no crash, every window, telemetry reader and
+//!   map refinement worker thread gone, resident memory bounded, no allocation on the
+//!   audio thread;
 //! - the GUI thread's CPU per frame (printed; BENCHMARKS.md).
 //!
 //! The helpers (Xvfb, screenshots, pointer events, readings) are in `support/gui.rs`.
@@ -325,8 +326,18 @@ fn open_close_fifty_times_with_audio_running() {
         assert_eq!(telemetry.readers(), 1, "cycle {cycle}");
         drop(window);
         let start = Instant::now();
-        while rosin_plugin::editor::open_windows() > 0 || telemetry.readers() > 0 {
-            assert!(start.elapsed() < Duration::from_secs(10), "close {cycle}");
+        // The window's map refinement worker (docs/plugin.md) ends with it.
+        while rosin_plugin::editor::open_windows() > 0
+            || telemetry.readers() > 0
+            || rosin_plugin::editor::refine_workers() > 0
+        {
+            assert!(
+                start.elapsed() < Duration::from_secs(10),
+                "close {cycle}: {} windows, {} readers, {} refinement workers",
+                rosin_plugin::editor::open_windows(),
+                telemetry.readers(),
+                rosin_plugin::editor::refine_workers()
+            );
             std::thread::sleep(Duration::from_millis(5));
         }
         if cycle == WARM_UP_CYCLES - 1 {
@@ -349,6 +360,11 @@ fn open_close_fifty_times_with_audio_running() {
     // (the software GPU of a virtual display), per frame drawn.
     let window = open(&editor);
     std::thread::sleep(Duration::from_secs(1));
+    assert_eq!(
+        rosin_plugin::editor::refine_workers(),
+        1,
+        "the open window refines its map on one worker thread"
+    );
     let me = thread_name();
     let ui0 = rosin_plugin::editor::ui_time_s();
     let map0 = rosin_plugin::editor::map_recomputes();
@@ -387,6 +403,11 @@ fn open_close_fifty_times_with_audio_running() {
         .map(|n| delta(n))
         .sum();
     drop(window);
+    let start = Instant::now();
+    while rosin_plugin::editor::refine_workers() > 0 {
+        assert!(start.elapsed() < Duration::from_secs(10), "the worker ends");
+        std::thread::sleep(Duration::from_millis(5));
+    }
     audio.finish();
     let fps = frames as f64 / wall;
     eprintln!(

@@ -5,7 +5,8 @@
 //! on a fresh clone of a prototype [`Instrument`], so its result depends on its parameters
 //! only: not on the thread, the order of completion or the shard. [`run_cells`] computes a
 //! list of cells on a rayon pool and hands every result to a callback on the calling
-//! thread as it finishes (so a caller can write rows as they come and show progress).
+//! thread as it finishes (so a caller can write rows as they come and show progress); it
+//! alone needs the `offline` feature (rayon), the rest builds without it.
 
 use crate::body::Mode;
 use crate::bow::FrictionConfig;
@@ -13,6 +14,7 @@ use crate::instrument::Instrument;
 use crate::string::StringParams;
 use crate::string::waveguide::{FingerDamping, WaveguideOptions};
 use crate::util::shown::num;
+#[cfg(feature = "offline")]
 use rayon::prelude::*;
 
 /// Default internal rate without torsion, Hz (§5.4: 96 kHz covers β ≥ 0.01 for cello strings
@@ -426,6 +428,7 @@ pub fn set_note(inst: &mut Instrument, pitch_hz: f64, beta: f64) -> Result<(), S
 /// Compute `compute(cell)` for every cell on `threads` rayon threads (0 = rayon's default),
 /// calling `done(cell_idx, result)` on the calling thread as each finishes (in completion
 /// order). Returns when every cell is done.
+#[cfg(feature = "offline")]
 pub fn run_cells<C, R, F, D>(
     cells: &[C],
     threads: usize,

@@ -13,6 +13,10 @@
 //! every [`RECOMPUTE_S`]; about a millisecond: one Eq. 5 brace and [`NUM_BETAS`] Eq. 11
 //! braces), never on the audio thread. The operating point (effective β, force) moves
 //! live; its trail is coloured by the measured motion class ([`super::scope`]).
+//!
+//! Under the curves, a coarse grid of cells simulated by the Schelleng study on the
+//! window's worker thread ([`super::refine`]), each in its motion class's colour, fills in
+//! as the cells finish; redone when the note, speed or instrument change.
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -23,6 +27,7 @@ use rosin::body::{Mode, admittance};
 use rosin::bow::FrictionConfig;
 use rosin::playability::{Bowing, DeltaMu, MinForceSolver, SlipSpeed, Torsion};
 
+use super::refine::{self, Refiner};
 use super::scope::motion_colour;
 use crate::params::Structure;
 use crate::telemetry::{Motion, Snapshot};
@@ -130,6 +135,10 @@ pub struct PlayabilityMap {
     version: u64,
     /// The static layers as last tessellated.
     layer: Option<StaticLayer>,
+    /// The simulated cells, on the window's worker thread.
+    refiner: Refiner,
+    /// When the refinement's job was last compared with the note shown.
+    job_checked: Option<Instant>,
 }
 
 impl Default for PlayabilityMap {
@@ -143,6 +152,8 @@ impl Default for PlayabilityMap {
             compute_time: Duration::ZERO,
             version: 0,
             layer: None,
+            refiner: Refiner::default(),
+            job_checked: None,
         }
     }
 }
@@ -212,6 +223,31 @@ impl PlayabilityMap {
             self.computed = Some(Instant::now());
             self.version += 1;
         }
+        let check_job = self
+            .job_checked
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= RECOMPUTE_S);
+        if check_job {
+            self.job_checked = Some(Instant::now());
+            let engine = crate::config::voice_config(structure, 48_000.0).engine;
+            let job = refine::Job {
+                string: *string,
+                // The study stops the string's preset, which cannot sound below its open
+                // pitch: an open string tuned lower (the Tuning parameters) is simulated
+                // at the preset's (a few cents apart).
+                pitch_hz: pitch_hz.max(string.open_freq_hz),
+                speed_mps,
+                body_modes: engine.body_modes,
+                friction: engine.friction,
+                stiffness: engine.stiffness,
+                finger_stopped: engine.finger_stopped,
+            };
+            if self.refiner.request(job) {
+                self.version += 1;
+            }
+        }
+        if self.refiner.poll() {
+            self.version += 1;
+        }
         if st.bowed()
             && let Some(m) = motion
         {
@@ -246,7 +282,7 @@ impl PlayabilityMap {
         let mesh = match &self.layer {
             Some(layer) if layer.key == key && cache_static_layers() => layer.mesh.clone(),
             _ => {
-                let shapes = static_shapes(&plane, &self.curves);
+                let shapes = static_shapes(&plane, &self.curves, self.refiner.cells());
                 let mesh = Arc::new(tessellate(ui.ctx(), shapes));
                 self.layer = Some(StaticLayer {
                     key,
@@ -268,10 +304,13 @@ impl PlayabilityMap {
             egui::Align2::LEFT_TOP,
             match self.key {
                 Some(k) => format!(
-                    "string {}, {:.1} Hz, v_b {:.3} m/s; red Eq. 4, yellow Eq. 11, dashed Eq. 5",
+                    "string {}, {:.1} Hz, v_b {:.3} m/s; red Eq. 4, yellow Eq. 11, dashed Eq. 5; \
+                     cells {}/{}",
                     k.string + 1,
                     k.pitch_hz,
-                    k.speed_mps
+                    k.speed_mps,
+                    self.refiner.done(),
+                    refine::NUM_CELLS
                 ),
                 None => String::from("bow force (N) against β"),
             },
@@ -285,8 +324,15 @@ impl PlayabilityMap {
              Woodhouse's Eq. 5) and the red line (maximum force, Schelleng's Eq. 4) the \
              string can keep Helmholtz motion (shaded). The white ring is where you bow \
              now; the trail shows the measured motion (green Helmholtz, yellow multiple \
-             slip, red raucous, blue decaying). docs/physics.md §7. Computed in {:.2} ms.",
-            self.compute_time.as_secs_f64() * 1e3
+             slip, red raucous, blue decaying). The coloured cells under the lines are \
+             simulated by the Schelleng study ({n}×{n} cells, each a steady bowing of this \
+             note at this speed started from Helmholtz motion, in the colour of the motion \
+             it settles to; no torsion), on a background thread: {done} of {all} done. \
+             docs/physics.md §6.4, §7. Curves computed in {:.2} ms.",
+            self.compute_time.as_secs_f64() * 1e3,
+            n = refine::CELLS_PER_AXIS,
+            done = self.refiner.done(),
+            all = refine::NUM_CELLS,
         ));
         rect
     }
@@ -348,9 +394,9 @@ impl Plane {
 const GRID_FORCES_N: [f64; 4] = [0.01, 0.1, 1.0, 10.0];
 const GRID_BETAS: [f64; 5] = [0.02, 0.05, 0.1, 0.2, 0.3];
 
-/// Background, grid, the playable wedge between Eq. 11 and Eq. 4 (vertical strips) and
-/// the curves.
-fn static_shapes(plane: &Plane, c: &Curves) -> Vec<egui::Shape> {
+/// Background, the simulated cells, grid, the playable wedge between Eq. 11 and Eq. 4
+/// (vertical strips) and the curves.
+fn static_shapes(plane: &Plane, c: &Curves, cells: &refine::Cells) -> Vec<egui::Shape> {
     let (blo, flo) = (BETA_RANGE.0, FORCE_RANGE_N.0);
     let plot = plane.plot;
     let mut shapes = vec![super::paint::background(
@@ -358,6 +404,21 @@ fn static_shapes(plane: &Plane, c: &Curves) -> Vec<egui::Shape> {
         3.0,
         Color32::from_gray(18),
     )];
+    let (betas, forces) = (refine::beta_edges(), refine::force_edges_n());
+    for (idx, cell) in cells.iter().enumerate() {
+        let Some(Some(class)) = cell else {
+            continue;
+        };
+        let (bi, fi) = (idx / refine::CELLS_PER_AXIS, idx % refine::CELLS_PER_AXIS);
+        let a = plane.to_screen(betas[bi], forces[fi + 1]);
+        let b = plane.to_screen(betas[bi + 1], forces[fi]);
+        let col = motion_colour(Motion::Measured(*class));
+        shapes.push(egui::Shape::rect_filled(
+            Rect::from_two_pos(a, b).shrink(1.0),
+            0.0,
+            Color32::from_rgba_unmultiplied(col.r(), col.g(), col.b(), CELL_ALPHA),
+        ));
+    }
     let grid = Stroke::new(1.0, Color32::from_gray(40));
     for f in GRID_FORCES_N {
         let y = plane.to_screen(blo, f).y;
@@ -409,6 +470,9 @@ fn static_shapes(plane: &Plane, c: &Curves) -> Vec<egui::Shape> {
     ));
     shapes
 }
+
+/// Opacity of a simulated cell (under the wedge's shading and the curves).
+const CELL_ALPHA: u8 = 45;
 
 /// Eq. 4's colour (red) and Eq. 5 / 11's (yellow).
 pub const MAX_COLOUR: Color32 = Color32::from_rgb(230, 80, 70);
