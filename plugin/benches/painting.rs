@@ -27,8 +27,10 @@
 //! round, so drifts of the shared machine hit them alike; medians are printed.
 //!
 //! `ROSIN_PAINT_BENCH=ROUNDS[,SECONDS]` changes the rounds (default 5) and the measured
-//! seconds per window (default 4); `ROSIN_PAINT_BENCH_MODE=NAME` runs that mode only (for
-//! `perf record` of a long window).
+//! seconds per window (default 4); `ROSIN_PAINT_BENCH_MODE=NAME[;NAME...]` runs those modes
+//! only (one: for `perf record` of a long window). `after, no simulated cells` leaves out
+//! the map's simulated cells (`editor/refine.rs`): what drawing them costs. The cells'
+//! worker thread (`rosin-map-cells`) is not counted: it simulates, it does not paint.
 
 #![cfg(all(unix, not(target_os = "macos")))]
 
@@ -58,7 +60,12 @@ const fn without(flag: PaintFlags) -> PaintFlags {
     PaintFlags(PaintFlags::ALL.0 & !flag.0)
 }
 
-const MODES: [Mode; 12] = [
+const MODES: [Mode; 13] = [
+    Mode {
+        name: "after, no simulated cells",
+        flags: PaintFlags(PaintFlags::ALL.0 | PaintFlags::NO_CELLS.0),
+        threads: None,
+    },
     Mode {
         name: "-flat",
         flags: without(PaintFlags::FLAT),
@@ -190,6 +197,9 @@ fn measure(
         let d = s - cpu0.get(tid).map_or(0.0, |c| c.1);
         if name.starts_with("llvmpipe") {
             llvmpipe += d;
+        } else if name == "rosin-map-cells" {
+            // The map's simulation worker (editor/refine.rs) is not painting: its cells
+            // are done during the warm-up with the note held.
         } else {
             gui += d;
         }
@@ -238,7 +248,10 @@ fn main() {
     let only = std::env::var("ROSIN_PAINT_BENCH_MODE").ok();
     let modes: Vec<&Mode> = MODES
         .iter()
-        .filter(|m| only.as_deref().is_none_or(|o| o == m.name))
+        .filter(|m| {
+            only.as_deref()
+                .is_none_or(|o| o.split(';').any(|o| o == m.name))
+        })
         .collect();
     let plugin = Rosin::default();
     let editor = plugin.make_editor();

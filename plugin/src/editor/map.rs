@@ -405,7 +405,8 @@ fn static_shapes(plane: &Plane, c: &Curves, cells: &refine::Cells) -> Vec<egui::
         Color32::from_gray(18),
     )];
     let (betas, forces) = (refine::beta_edges(), refine::force_edges_n());
-    for (idx, cell) in cells.iter().enumerate() {
+    let draw_cells = !super::paint::paint_flags().has(super::paint::PaintFlags::NO_CELLS);
+    for (idx, cell) in cells.iter().enumerate().filter(|_| draw_cells) {
         let Some(Some(class)) = cell else {
             continue;
         };

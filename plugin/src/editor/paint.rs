@@ -30,11 +30,11 @@
 //! Set before a window opens (dithering is chosen when its painter is made); the others
 //! take effect on the next frame.
 
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU16, Ordering};
 
 /// A set of painting choices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PaintFlags(pub u8);
+pub struct PaintFlags(pub u16);
 
 impl PaintFlags {
     pub const CACHE: Self = Self(1);
@@ -47,6 +47,9 @@ impl PaintFlags {
     /// The benchmark's floor: the window cleared and nothing drawn (not a painting choice:
     /// what a frame costs before the editor draws anything).
     pub const BLANK: Self = Self(128);
+    /// The benchmark's switch: the map without its simulated cells (`super::refine`; not
+    /// a painting choice: what drawing them costs).
+    pub const NO_CELLS: Self = Self(256);
     /// None of them: how the editor painted before (the benchmark's baseline).
     pub const NONE: Self = Self(0);
     /// All of them: the default.
@@ -58,7 +61,7 @@ impl PaintFlags {
     }
 }
 
-static FLAGS: AtomicU8 = AtomicU8::new(PaintFlags::ALL.0);
+static FLAGS: AtomicU16 = AtomicU16::new(PaintFlags::ALL.0);
 
 /// Paint with `flags` from now on (the benchmark's switch; the default is
 /// [`PaintFlags::ALL`]).
