@@ -2,9 +2,9 @@
 //! the `cello` body, for the friction curve and the enhanced thermal model (issue 5).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rosin::analysis::guettler::{GuettlerCell, GuettlerConfig, GuettlerStudy};
-use rosin::analysis::sweep::{linspace, run_cells};
 use rosin::bow::FrictionKind;
+use rosin::study::guettler::{GuettlerCell, GuettlerConfig, GuettlerStudy};
+use rosin::study::sweep::{linspace, run_cells};
 use std::hint::black_box;
 
 /// The datum study (`GuettlerConfig::datum`) with 0.1 s cells.

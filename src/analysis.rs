@@ -1,22 +1,12 @@
-//! Offline analysis of simulated or measured signals (§6), and the Guettler and Schelleng
-//! simulation studies built on it. May allocate; never runs on the audio thread.
+//! Analysis of simulated or measured signals (§6): pitch, slip onsets, motion classes,
+//! loudness. Pure functions of a signal over `util`; the layers above (the performer's
+//! pitch maths, the player's calibration, the output's level filters, the studies) use
+//! them. May allocate; never runs on the audio thread.
 //!
 //! - [`motion`]: slip onsets, the regime classifier, transient length, sawtoothness;
 //! - [`pitch`]: DTFT pitch, harmonic amplitudes, decay Q;
-//! - [`sweep`]: grids, shards, the study instrument and the parallel cell runner;
-//! - [`guettler`], [`schelleng`]: one cell of each study;
-//! - [`attacks`]: the instrument's attacks through the player, and [`loudness`] (BS.1770).
+//! - [`loudness`]: the K-weighting filters and integrated loudness (BS.1770).
 
-#[cfg(feature = "offline")]
-pub mod attacks;
-#[cfg(feature = "offline")]
-pub mod guettler;
-#[cfg(feature = "offline")]
-pub mod level_residual;
 pub mod loudness;
 pub mod motion;
 pub mod pitch;
-#[cfg(feature = "offline")]
-pub mod schelleng;
-#[cfg(feature = "offline")]
-pub mod sweep;

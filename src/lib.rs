@@ -9,7 +9,8 @@
 //! - [`engine::Engine`]: the real-time engine (`prepare` once, then `process` per block);
 //! - [`render::render`]: a [`score::Score`] rendered offline to audio and probe channels;
 //! - [`playability`]: the analytic minimum-bow-force and admittance formulas of §7;
-//! - [`analysis`]: pitch, sawtoothness, slip onsets and motion classification (§6).
+//! - [`analysis`]: pitch, sawtoothness, slip onsets and motion classification (§6);
+//! - `study` (feature `offline`): the Guettler, Schelleng and attack studies built on them.
 
 pub mod analysis;
 pub mod body;
@@ -28,5 +29,7 @@ pub mod render;
 #[cfg(feature = "offline")]
 pub mod score;
 pub mod string;
+#[cfg(feature = "offline")]
+pub mod study;
 pub mod thermal;
 pub mod util;

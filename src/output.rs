@@ -34,7 +34,7 @@
 //! plugin's former bridge-force default). A DAW user must never receive it. Each mode
 //! removes it:
 //! - bridge force (and the rigid body-velocity fallback): a first-order high-pass at
-//!   [`DC_BLOCKER_HZ`] ([`biquad::BiquadCoefficients::highpass_first_order`]), f64 state,
+//!   [`DC_BLOCKER_HZ`] ([`BiquadCoefficients::highpass_first_order`]), f64 state,
 //!   flushed of denormals per block and cleared by [`OutputStage::reset`]. A step of static
 //!   force decays with τ = 1/(2π · 5 Hz) ≈ 32 ms; at the lowest string (C2, 65.4 Hz) it
 //!   costs 0.03 dB and 4.4° of phase.
@@ -53,7 +53,6 @@
 //! denormals and checked per block (a non-finite state resets the stage), and each output
 //! sample is limited to ±[`MAX_OUTPUT`], so the output is finite for any input.
 
-pub mod biquad;
 pub mod convolver;
 pub mod impulse;
 pub mod level;
@@ -67,6 +66,7 @@ pub use radiation::Radiation;
 use crate::body::Mode;
 use crate::body::mode_bank::ModeBank;
 pub use crate::engine::OUTPUT_GAIN_PER_N;
+use crate::util::biquad::{Biquad, BiquadCoefficients};
 
 /// Corner of the DC blocker of the bridge-force signal, Hz `[ENG]`: far below the lowest
 /// string (C2, 65.4 Hz; 0.03 dB and 4.4° there) and fast enough that a note's static force
@@ -184,9 +184,9 @@ pub struct OutputStage {
     /// Optional user IR (radiated mode only).
     convolver: Option<Convolver>,
     /// DC-blocking high-pass before a user IR (§ docs: 20 Hz, Butterworth).
-    ir_highpass: biquad::Biquad,
+    ir_highpass: Biquad,
     /// DC blocker of the unfiltered bridge-force signal ([`DC_BLOCKER_HZ`], first order).
-    dc_blocker: biquad::Biquad,
+    dc_blocker: Biquad,
     rate_hz: f64,
 }
 
@@ -209,12 +209,12 @@ impl OutputStage {
             velocity_gain: velocity_gain_per_mps(&config.body_modes, output_rate_hz),
             radiation: Radiation::new(&config.body_modes, output_rate_hz),
             convolver: None,
-            ir_highpass: biquad::Biquad::new(biquad::BiquadCoefficients::highpass(
+            ir_highpass: Biquad::new(BiquadCoefficients::highpass(
                 IR_HIGHPASS_HZ,
                 std::f64::consts::FRAC_1_SQRT_2,
                 output_rate_hz,
             )),
-            dc_blocker: biquad::Biquad::new(biquad::BiquadCoefficients::highpass_first_order(
+            dc_blocker: Biquad::new(BiquadCoefficients::highpass_first_order(
                 DC_BLOCKER_HZ,
                 output_rate_hz,
             )),

@@ -1,5 +1,6 @@
 //! Small utilities: DSP helpers and the shortened echo of user input in messages.
 
+pub mod biquad;
 pub mod decimator;
 pub mod key;
 pub mod rng;

@@ -1,14 +1,14 @@
 //! The instrument's attacks and levels through the player, as the plugin plays them
-//! (issue 20 items 1, 3, 4 and 6; `rosin::analysis::attacks`, the study behind
+//! (issue 20 items 1, 3, 4 and 6; `rosin::study::attacks`, the study behind
 //! `rosin attacks`): first-slip latency and time to steady Helmholtz motion on a reduced
 //! set of notes, legato changes and bow changes, the evenness of the sustained loudness over
 //! a chromatic run, and the dynamic range of the key velocity. The full study, at 44.1, 48
 //! and 96 kHz, is in BENCHMARKS.md.
 
-use rosin::analysis::attacks::{
+use rosin::analysis::motion::MotionClass;
+use rosin::study::attacks::{
     AttackCase, AttackConfig, AttackOutcome, AttackStudy, Transition, time_stats,
 };
-use rosin::analysis::motion::MotionClass;
 
 /// 12 notes over the cello's range, open and stopped on all four strings: C2 F2 | G2 C3 |
 /// D3 G3 | A3 D4 E4 A4 C5 D5.
@@ -128,7 +128,7 @@ fn loudness_is_even_over_a_chromatic_run() {
     let cases = AttackStudy::grid(&keys, &[velocity], &[0.1], &[Transition::Detached]);
     let out = run(&study, &cases);
     let ys: Vec<f64> = out.iter().map(|o| o.loudness_lkfs).collect();
-    let dev = rosin::analysis::level_residual::trend_deviation(&keys, &ys);
+    let dev = rosin::study::level_residual::trend_deviation(&keys, &ys);
     let worst = dev.iter().fold(0f64, |m, d| m.max(d.abs()));
     let step = ys
         .windows(2)

@@ -5,15 +5,15 @@
 //! `cargo test --release -p rosin --test hair -- --ignored --nocapture fig7_ratio_table`.
 
 use rosin::analysis::motion::MotionClass;
-use rosin::analysis::schelleng::{
-    DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
-    SchellengConfig, SchellengStudy,
-};
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, logspace, run_cells};
 use rosin::body::body_preset;
 use rosin::bow::{BowHair, FrictionConfig, FrictionCurve, FrictionKind, FrictionModel, HairRibbon};
 use rosin::playability::MinForceSolver;
 use rosin::string::presets::CELLO_C2;
+use rosin::study::schelleng::{
+    DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
+    SchellengConfig, SchellengStudy,
+};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, logspace, run_cells};
 use rosin::thermal::ContactMemory;
 
 /// `[S1]` Fig. 7's first note, −9.65 Hz from the `wolf` mode, Hz.
@@ -60,7 +60,7 @@ fn classes(
     f0: f64,
     beta: f64,
     ratios: &[f64],
-    pick: fn(&rosin::analysis::schelleng::Limits) -> f64,
+    pick: fn(&rosin::study::schelleng::Limits) -> f64,
 ) -> Vec<MotionClass> {
     let lim = study.limits(&mut MinForceSolver::default(), f0, beta);
     let cells: Vec<SchellengCell> = ratios
@@ -250,7 +250,7 @@ fn growing_contact_memory_limits() {
 fn s1_helmholtz_below_eq5() {
     let note = |j: f64| F0_LOW_HZ * 2f64.powf(20.0 * j / 1200.0);
     let below = [0.55, 0.7, 0.85];
-    let eq5 = |l: &rosin::analysis::schelleng::Limits| l.min_force_eq5_n;
+    let eq5 = |l: &rosin::study::schelleng::Limits| l.min_force_eq5_n;
     for hair in [
         BowHair::Rigid,
         BowHair::Ribbon(HairRibbon::longitudinal(0.25)),
@@ -279,7 +279,7 @@ fn s1_helmholtz_below_eq5() {
 #[test]
 fn s1_minimum_above_eq11_ratio() {
     let grid = logspace(0.3, 4.0, 48);
-    let eq11 = |l: &rosin::analysis::schelleng::Limits| l.min_force_eq11_n;
+    let eq11 = |l: &rosin::study::schelleng::Limits| l.min_force_eq11_n;
     for (hair, torsion, i, ratio) in [
         (BowHair::Rigid, false, 33, 1.85),
         (

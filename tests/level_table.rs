@@ -3,13 +3,13 @@
 //! `tests/attacks.rs`'s chromatic test.
 //!
 //! `ROSIN_WRITE_LEVEL_TABLE=1` (what `cargo xtask level-table` sets) measures the residual
-//! afresh (`rosin::analysis::level_residual`, a minute or two in release) and writes
+//! afresh (`rosin::study::level_residual`, a minute or two in release) and writes
 //! `src/player/level_table_data.rs` instead.
 
-use rosin::analysis::level_residual::{MAX_RESIDUAL_DB, measure_residual};
 use rosin::output::OutputMode;
 use rosin::player::level_table::{data_source, measured_for, residual_db};
 use rosin::player::{Player, PlayerConfig};
+use rosin::study::level_residual::{MAX_RESIDUAL_DB, measure_residual};
 
 /// Measurement rounds of `cargo xtask level-table`.
 const ROUNDS: usize = 6;

@@ -2,15 +2,15 @@
 //! as directions of change). Grids are coarse to keep the suite short; each test states
 //! what it asserts and prints its counts.
 
-use rosin::analysis::guettler::{
-    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerConfig, GuettlerOutcome,
-    GuettlerStudy,
-};
 use rosin::analysis::motion::MotionClass;
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
 use rosin::body::body_preset;
 use rosin::bow::{ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::presets::CELLO_D3;
+use rosin::study::guettler::{
+    DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerConfig, GuettlerOutcome,
+    GuettlerStudy,
+};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument, linspace, run_cells};
 
 /// The datum Guettler study of `[S0]` §B: D3 open, `cello` body, 0.25 s, stiffness on.
 fn guettler(kind: FrictionKind, beta: f64, contact: ContactParams) -> GuettlerConfig {
@@ -177,13 +177,13 @@ fn t_sim_3_larger_beta_grows_playable_region() {
 /// β = 0.19 below 0.45 × Eq. 4.
 #[test]
 fn t_sim_2_schelleng_lower_boundary_and_split_range() {
-    use rosin::analysis::schelleng::{
+    use rosin::playability::MinForceSolver;
+    use rosin::string::presets::CELLO_C2;
+    use rosin::study::schelleng::{
         DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengConfig,
         SchellengStudy,
     };
-    use rosin::analysis::sweep::logspace;
-    use rosin::playability::MinForceSolver;
-    use rosin::string::presets::CELLO_C2;
+    use rosin::study::sweep::logspace;
     let config = SchellengConfig {
         instrument: StudyInstrument {
             string: CELLO_C2,

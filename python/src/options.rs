@@ -5,7 +5,7 @@
 use crate::errors::bad;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::body::{BODY_PRESETS, Mode, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, StringParams, StringSet, string_set};

@@ -4,7 +4,7 @@
 
 use crate::errors::bad;
 use pyo3::prelude::*;
-use rosin::analysis::sweep::run_cells;
+use rosin::study::sweep::run_cells;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// `compute` every cell on `threads` threads (0: all cores), in parallel, without the GIL;

@@ -9,10 +9,10 @@ use crate::runner::run_interruptible;
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rosin::analysis::attacks::{AttackCase, AttackConfig, AttackStudy, Transition};
-use rosin::analysis::guettler::{Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy};
-use rosin::analysis::schelleng::{SchellengCell, SchellengConfig, SchellengStudy};
-use rosin::analysis::sweep::{RangeSpec, check_cells, parse_notes};
+use rosin::study::attacks::{AttackCase, AttackConfig, AttackStudy, Transition};
+use rosin::study::guettler::{Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy};
+use rosin::study::schelleng::{SchellengCell, SchellengConfig, SchellengStudy};
+use rosin::study::sweep::{RangeSpec, check_cells, parse_notes};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(range_linear, m)?)?;
@@ -22,7 +22,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(note_to_midi, m)?)?;
     m.add(
         "DEFAULT_ATTACK_KEYS",
-        rosin::analysis::attacks::DEFAULT_KEYS.to_vec(),
+        rosin::study::attacks::DEFAULT_KEYS.to_vec(),
     )?;
     m.add_function(wrap_pyfunction!(resolve_instrument, m)?)?;
     m.add_function(wrap_pyfunction!(guettler_cells, m)?)?;
@@ -155,7 +155,7 @@ fn guettler_cells<'py>(
         "class",
         out.iter().map(|o| o.class.name()).collect::<Vec<_>>(),
     )?;
-    let col = |f: &dyn Fn(&rosin::analysis::guettler::GuettlerOutcome) -> f64| {
+    let col = |f: &dyn Fn(&rosin::study::guettler::GuettlerOutcome) -> f64| {
         PyArray1::from_vec(py, out.iter().map(f).collect())
     };
     d.set_item("transient_periods", col(&|o| nan_or(o.transient_periods)))?;
@@ -392,7 +392,7 @@ fn attacks_cells<'py>(
             .map(|o| o.string.map(|i| set.strings[i].name).unwrap_or_default())
             .collect::<Vec<_>>(),
     )?;
-    let col = |f: &dyn Fn(&rosin::analysis::attacks::AttackOutcome) -> f64| {
+    let col = |f: &dyn Fn(&rosin::study::attacks::AttackOutcome) -> f64| {
         PyArray1::from_vec(py, out.iter().map(f).collect())
     };
     d.set_item("freq_hz", col(&|o| o.freq_hz))?;

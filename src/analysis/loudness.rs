@@ -10,7 +10,7 @@
 //! rate from the analogue prototypes' parameters (centre, gain, Q), as libebur128 and
 //! pyloudnorm do, which reproduces the 48 kHz table to 10⁻⁸.
 
-use crate::output::biquad::{Biquad, BiquadCoefficients};
+use crate::util::biquad::{Biquad, BiquadCoefficients};
 use std::f64::consts::PI;
 
 /// Stage 1 of the K-weighting: the high shelf (BS.1770 "pre-filter"), at `rate_hz`.

@@ -27,8 +27,8 @@
 //! - A rigid body (no modes) falls back to T(s) times a second-order high-pass at
 //!   [`RIGID_HIGHPASS_HZ`] (still zero at DC), the same in both channels.
 
-use super::biquad::{Biquad, BiquadCoefficients};
 use crate::body::Mode;
+use crate::util::biquad::{Biquad, BiquadCoefficients};
 use nalgebra::Complex;
 use std::f64::consts::PI;
 

@@ -4,6 +4,10 @@ use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 
+mod layers;
+
+pub use layers::core_layers_point_down;
+
 /// Crates of the core's `offline` feature (scores, MIDI files, WAV, the parallel studies)
 /// that the plugin must not link (ARCHITECTURE.md, "Layers of the core"). serde is not in
 /// the list: nice-plug itself uses it for the plugin's state.

@@ -72,8 +72,9 @@ Commands:
                                  [ARGS] (e.g. cargo xtask test -- --nocapture), then the
                                  Python package: venv in target/python-venv, maturin, pytest
                                  (skipped with a message when python3 is missing)
-  checks                         the build's shape: the plugin links no offline crate, and
-                                 cargo doc --workspace --no-deps has no warning
+  checks                         the build's shape: the core's layers point one way, the
+                                 plugin links no offline crate, and cargo doc --workspace
+                                 --no-deps has no warning
   install [--clap-dir DIR] [--vst3-dir DIR]
                                  bundle (release) and copy Rosin.clap and Rosin.vst3 into the
                                  user's CLAP and VST3 folders (~/.clap and ~/.vst3 on Linux)
@@ -110,7 +111,8 @@ fn dispatch() -> Result<()> {
         Some("level-table") => level_table(),
         Some("test") => test(args.collect()),
         Some("checks") => {
-            enter_workspace_root()?;
+            let root = enter_workspace_root()?;
+            checks::core_layers_point_down(&root.join("src"))?;
             checks::plugin_is_online_only(&cargo(), PLUGIN_PACKAGE)?;
             checks::docs_are_clean(&cargo())
         }
@@ -312,6 +314,7 @@ fn level_table() -> Result<()> {
 fn test(extra_args: Vec<String>) -> Result<()> {
     let root = enter_workspace_root()?;
     setup::run()?;
+    checks::core_layers_point_down(&root.join("src"))?;
     checks::plugin_is_online_only(&cargo(), PLUGIN_PACKAGE)?;
     bundle_plugin(&root, &[])?;
     let tests = run(Command::new(cargo())

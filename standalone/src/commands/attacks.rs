@@ -1,4 +1,4 @@
-//! `rosin attacks`: the instrument's attacks (`rosin::analysis::attacks`): notes played
+//! `rosin attacks`: the instrument's attacks (`rosin::study::attacks`): notes played
 //! through the player exactly as the plugin plays them, each measured for the latency of
 //! its first slip, the time to steady Helmholtz motion, the class it ends in and its
 //! sustained loudness; CSV (resumable like the other studies; `--shard K/N` computes a
@@ -15,12 +15,12 @@ use crate::io::study::{
 };
 use anyhow::Result;
 use clap::Args;
-use rosin::analysis::attacks::{
+use rosin::body::body_preset;
+use rosin::string::{StringSet, string_set};
+use rosin::study::attacks::{
     AttackCase, AttackConfig, AttackOutcome, AttackStudy, DEFAULT_KEYS, DEFAULT_LEAD_S,
     DEFAULT_NOTE_S, Transition,
 };
-use rosin::body::body_preset;
-use rosin::string::{StringSet, string_set};
 use rosin::util::shown;
 
 /// Arguments of `rosin attacks`.

@@ -8,11 +8,11 @@ use crate::io::study::{
 };
 use anyhow::Result;
 use clap::Args;
-use rosin::analysis::guettler::{
+use rosin::study::guettler::{
     DEFAULT_DURATION_S, DEFAULT_SETTLE_PERIODS, Gesture, GuettlerCell, GuettlerConfig,
     GuettlerOutcome, GuettlerStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, check_cells};
+use rosin::study::sweep::{RangeSpec, check_cells};
 use rosin::util::shown;
 use std::path::PathBuf;
 
@@ -309,19 +309,13 @@ mod tests {
         let full = tmp("full.csv");
         let a = args(&[], &full);
         let p = a.prepare().unwrap();
-        compute(&p, rosin::analysis::sweep::Shard::ALL, 2, &full).unwrap();
+        compute(&p, rosin::study::sweep::Shard::ALL, 2, &full).unwrap();
         let reference = std::fs::read(&full).unwrap();
         assert_eq!(String::from_utf8_lossy(&reference).lines().count(), 1 + 12);
         let shards: Vec<PathBuf> = (0..3)
             .map(|k| {
                 let s = tmp(&format!("s{k}.csv"));
-                compute(
-                    &p,
-                    rosin::analysis::sweep::Shard { index: k, count: 3 },
-                    1,
-                    &s,
-                )
-                .unwrap();
+                compute(&p, rosin::study::sweep::Shard { index: k, count: 3 }, 1, &s).unwrap();
                 s
             })
             .collect();
@@ -342,7 +336,7 @@ mod tests {
         std::fs::write(&cut, &reference[..len]).unwrap();
         // Without its metadata the CSV is not resumed: a usage error naming it, untouched.
         let _ = std::fs::remove_file(side(&cut));
-        let err = compute(&p, rosin::analysis::sweep::Shard::ALL, 2, &cut).unwrap_err();
+        let err = compute(&p, rosin::study::sweep::Shard::ALL, 2, &cut).unwrap_err();
         assert!(
             err.downcast_ref::<crate::io::study::UsageError>().is_some(),
             "{err}"
@@ -350,12 +344,12 @@ mod tests {
         assert!(err.to_string().contains("cut.csv"), "{err}");
         assert_eq!(std::fs::read(&cut).unwrap(), &reference[..len]);
         std::fs::write(side(&cut), &sidecar).unwrap();
-        compute(&p, rosin::analysis::sweep::Shard::ALL, 2, &cut).unwrap();
+        compute(&p, rosin::study::sweep::Shard::ALL, 2, &cut).unwrap();
         assert_eq!(std::fs::read(&cut).unwrap(), reference);
         assert_eq!(std::fs::read(side(&cut)).unwrap(), sidecar);
         // Other parameters on an existing file: a usage error, file untouched.
         let b = args(&["--beta", "0.1"], &full).prepare().unwrap();
-        let err = compute(&b, rosin::analysis::sweep::Shard::ALL, 1, &full).unwrap_err();
+        let err = compute(&b, rosin::study::sweep::Shard::ALL, 1, &full).unwrap_err();
         assert!(
             err.downcast_ref::<crate::io::study::UsageError>().is_some(),
             "{err}"

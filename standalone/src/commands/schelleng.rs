@@ -9,11 +9,11 @@ use crate::io::study::{
 };
 use anyhow::Result;
 use clap::Args;
-use rosin::analysis::schelleng::{
+use rosin::study::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_BOW_SPEED_MPS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS,
     SchellengCell, SchellengConfig, SchellengOutcome, SchellengStudy,
 };
-use rosin::analysis::sweep::{RangeSpec, check_cells, parse_notes};
+use rosin::study::sweep::{RangeSpec, check_cells, parse_notes};
 
 /// Arguments of `rosin schelleng`.
 #[derive(Debug, Clone, Args)]

@@ -73,7 +73,7 @@ pub fn label(x: f64, tolerance: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rosin::analysis::sweep::RangeSpec;
+    use rosin::study::sweep::RangeSpec;
 
     fn labels(spec: &str, log: bool) -> Vec<String> {
         let r = RangeSpec::parse(spec).unwrap();

@@ -5,10 +5,10 @@
 use crate::io::study::{MAX_STUDY_RATE_HZ, check_pitch, usage_bail};
 use anyhow::Result;
 use clap::Args;
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::body::{BODY_PRESETS, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, StringParams, string_set};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::util::shown;
 
 /// The friction models by command-line name (the score's `friction-curve` and the thermal

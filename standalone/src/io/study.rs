@@ -33,7 +33,7 @@ use crate::io::sidecar::{Metadata, sidecar_path};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rosin::analysis::sweep::SweepError;
+use rosin::study::sweep::SweepError;
 use rosin::util::shown;
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
@@ -310,10 +310,10 @@ pub fn write_rows(path: &Path, spec: &StudySpec, rows: &HashMap<String, Record>)
 }
 
 /// The shard of `--shard`, or all cells.
-pub fn shard(args: &RunArgs) -> Result<rosin::analysis::sweep::Shard> {
+pub fn shard(args: &RunArgs) -> Result<rosin::study::sweep::Shard> {
     match &args.shard {
-        Some(s) => rosin::analysis::sweep::Shard::parse(s).map_err(usage),
-        None => Ok(rosin::analysis::sweep::Shard::ALL),
+        Some(s) => rosin::study::sweep::Shard::parse(s).map_err(usage),
+        None => Ok(rosin::study::sweep::Shard::ALL),
     }
 }
 
@@ -370,7 +370,7 @@ pub trait Study: Sync {
 /// loop behind every [`Study`].
 pub fn compute<S: Study>(
     study: &S,
-    shard: rosin::analysis::sweep::Shard,
+    shard: rosin::study::sweep::Shard,
     threads: usize,
     csv: &Path,
 ) -> Result<Vec<Record>> {
@@ -386,7 +386,7 @@ pub fn compute<S: Study>(
         .collect();
     let bar = progress(todo.len(), spec.kind);
     let mut err = None;
-    rosin::analysis::sweep::run_cells(
+    rosin::study::sweep::run_cells(
         &todo,
         threads,
         |c| study.run_cell(c),

@@ -278,7 +278,7 @@ pub fn run(dir: &Path, also: &[&str]) -> Result<String> {
         let started = std::time::Instant::now();
         let rows = crate::io::study::compute(
             &prepared,
-            rosin::analysis::sweep::Shard::ALL,
+            rosin::study::sweep::Shard::ALL,
             0,
             &cli.args.run.csv,
         )?;

@@ -48,7 +48,7 @@ pub fn run(dir: &Path, also: &[&str]) -> Result<String> {
     let prepared = a.prepare()?;
     let started = std::time::Instant::now();
     let rows =
-        crate::io::study::compute(&prepared, rosin::analysis::sweep::Shard::ALL, 0, &a.run.csv)?;
+        crate::io::study::compute(&prepared, rosin::study::sweep::Shard::ALL, 0, &a.run.csv)?;
     let png = a.run.plot.as_deref().expect("argv sets --plot");
     crate::plot::sweep::draw_schelleng(png, &prepared.study, &rows)?;
     for ext in also {

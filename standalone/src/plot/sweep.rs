@@ -10,7 +10,7 @@ use crate::plot::RGBColor;
 use crate::{io::output::PendingFile, plot::Format};
 use anyhow::{Result, anyhow};
 use rosin::analysis::motion::MotionClass;
-use rosin::analysis::schelleng::SchellengStudy;
+use rosin::study::schelleng::SchellengStudy;
 use std::path::Path;
 
 /// Transient lengths at or above this many periods get the last colour (`[SEC]`, §6.3).

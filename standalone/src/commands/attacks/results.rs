@@ -5,7 +5,7 @@ use super::{first_slip_target_ms, steady_target_ms};
 use crate::io::study::Record;
 use crate::plot::{Axis, Chart, LegendAt, Line, Marker, RGBColor, Series};
 use anyhow::Result;
-use rosin::analysis::attacks::{Transition, time_stats};
+use rosin::study::attacks::{Transition, time_stats};
 use std::path::Path;
 
 /// The rows of a finished study, parsed back (what the summary and plots read).

@@ -9,9 +9,9 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rosin::analysis::motion::MotionClass;
-use rosin::analysis::schelleng::{Limits, SchellengStudy};
-use rosin::analysis::sweep::logspace;
 use rosin::playability::MinForceSolver;
+use rosin::study::schelleng::{Limits, SchellengStudy};
+use rosin::study::sweep::logspace;
 use std::path::Path;
 
 /// Draw one or two Guettler maps side by side into `path` in `format`.

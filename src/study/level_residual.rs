@@ -3,13 +3,13 @@
 //! defaults, its sustained loudness against the least-squares trend over the range, and a
 //! per-note correction iterated on that deviation.
 
-use crate::analysis::attacks::{AttackConfig, AttackOutcome, AttackStudy, Transition};
-use crate::analysis::sweep::SweepError;
 use crate::controls::MAX_STRINGS;
 use crate::output::OutputStage;
 use crate::performer::LEVEL_SEMITONES;
 use crate::player::level_table::{BETA, KEYS, Residual, VELOCITY};
 use crate::player::{LiveControls, SUB_BLOCK, even_note_levels};
+use crate::study::attacks::{AttackConfig, AttackOutcome, AttackStudy, Transition};
+use crate::study::sweep::SweepError;
 
 /// Largest residual of one note, dB.
 pub const MAX_RESIDUAL_DB: f64 = 8.0;

@@ -24,12 +24,12 @@ use crate::analysis::motion::{
     ANALYSIS_PERIODS, MIN_HELMHOLTZ_PERIODS, MotionClass, SlipDetector, classify_window,
     is_helmholtz_interval,
 };
-use crate::analysis::sweep::{SweepError, run_cells};
 use crate::engine::Probe;
 use crate::performer::mapping::key_freq_hz;
 use crate::performer::tuning::FingerTuning;
 use crate::performer::{Event, NoteLevels, TimedEvent, reaches_open};
 use crate::player::{LiveControls, Player, PlayerConfig};
+use crate::study::sweep::{SweepError, run_cells};
 
 /// Host block the study plays in, samples (a DAW's buffer; the player splits it further).
 pub const BLOCK: usize = 256;

@@ -18,12 +18,12 @@
 //! 4. classifies the last [`SchellengConfig::analyse_periods`] periods (§6.2) and measures
 //!    the sawtoothness of the bridge force there (§6.5).
 
-use super::motion::{
+use super::sweep::{StudyInstrument, SweepError, set_note};
+use crate::analysis::motion::{
     MotionClass, classify_window, helmholtz_jump_n, is_force_decayed, mean_period_samples,
     reversing_slip_onsets, sawtoothness,
 };
-use super::pitch::cents;
-use super::sweep::{StudyInstrument, SweepError, set_note};
+use crate::analysis::pitch::cents;
 use crate::body::{Mode, admittance};
 use crate::bow::{ContactSolution, FrictionCurve, FrictionKind};
 use crate::controls::MAX_STRINGS;
@@ -103,10 +103,10 @@ impl SchellengStudy {
                 crate::util::shown::num(config.bow_speed_mps)
             )));
         }
-        if config.analyse_periods < super::motion::ANALYSIS_PERIODS {
+        if config.analyse_periods < crate::analysis::motion::ANALYSIS_PERIODS {
             return Err(SweepError::BadParameter(format!(
                 "analyse at least {} periods (the sawtoothness window)",
-                super::motion::ANALYSIS_PERIODS
+                crate::analysis::motion::ANALYSIS_PERIODS
             )));
         }
         let open = config.instrument.string.open_freq_hz;
@@ -398,10 +398,10 @@ pub struct Limits {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ;
     use crate::body::body_preset;
     use crate::bow::FrictionConfig;
     use crate::string::presets::CELLO_C2;
+    use crate::study::sweep::DEFAULT_SAMPLE_RATE_HZ;
 
     fn config(body: &str) -> SchellengConfig {
         SchellengConfig {

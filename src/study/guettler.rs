@@ -8,14 +8,14 @@
 //! consecutive Helmholtz periods make a success, and the transient length is the time from
 //! the first slip to the start of that run. A run that does not settle is judged at the end
 //! of the record by the §6.2 rule (Helmholtz from some onset to the end, at least
-//! [`MIN_HELMHOLTZ_PERIODS`](super::motion::MIN_HELMHOLTZ_PERIODS) periods), and a failure is classified over its last
+//! [`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS) periods), and a failure is classified over its last
 //! [`ANALYSIS_PERIODS`] periods.
 
-use super::motion::{
+use super::sweep::{StudyInstrument, SweepError};
+use crate::analysis::motion::{
     ANALYSIS_PERIODS, HelmholtzRun, MotionClass, SlipDetector, classify_window, helmholtz_jump_n,
     is_force_decayed, transient_length_periods,
 };
-use super::sweep::{StudyInstrument, SweepError};
 use crate::bow::ContactSolution;
 use crate::controls::MAX_STRINGS;
 use crate::instrument::{BowState, Instrument};
@@ -25,7 +25,7 @@ pub const DEFAULT_DURATION_S: f64 = 0.25;
 
 /// Consecutive Helmholtz periods that settle a cell as a success (early exit). The §9.5
 /// T-SIM-4 prototype used the same criterion ("success = 10 consecutive Helmholtz
-/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`](super::motion::MIN_HELMHOLTZ_PERIODS)).
+/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS)).
 pub const DEFAULT_SETTLE_PERIODS: usize = 10;
 
 /// Samples between housekeeping calls (denormal flush and finiteness check).
@@ -140,7 +140,7 @@ pub struct GuettlerOutcome {
 /// cell is independent, so a study runs them in any order, on any thread or machine.
 ///
 /// ```
-/// use rosin::analysis::guettler::{GuettlerConfig, GuettlerStudy};
+/// use rosin::study::guettler::{GuettlerConfig, GuettlerStudy};
 /// use rosin::analysis::motion::MotionClass;
 /// use rosin::bow::FrictionKind;
 ///
@@ -151,7 +151,7 @@ pub struct GuettlerOutcome {
 /// let firm = study.run_cell(&cells[1]);
 /// assert_ne!(light.class, MotionClass::Helmholtz);
 /// assert!(firm.first_slip_s.is_some());
-/// # Ok::<(), rosin::analysis::sweep::SweepError>(())
+/// # Ok::<(), rosin::study::sweep::SweepError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct GuettlerStudy {
@@ -334,7 +334,7 @@ impl GuettlerConfig {
                 stiffness: true,
                 finger_stopped: false,
                 torsion: false,
-                sample_rate_hz: crate::analysis::sweep::DEFAULT_SAMPLE_RATE_HZ,
+                sample_rate_hz: crate::study::sweep::DEFAULT_SAMPLE_RATE_HZ,
             },
             pitch_hz: CELLO_D3.open_freq_hz,
             beta: 0.0899,
@@ -354,7 +354,7 @@ mod tests {
     /// runner as sequentially.
     #[test]
     fn deterministic() {
-        use crate::analysis::sweep::{linspace, run_cells};
+        use crate::study::sweep::{linspace, run_cells};
         let s = GuettlerStudy::new(GuettlerConfig {
             duration_s: 0.08,
             ..GuettlerConfig::datum(FrictionKind::ThermalEnhanced)
