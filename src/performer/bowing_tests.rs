@@ -5,6 +5,7 @@ use super::articulation::{Articulation, CC_ARTICULATION};
 use super::dynamics::{DynamicsMode, min_bow_force_n};
 use super::mapping::max_bow_force_n;
 use super::*;
+use crate::bow::friction::FrictionCurve;
 use crate::controls::StringControls;
 use crate::string::string_set;
 
