@@ -316,6 +316,36 @@ pub const ASPECT_RATIO_RANGE: (f64, f64) = (0.1, 20.0);
 /// 1 µm default (§8.3; `[S0]` varies it by ×2 and ×½).
 pub const ROSIN_THICKNESS_RANGE_M: (f64, f64) = (5e-8, 1e-4);
 
+/// Check the `[contact]` values a study takes against [`AREA_SCALE_RANGE`],
+/// [`ASPECT_RATIO_RANGE`] and [`ROSIN_THICKNESS_RANGE_M`]: the message of the first one out
+/// of its range (or not finite), "NAME V: must be from LO to HI". `names` are the caller's
+/// spellings of the area scale, the aspect ratio and the rosin thickness (the CLI's
+/// `--contact-area-scale`, Python's `contact_area_scale`, …).
+pub fn check_contact_ranges(
+    names: [&str; 3],
+    area_scale: f64,
+    aspect_ratio: f64,
+    rosin_thickness_m: f64,
+) -> Result<(), String> {
+    let values = [area_scale, aspect_ratio, rosin_thickness_m];
+    let ranges = [
+        AREA_SCALE_RANGE,
+        ASPECT_RATIO_RANGE,
+        ROSIN_THICKNESS_RANGE_M,
+    ];
+    for ((name, v), (lo, hi)) in names.into_iter().zip(values).zip(ranges) {
+        if !(v >= lo && v <= hi) {
+            return Err(format!(
+                "{name} {}: must be from {} to {}",
+                num(v),
+                num(lo),
+                num(hi)
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Default bow force, N.
 pub const DEFAULT_BOW_FORCE_N: f64 = 0.8;
 /// Default bow speed, m/s.

@@ -5,10 +5,10 @@
 use crate::errors::bad;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
-use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::body::{BODY_PRESETS, Mode, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, StringParams, StringSet, string_set};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::util::shown;
 
 /// Highest internal rate a study may ask for, Hz (as `rosin guettler --rate`).
@@ -225,33 +225,13 @@ impl Raw {
 
     /// The `[contact]` ranges of the score (docs/score-format.md).
     fn check_contact(&self) -> PyResult<()> {
-        for (name, v, (lo, hi)) in [
-            (
-                "contact_area_scale",
-                self.area,
-                rosin::score::AREA_SCALE_RANGE,
-            ),
-            (
-                "aspect_ratio",
-                self.aspect,
-                rosin::score::ASPECT_RATIO_RANGE,
-            ),
-            (
-                "rosin_thickness_m",
-                self.thickness,
-                rosin::score::ROSIN_THICKNESS_RANGE_M,
-            ),
-        ] {
-            if !(v >= lo && v <= hi) {
-                return Err(bad(format!(
-                    "{name} {}: must be from {} to {}",
-                    shown::num(v),
-                    shown::num(lo),
-                    shown::num(hi)
-                )));
-            }
-        }
-        Ok(())
+        rosin::score::check_contact_ranges(
+            ["contact_area_scale", "aspect_ratio", "rosin_thickness_m"],
+            self.area,
+            self.aspect,
+            self.thickness,
+        )
+        .map_err(bad)
     }
 
     /// The friction configuration: law, curve, contact, bow hair and contact memory, with

@@ -29,6 +29,7 @@
 
 use crate::body::Mode;
 use crate::util::biquad::{Biquad, BiquadCoefficients};
+use crate::util::rng;
 use nalgebra::Complex;
 use std::f64::consts::PI;
 
@@ -90,11 +91,8 @@ pub fn sawtooth_loudness(power: impl Fn(f64) -> f64, rate_hz: f64) -> f64 {
 /// Radiation weight of mode `k` in channel `c` (0 left, 1 right) for a mode at `freq_hz`.
 fn weight(k: usize, c: usize, freq_hz: f64) -> f64 {
     // splitmix64 of (k, c): a fixed, platform-independent pseudo-random choice.
-    let mut z = (k as u64) * 2 + c as u64 + 0x9E37_79B9_7F4A_7C15;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    let u = (z >> 11) as f64 / (1u64 << 53) as f64;
+    let z = rng::hash64((k as u64) * 2 + c as u64 + rng::GOLDEN_GAMMA);
+    let u = rng::unit_of(z);
     let magnitude = WEIGHT_RANGE.0 + (WEIGHT_RANGE.1 - WEIGHT_RANGE.0) * u;
     if freq_hz < MONOPOLE_BELOW_HZ {
         1.0

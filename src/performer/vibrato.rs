@@ -12,6 +12,8 @@
 //! is bit-identical for the same seed and events. Every default is in docs/performer.md
 //! "Vibrato".
 
+use crate::util::rng;
+
 /// Where the vibrato's amount comes from (× the depth parameter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum VibratoSource {
@@ -96,14 +98,13 @@ pub struct VibratoState {
 
 /// A uniform number in [−1, 1] from (seed, note, cycle, which) (SplitMix64).
 fn hash_unit(seed: u64, note: u64, cycle: u64, which: u64) -> f64 {
-    let mut z = seed
-        ^ note.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    // The three coordinates spread by odd multipliers (SplitMix64's gamma and its two
+    // mix constants), then mixed.
+    let z = seed
+        ^ note.wrapping_mul(rng::GOLDEN_GAMMA)
         ^ cycle.wrapping_mul(0xbf58_476d_1ce4_e5b9)
         ^ which.wrapping_mul(0x94d0_49bb_1331_11eb);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    rng::unit_of(rng::hash64(z)) * 2.0 - 1.0
 }
 
 impl VibratoState {

@@ -1022,3 +1022,17 @@ articulation = "pizz"
         assert!(ev.windows(2).all(|w| w[0].0 <= w[1].0));
     }
 }
+
+#[test]
+fn contact_ranges_name_the_first_value_out_of_range() {
+    let names = ["area", "aspect", "thickness"];
+    assert_eq!(check_contact_ranges(names, 1.0, 1.0, 1e-6), Ok(()));
+    assert_eq!(
+        check_contact_ranges(names, 1.0, 30.0, f64::NAN),
+        Err("aspect 30: must be from 0.1 to 20".to_owned())
+    );
+    assert_eq!(
+        check_contact_ranges(names, 1.0, 1.0, f64::NAN),
+        Err("thickness NaN: must be from 5e-8 to 0.0001".to_owned())
+    );
+}

@@ -193,31 +193,17 @@ impl InstrumentArgs {
 
     /// The score's `[contact]` ranges (docs/score-format.md).
     fn check_contact(&self) -> Result<()> {
-        for (name, v, (lo, hi)) in [
-            (
+        if let Err(message) = rosin::score::check_contact_ranges(
+            [
                 "--contact-area-scale",
-                self.contact_area_scale,
-                rosin::score::AREA_SCALE_RANGE,
-            ),
-            (
                 "--aspect-ratio",
-                self.aspect_ratio,
-                rosin::score::ASPECT_RATIO_RANGE,
-            ),
-            (
                 "--rosin-thickness-m",
-                self.rosin_thickness_m,
-                rosin::score::ROSIN_THICKNESS_RANGE_M,
-            ),
-        ] {
-            if !(v >= lo && v <= hi) {
-                usage_bail!(
-                    "{name} {}: must be from {} to {}",
-                    shown::num(v),
-                    shown::num(lo),
-                    shown::num(hi)
-                );
-            }
+            ],
+            self.contact_area_scale,
+            self.aspect_ratio,
+            self.rosin_thickness_m,
+        ) {
+            usage_bail!("{message}");
         }
         Ok(())
     }
