@@ -93,8 +93,9 @@ pub struct Probes {
     pub friction_force_n: Vec<f64>,
     /// Stick state of the bowed string.
     pub stuck: Vec<bool>,
-    /// Contact temperature rise, K (0 for a friction curve).
-    pub temperature_k: Vec<f64>,
+    /// Contact temperature rise, K; `None` where the friction law has no thermal model (a
+    /// friction curve).
+    pub temperature_k: Vec<Option<f64>>,
 }
 
 impl Probes {

@@ -39,6 +39,10 @@ fn engine_process_with_torsion_and_thermal_is_allocation_free() {
             }
         });
         assert_eq!(engine.reset_events(), 0);
-        assert!(probes.iter().all(|p| p.temperature_k.is_finite()));
+        assert!(
+            probes
+                .iter()
+                .all(|p| p.temperature_k.is_none_or(f64::is_finite))
+        );
     }
 }

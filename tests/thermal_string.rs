@@ -95,6 +95,16 @@ fn assert_helmholtz(r: &Rendered, what: &str) -> f64 {
     mean
 }
 
+/// The probed temperature of a render with a thermal friction law, K (every sample has
+/// one).
+fn thermal_temperatures(r: &Rendered) -> Vec<f64> {
+    r.probes
+        .temperature_k
+        .iter()
+        .map(|t| t.expect("a thermal law has a temperature"))
+        .collect()
+}
+
 /// During Helmholtz motion the contact heats while slipping and cools while sticking
 /// (§4.1: Q_gen = |f Δv| only while sliding; conduction and absorption cool it): over
 /// every slip after 0.4 s the temperature at the stick onset is above the one at the slip
@@ -103,7 +113,7 @@ fn assert_heats_in_slips(r: &Rendered, what: &str) {
     let fs = r.sample_rate_hz;
     let a = (0.4 * fs) as usize;
     let stuck = &r.probes.stuck[a..];
-    let t = &r.probes.temperature_k[a..];
+    let t = &thermal_temperatures(r)[a..];
     let slips = slip_onsets(stuck);
     let sticks = stick_onsets(stuck);
     let mut checked = 0;
@@ -173,7 +183,7 @@ fn enhanced_model_holds_t0_until_first_slip() {
     for torsion in [false, true] {
         let r = run("thermal-enhanced", torsion, 0.7, 192_000, 0.05);
         let stuck = &r.probes.stuck;
-        let t = &r.probes.temperature_k;
+        let t = &thermal_temperatures(&r);
         assert!(stuck[0], "the string starts stuck to the bow");
         let first_slip = stuck.iter().position(|s| !s).expect("a slip");
         assert!(first_slip > 100, "first slip at sample {first_slip}");
@@ -187,8 +197,9 @@ fn enhanced_model_holds_t0_until_first_slip() {
         );
         let o = run("thermal-original", torsion, 0.7, 192_000, 0.05);
         let first = o.probes.stuck.iter().position(|s| !s).unwrap();
-        assert!(o.probes.temperature_k[..first].iter().all(|&x| x == 0.0));
-        assert!(o.probes.temperature_k[first + 20] > 0.0);
+        let t = thermal_temperatures(&o);
+        assert!(t[..first].iter().all(|&x| x == 0.0));
+        assert!(t[first + 20] > 0.0);
     }
 }
 

@@ -61,7 +61,8 @@ __all__ = [
 class Rendered:
     """A render: ``audio`` (float32; mono ``(n,)`` for a research score, stereo ``(n, 2)``
     for a performed score or MIDI file), ``probes`` (a DataFrame with one row per sample:
-    time_s, bridge_force_n, bow_velocity_mps, friction_force_n, stuck, temperature_k; None
+    time_s, bridge_force_n, string_velocity_at_bow_mps, friction_force_n, stuck,
+    temperature_k (NaN without a thermal friction law); None
     when not asked for), ``sample_rate_hz``, ``latency_samples`` and ``kind``
     (``"research"`` or ``"performed"``)."""
 
@@ -193,8 +194,9 @@ class Engine:
         """Bow string ``string`` (0 = lowest) with per-sample controls (N, m/s, β, Hz;
         pitch 0 = open; the other strings are lifted) for ``samples`` samples (default:
         the controls' length). One row per sample: bridge_force_n (the force on the
-        bridge, N) and, with ``probes``, bow_velocity_mps, friction_force_n, stuck,
-        temperature_k."""
+        bridge, N) and, with ``probes``, string_velocity_at_bow_mps (the string's velocity
+        at the bow point), friction_force_n, stuck, temperature_k (NaN without a thermal
+        friction law)."""
         (f, v, b, p), shape = _f64(bow_force_n, bow_speed_mps, beta, pitch_hz)
         if samples is not None:
             if len(shape) == 0 or f.size == 1:

@@ -196,13 +196,19 @@ impl Engine {
         if probes {
             let col =
                 |f: fn(&Probe) -> f64| PyArray1::from_vec(py, probe_rows.iter().map(f).collect());
-            d.set_item("bow_velocity_mps", col(|p| p.bow_point_velocity_mps))?;
+            d.set_item(
+                "string_velocity_at_bow_mps",
+                col(|p| p.bow_point_velocity_mps),
+            )?;
             d.set_item("friction_force_n", col(|p| p.friction_force_n))?;
             d.set_item(
                 "stuck",
                 PyArray1::from_vec(py, probe_rows.iter().map(|p| p.stuck).collect()),
             )?;
-            d.set_item("temperature_k", col(|p| p.temperature_k))?;
+            d.set_item(
+                "temperature_k",
+                col(|p| p.temperature_k.unwrap_or(f64::NAN)),
+            )?;
         }
         Ok(d)
     }

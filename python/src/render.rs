@@ -133,7 +133,7 @@ pub fn probes_dict<'py>(py: Python<'py>, p: Probes, rate: f64) -> PyResult<Bound
     )?;
     d.set_item("bridge_force_n", PyArray1::from_vec(py, p.bridge_force_n))?;
     d.set_item(
-        "bow_velocity_mps",
+        "string_velocity_at_bow_mps",
         PyArray1::from_vec(py, p.bow_point_velocity_mps),
     )?;
     d.set_item(
@@ -141,7 +141,13 @@ pub fn probes_dict<'py>(py: Python<'py>, p: Probes, rate: f64) -> PyResult<Bound
         PyArray1::from_vec(py, p.friction_force_n),
     )?;
     d.set_item("stuck", PyArray1::from_vec(py, p.stuck))?;
-    d.set_item("temperature_k", PyArray1::from_vec(py, p.temperature_k))?;
+    // NaN where no thermal model runs: what pandas reads from the CLI's empty field.
+    let temperature_k = p
+        .temperature_k
+        .iter()
+        .map(|t| t.unwrap_or(f64::NAN))
+        .collect();
+    d.set_item("temperature_k", PyArray1::from_vec(py, temperature_k))?;
     Ok(d)
 }
 

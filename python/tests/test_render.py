@@ -39,7 +39,7 @@ def test_research_score_equals_the_cli_wav_and_probes(tmp):
     assert np.abs(wav).max() > 0.01  # not a silent pass
     cli = pd.read_csv(tmp / "a.csv", **EXACT)
     assert list(cli.columns) == list(r.probes.columns)
-    for col in ["bridge_force_n", "bow_velocity_mps", "friction_force_n", "temperature_k"]:
+    for col in ["bridge_force_n", "string_velocity_at_bow_mps", "friction_force_n", "temperature_k"]:
         np.testing.assert_array_equal(r.probes[col].to_numpy(), cli[col].to_numpy(), err_msg=col)
     np.testing.assert_array_equal(r.probes["stuck"].to_numpy(), cli["stuck"].to_numpy() == 1)
     np.testing.assert_allclose(r.probes["time_s"], cli["time_s"], atol=5e-10)

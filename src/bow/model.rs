@@ -277,6 +277,16 @@ impl FrictionModel {
         }
     }
 
+    /// The contact temperature rise, K, of a thermal law; `None` for a friction curve
+    /// (which has no temperature).
+    #[inline]
+    pub fn thermal_temperature_k(&self) -> Option<f64> {
+        match &self.law {
+            LawModel::Curve(_) => None,
+            LawModel::ThermalOriginal(c) | LawModel::ThermalEnhanced(c) => Some(c.temperature_k()),
+        }
+    }
+
     /// True while the string sticks to the bow.
     #[inline]
     pub fn is_stuck(&self) -> bool {

@@ -16,8 +16,9 @@ pub struct Probe {
     pub friction_force_n: f64,
     /// Stick state of the probed string.
     pub stuck: bool,
-    /// Contact temperature rise of the probed string, K.
-    pub temperature_k: f64,
+    /// Contact temperature rise of the probed string, K; `None` when its friction law has
+    /// no thermal model (a friction curve).
+    pub temperature_k: Option<f64>,
     /// Bow-point velocity of every string (a double stop's other string too; 0 past the
     /// instrument's strings), m/s.
     pub string_velocity_mps: [f64; MAX_STRINGS],
@@ -69,7 +70,7 @@ impl Engine {
             bow_point_velocity_mps: w.bow_point_velocity_mps(),
             friction_force_n: c.force_n,
             stuck: c.stuck,
-            temperature_k: w.temperature_k(),
+            temperature_k: w.thermal_temperature_k(),
             string_velocity_mps,
             string_stuck,
         }

@@ -492,6 +492,12 @@ impl Waveguide {
         self.friction.temperature_k()
     }
 
+    /// Contact temperature rise of the last sample, K, with a thermal friction law;
+    /// `None` with a friction curve.
+    pub fn thermal_temperature_k(&self) -> Option<f64> {
+        self.friction.thermal_temperature_k()
+    }
+
     /// Wave energy stored in the string, J: Z_0 Δt Σ w² over every transverse wave in
     /// flight plus the all-pass states, and with torsion Z_R Δt Σ w² over the torsional
     /// ones (a travelling velocity wave w on a line of impedance Z carries power Z w²);

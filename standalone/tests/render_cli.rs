@@ -50,13 +50,16 @@ fn check_wav(path: &Path, rate: u32, len: usize) -> Vec<f32> {
     samples
 }
 
-/// Check the probe CSV: the header and one row per audio sample, times at 1/rate.
-fn check_csv(path: &Path, rate: f64, len: usize) {
+/// Check the probe CSV: the header and one row per audio sample, times at 1/rate; the
+/// temperature a number with a thermal friction law (`thermal`), else an empty field.
+fn check_csv(path: &Path, rate: f64, len: usize, thermal: bool) {
     let text = fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("time_s,bridge_force_n,bow_velocity_mps,friction_force_n,stuck,temperature_k")
+        Some(
+            "time_s,bridge_force_n,string_velocity_at_bow_mps,friction_force_n,stuck,temperature_k"
+        )
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), len);
@@ -66,11 +69,19 @@ fn check_csv(path: &Path, rate: f64, len: usize) {
         let t: f64 = cells[0].parse().unwrap();
         assert!((t - i as f64 / rate).abs() < 1e-8, "row {i}: {row}");
         assert!(matches!(cells[4], "0" | "1"), "row {i}: {row}");
-        for c in [1, 2, 3, 5] {
+        for c in [1, 2, 3] {
             assert!(
                 cells[c].parse::<f64>().unwrap().is_finite(),
                 "row {i}: {row}"
             );
+        }
+        if thermal {
+            assert!(
+                cells[5].parse::<f64>().unwrap().is_finite(),
+                "row {i}: {row}"
+            );
+        } else {
+            assert_eq!(cells[5], "", "row {i}: {row}");
         }
     }
 }
@@ -95,13 +106,34 @@ fn good_score_writes_wav_and_probes() {
         String::from_utf8_lossy(&out.stderr)
     );
     let audio = check_wav(&dir.join("out.wav"), 44_100, 22_050);
-    check_csv(&dir.join("out.csv"), 44_100.0, 22_050);
+    check_csv(&dir.join("out.csv"), 44_100.0, 22_050, false);
     // The bowed D3 sounds: the bridge force of Helmholtz motion at 0.8 N, 0.1 m/s, β 0.1
     // (J ≈ 1.1 N) gives a peak of order 0.25 × 0.5 N.
     let peak = audio.iter().fold(0.0f32, |m, x| m.max(x.abs()));
     assert!(peak > 0.05 && peak < 1.0, "peak {peak}");
     // Only the score and the two outputs: no temporaries left.
     assert_eq!(files_in(&dir), ["out.csv", "out.wav", "score.toml"]);
+}
+
+#[test]
+fn a_thermal_law_writes_its_temperature_to_the_probes() {
+    let dir = scratch("thermal-probes");
+    let score = dir.join("score.toml");
+    fs::write(
+        &score,
+        "sample_rate = 44100\nduration_s = 0.1\n\
+         [instrument]\nfriction = \"thermal-enhanced\"\n\
+         [[notes]]\nstart_s = 0.0\nend_s = 0.1\npitch = \"D3\"\n\
+         [controls]\nbow_force_n = 0.8\n",
+    )
+    .unwrap();
+    let out = render(&dir, &score, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_csv(&dir.join("out.csv"), 44_100.0, 4_410, true);
 }
 
 #[test]
@@ -117,7 +149,7 @@ fn wav_length_is_the_render_duration_times_rate() {
             String::from_utf8_lossy(&out.stderr)
         );
         check_wav(&dir.join("out.wav"), 48_000, len);
-        check_csv(&dir.join("out.csv"), 48_000.0, len);
+        check_csv(&dir.join("out.csv"), 48_000.0, len, false);
     }
 }
 
@@ -456,7 +488,7 @@ fn good_midi_renders_a_stereo_wav() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (left, right) = check_stereo_wav(&dir.join("out.wav"), 48_000, 144_000);
-    check_csv(&dir.join("out.csv"), 48_000.0, 144_000);
+    check_csv(&dir.join("out.csv"), 48_000.0, 144_000, false);
     // The notes sound, below 0 dBFS, and decay after the last note-off (1.0 s): the last
     // 0.5 s is quieter than the first second.
     let peak = |x: &[f32]| x.iter().fold(0.0f32, |m, v| m.max(v.abs()));

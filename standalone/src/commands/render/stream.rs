@@ -15,9 +15,12 @@ use std::path::{Path, PathBuf};
 /// Peak level of `--normalize`: −1 dBFS = 10^(−1/20).
 pub const NORMALIZE_PEAK: f32 = 0.891_250_94;
 
-/// The probe CSV header (one column per probe channel, after the time).
+/// The probe CSV header (one column per probe channel, after the time; docs/score-format.md
+/// "Probe channels"). `string_velocity_at_bow_mps` is the string's velocity at the bow
+/// point, not the bow's speed; `temperature_k` is empty when the friction law has no
+/// thermal model.
 pub const PROBES_HEADER: &str =
-    "time_s,bridge_force_n,bow_velocity_mps,friction_force_n,stuck,temperature_k";
+    "time_s,bridge_force_n,string_velocity_at_bow_mps,friction_force_n,stuck,temperature_k";
 
 /// Samples scaled per read/write by the in-place normalisation.
 const NORMALIZE_CHUNK: usize = 16_384;
@@ -133,11 +136,23 @@ impl ProbeStream {
                 p.bow_point_velocity_mps,
                 p.friction_force_n,
                 if p.stuck { "1" } else { "0" },
-                p.temperature_k,
+                Blank(p.temperature_k),
             )
             .with_context(|| format!("cannot write the probes `{}`", self.path.display()))?;
         }
         Ok(())
+    }
+}
+
+/// An optional value written as itself, or as an empty CSV field when `None`.
+struct Blank(Option<f64>);
+
+impl std::fmt::Display for Blank {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(x) => write!(f, "{x}"),
+            None => Ok(()),
+        }
     }
 }
 
