@@ -184,6 +184,26 @@ pub struct AttackStudy {
     tuning: FingerTuning,
 }
 
+/// The events of one case ([`AttackStudy::schedule`]).
+struct Schedule {
+    /// (sample, event), in time order.
+    events: Vec<(usize, Event)>,
+    /// Note on and off samples of the measured note.
+    start: usize,
+    end: usize,
+    /// Samples to render.
+    total: usize,
+}
+
+/// What one case played ([`AttackStudy::play`]): the stereo output, the probes of every
+/// sample, and the string the measured note took (`None`: not played).
+struct Played {
+    left: Vec<f32>,
+    right: Vec<f32>,
+    probes: Vec<Probe>,
+    string: Option<usize>,
+}
+
 impl AttackStudy {
     /// Check `config` and build the player once (the finger correction is calibrated here,
     /// as the plugin does when it activates, and reused for every case).
@@ -253,81 +273,15 @@ impl AttackStudy {
     pub fn run_case(&self, case: &AttackCase) -> AttackOutcome {
         let cfg = &self.config;
         let rate = cfg.player.engine.output_rate_hz;
-        let live = LiveControls {
-            beta: case.beta,
-            ..cfg.live
-        };
-        let mut player = Player::with_tuning(&cfg.player, &live, &self.tuning);
-        if let Some(levels) = &cfg.note_levels {
-            player.set_note_levels(levels);
-        }
         let samples = |s: f64| (s * rate).round() as usize;
-        let on = |key| Event::NoteOn {
-            channel: 0,
-            key,
-            velocity: case.velocity,
-            note_id: None,
-            string: None,
-        };
-        let off = |key| Event::NoteOff {
-            channel: 0,
-            key,
-            note_id: None,
-        };
-        let t0 = samples(PRE_ROLL_S);
-        // (sample, event) in time order; `start` is the measured note's note on.
-        let mut events: Vec<(usize, Event)> = Vec::new();
-        let start = match case.transition {
-            Transition::Detached => t0,
-            Transition::Legato => {
-                let start = t0 + samples(cfg.lead_s);
-                let from = legato_neighbour(&cfg.player, case.key);
-                events.push((t0, on(from)));
-                events.push((start, on(case.key)));
-                // Released just after the slur, as a player slurs.
-                events.push((start + samples(0.01), off(from)));
-                start
-            }
-            Transition::BowChange => {
-                let start = t0 + samples(cfg.lead_s);
-                events.push((t0, on(case.key)));
-                events.push((start, off(case.key)));
-                start
-            }
-        };
-        events.push((start, on(case.key)));
-        let end = start + samples(cfg.note_s);
-        events.push((end, off(case.key)));
-        events.sort_by_key(|e| e.0);
-        let total = end + samples(0.05);
-
-        let mut left = vec![0.0f32; total];
-        let mut right = vec![0.0f32; total];
-        let mut probes = vec![Probe::default(); total];
-        let mut string = None;
-        let mut pos = 0;
-        let mut block_events = Vec::with_capacity(8);
-        while pos < total {
-            let stop = (pos + BLOCK).min(total);
-            block_events.clear();
-            block_events.extend(events.iter().filter(|(s, _)| (pos..stop).contains(s)).map(
-                |&(s, event)| TimedEvent {
-                    sample: s - pos,
-                    event,
-                },
-            ));
-            player.process_with_probes(
-                &block_events,
-                &mut left[pos..stop],
-                &mut right[pos..stop],
-                &mut probes[pos..stop],
-            );
-            if string.is_none() && stop > start {
-                string = (0..crate::controls::MAX_STRINGS)
-                    .find(|&i| player.performer().string_key(i) == Some(case.key));
-            }
-            pos = stop;
-        }
+        let schedule = self.schedule(case);
+        let (start, end) = (schedule.start, schedule.end);
+        let Played {
+            left,
+            right,
+            probes,
+            string,
+        } = self.play(case, &schedule);
         // The bow's direction: the first stroke is a down-bow (+), a bow change reverses it.
         let direction_after = match case.transition {
             Transition::BowChange => -1.0,
@@ -374,6 +328,105 @@ impl AttackStudy {
                 -200.0
             },
         }
+    }
+
+    /// The events of `case` in time order, from a pre-roll: the measured note alone
+    /// (detached), slurred from its legato neighbour, or after a stroke on the same key
+    /// (bow change); with the measured note's on and off samples and the samples to render.
+    fn schedule(&self, case: &AttackCase) -> Schedule {
+        let cfg = &self.config;
+        let rate = cfg.player.engine.output_rate_hz;
+        let samples = |s: f64| (s * rate).round() as usize;
+        let on = |key| Event::NoteOn {
+            channel: 0,
+            key,
+            velocity: case.velocity,
+            note_id: None,
+            string: None,
+        };
+        let off = |key| Event::NoteOff {
+            channel: 0,
+            key,
+            note_id: None,
+        };
+        let t0 = samples(PRE_ROLL_S);
+        let mut events: Vec<(usize, Event)> = Vec::new();
+        let start = match case.transition {
+            Transition::Detached => t0,
+            Transition::Legato => {
+                let start = t0 + samples(cfg.lead_s);
+                let from = legato_neighbour(&cfg.player, case.key);
+                events.push((t0, on(from)));
+                events.push((start, on(case.key)));
+                // Released just after the slur, as a player slurs.
+                events.push((start + samples(0.01), off(from)));
+                start
+            }
+            Transition::BowChange => {
+                let start = t0 + samples(cfg.lead_s);
+                events.push((t0, on(case.key)));
+                events.push((start, off(case.key)));
+                start
+            }
+        };
+        events.push((start, on(case.key)));
+        let end = start + samples(cfg.note_s);
+        events.push((end, off(case.key)));
+        events.sort_by_key(|e| e.0);
+        Schedule {
+            events,
+            start,
+            end,
+            total: end + samples(0.05),
+        }
+    }
+
+    /// Play `schedule` through a player at the case's β, block by block, with probes.
+    fn play(&self, case: &AttackCase, schedule: &Schedule) -> Played {
+        let cfg = &self.config;
+        let live = LiveControls {
+            beta: case.beta,
+            ..cfg.live
+        };
+        let mut player = Player::with_tuning(&cfg.player, &live, &self.tuning);
+        if let Some(levels) = &cfg.note_levels {
+            player.set_note_levels(levels);
+        }
+        let total = schedule.total;
+        let mut played = Played {
+            left: vec![0.0f32; total],
+            right: vec![0.0f32; total],
+            probes: vec![Probe::default(); total],
+            string: None,
+        };
+        let mut pos = 0;
+        let mut block_events = Vec::with_capacity(8);
+        while pos < total {
+            let stop = (pos + BLOCK).min(total);
+            block_events.clear();
+            block_events.extend(
+                schedule
+                    .events
+                    .iter()
+                    .filter(|(s, _)| (pos..stop).contains(s))
+                    .map(|&(s, event)| TimedEvent {
+                        sample: s - pos,
+                        event,
+                    }),
+            );
+            player.process_with_probes(
+                &block_events,
+                &mut played.left[pos..stop],
+                &mut played.right[pos..stop],
+                &mut played.probes[pos..stop],
+            );
+            if played.string.is_none() && stop > schedule.start {
+                played.string = (0..crate::controls::MAX_STRINGS)
+                    .find(|&i| player.performer().string_key(i) == Some(case.key));
+            }
+            pos = stop;
+        }
+        played
     }
 }
 
