@@ -329,8 +329,29 @@ impl Waveguide {
     /// a note change); otherwise the integer parts keep their values within the
     /// hysteresis of [`tap`] (gliding pitch or β).
     pub(super) fn retune(&mut self, force: bool) {
-        let beta = self.beta;
-        let x_b = beta * self.length_m;
+        let x_b = self.beta * self.length_m;
+        self.retune_bridge_shelf(force, x_b);
+        let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
+        // The bridge side's round trip, samples.
+        let rb = 2.0 * x_b * samples_per_m;
+        self.retune_taps(force, rb);
+        let per_sample = self.retune_damping(rb);
+        if self.options.torsion {
+            // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
+            let beta = self.beta;
+            let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
+            let (q, lossless) = (self.params.torsion_q, self.options.lossless);
+            self.torsion_bridge
+                .set_round_trip(beta * trip, q, lossless, per_sample);
+            self.torsion_finger
+                .set_round_trip((1.0 - beta) * trip, q, lossless, per_sample);
+        }
+        self.place_touch();
+    }
+
+    /// The bridge-side loss shelf for the bow at `x_b` = βL, m (redesigned beyond its
+    /// tolerance, or with `force`), and what depends only on ω_1, the design and the shelf.
+    fn retune_bridge_shelf(&mut self, force: bool, x_b: f64) {
         // The bridge side's share of the loss follows x_b = βL (its target is β × the
         // loop's loss at a fixed frequency, ∝ βL). Within 0.1 % it is kept: the shelf's
         // design costs 48 bisection steps, too much per output sample while gliding.
@@ -351,12 +372,16 @@ impl Waveguide {
         if shelf_moved {
             self.tuned.bridge_loss_delay = self.bridge_loss.phase_delay_at(&self.tuned.w1);
         }
+    }
+
+    /// The bridge-side split D_b1 + D_b2 of the round trip `rb` (samples) and the finger
+    /// loop's tap, so the loop's phase delay at ω_1 is the target (`force`: re-centre and
+    /// re-split without hysteresis).
+    fn retune_taps(&mut self, force: bool, rb: f64) {
         let at_w1 = self.tuned.w1;
-        let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
-        // Bridge side round trip 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran. D_b1 stays
-        // within MAX_BRIDGE_SPLIT_DRIFT of half the trip (re-centred beyond), k within the
-        // Thiran hysteresis.
-        let rb = 2.0 * x_b * samples_per_m;
+        // Bridge side round trip rb = 2βL f_s/c = D_b1 + D_b2, D_b2 = k + Thiran. D_b1
+        // stays within MAX_BRIDGE_SPLIT_DRIFT of half the trip (re-centred beyond), k
+        // within the Thiran hysteresis.
         let centred = ((rb / 2.0).floor() as usize).max(1);
         let current = self.d_b1_idx + 1;
         let d_b1 = if !force
@@ -387,6 +412,12 @@ impl Waveguide {
         }
         self.finger_tap
             .set((int - 1).min(self.finger.max_delay()), frac);
+    }
+
+    /// The damping gains per trip for the bridge side's round trip `rb` (samples); returns
+    /// the damping per sample (the torsion lines take it too).
+    fn retune_damping(&mut self, rb: f64) -> f64 {
+        let w1 = self.w1;
         // Damping per trip: the bridge side's share rb, the finger loop the rest of the
         // round trip 2π/ω_1 (§5.2), so the product is exp(−rate T_1).
         let shelf = self.bridge_loss.shelf;
@@ -402,16 +433,7 @@ impl Waveguide {
             self.finger_damping_gain = 1.0;
             self.loss.gain = self.design.gain;
         }
-        if self.options.torsion {
-            // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
-            let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
-            let (q, lossless) = (self.params.torsion_q, self.options.lossless);
-            self.torsion_bridge
-                .set_round_trip(beta * trip, q, lossless, per_sample);
-            self.torsion_finger
-                .set_round_trip((1.0 - beta) * trip, q, lossless, per_sample);
-        }
-        self.place_touch();
+        per_sample
     }
 
     /// The pure delay (integers + Thiran sections, at ω_1) that bridge side and finger
