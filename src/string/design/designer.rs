@@ -345,6 +345,28 @@ impl LoopDesigner {
         for i in 0..n {
             target[i] -= bridge_loss.log_mag(w[i]);
         }
+        let m = self.set_loss_points(&spec, &w, &target, n, &bridge_loss);
+        self.n = n;
+        self.w = w;
+        self.total = total;
+        self.bridge_loss = bridge_loss;
+        self.loss_points = m;
+        self.set_loss_basis(w[0], m);
+        self.start_loss_fit(w[0], bridge_loss);
+    }
+
+    /// The loss points and their targets (log magnitude per round trip, Np, after the
+    /// bridge side's share) from the fitted harmonics at `w` (rad/sample) with `target`,
+    /// and guard points above them; returns their number.
+    fn set_loss_points(
+        &mut self,
+        spec: &LoopSpec<'_>,
+        w: &[f64; MAX_FIT_HARMONICS],
+        target: &[f64; MAX_FIT_HARMONICS],
+        n: usize,
+        bridge_loss: &BridgeLoss,
+    ) -> usize {
+        let fs = self.sample_rate_hz;
         // The loss points, as the reference: harmonics n ≤ 10 weighted 1, then 0.15, then
         // guard points from above the last fitted harmonic to near Nyquist.
         let nl = n.min(LOSS_FIT_HARMONICS);
@@ -362,19 +384,20 @@ impl LoopDesigner {
                 continue;
             }
             self.loss_w[m] = wg;
-            self.loss_target[m] = valette_loop_log_mag(&spec, wg * fs).max(-MAX_GUARD_LOSS_NEPERS)
+            self.loss_target[m] = valette_loop_log_mag(spec, wg * fs).max(-MAX_GUARD_LOSS_NEPERS)
                 - bridge_loss.log_mag(wg);
             self.loss_scale[m] = GUARD_WEIGHT;
             m += 1;
         }
-        self.n = n;
-        self.w = w;
-        self.total = total;
-        self.bridge_loss = bridge_loss;
-        self.loss_points = m;
+        m
+    }
+
+    /// The shelves' corner poles from `w1` (rad/sample) and what each of the `m` loss
+    /// points needs of them, computed once per design.
+    fn set_loss_basis(&mut self, w1: f64, m: usize) {
         // Corner frequencies log-spaced from w_1/2 to near Nyquist (the guard points reach
         // it), as the reference.
-        let (lo, hi) = (0.5 * w[0], 2.5);
+        let (lo, hi) = (0.5 * w1, 2.5);
         for (k, p) in self.poles.iter_mut().enumerate() {
             let wc = lo * (hi / lo).powf((k as f64 + 0.5) / NUM_SHELVES as f64);
             *p = (-wc).exp();
@@ -390,8 +413,12 @@ impl LoopDesigner {
                 .map(|&p| (1.0 - p).ln() - 0.5 * ((1.0 - p).powi(2) + 4.0 * p * s * s).ln())
                 .sum();
         }
+    }
+
+    /// The design's start: lossless at once, or the loss fit from no loss shaping.
+    fn start_loss_fit(&mut self, w1: f64, bridge_loss: BridgeLoss) {
         self.design = LoopDesign {
-            w1: w[0],
+            w1,
             bridge_loss,
             ..LoopDesign::PLACEHOLDER
         };
