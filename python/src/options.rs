@@ -7,6 +7,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
 use rosin::body::{BODY_PRESETS, Mode, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
+use rosin::output::{ImpulseResponse, OutputMode};
+use rosin::render::PerformanceSetup;
+use rosin::score::{InstrumentSpec, OutputSpec};
 use rosin::string::{STRING_SETS, StringParams, StringSet, string_set};
 use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::util::shown;
@@ -85,6 +88,64 @@ pub fn friction_kind(name: &str) -> PyResult<FrictionKind> {
             names(rosin::score::FRICTION_MODELS.iter().map(|f| f.0))
         ))
     })
+}
+
+/// A performed instrument as the Player and `rosin render FILE.mid` take it: `strings`,
+/// `body` (a preset name or modes, the cello by default) and `friction`, parsed and checked
+/// in that order; the musician defaults of the plugin for the rest.
+pub struct Musician {
+    set: &'static StringSet,
+    body_name: String,
+    modes: Vec<Mode>,
+    kind: FrictionKind,
+}
+
+impl Musician {
+    pub fn parse(
+        py: Python<'_>,
+        strings: &str,
+        body: Option<&Bound<'_, PyAny>>,
+        friction: &str,
+    ) -> PyResult<Self> {
+        let set = set(strings)?;
+        let (body_name, modes) = match body {
+            Some(b) => self::body(b)?,
+            None => self::body(&pyo3::types::PyString::new(py, "cello").into_any())?,
+        };
+        Ok(Self {
+            set,
+            body_name,
+            modes,
+            kind: friction_kind(friction)?,
+        })
+    }
+
+    /// The performance setup at `sample_rate_hz` with output `mode` (gain 0 dB) and an
+    /// optional impulse response; the score's defaults of pitch and bowing.
+    pub fn setup(
+        self,
+        sample_rate_hz: f64,
+        mode: OutputMode,
+        impulse_response: Option<ImpulseResponse>,
+    ) -> PerformanceSetup {
+        PerformanceSetup {
+            sample_rate_hz,
+            instrument: InstrumentSpec::musician(
+                self.set,
+                self.body_name,
+                self.modes,
+                self.kind,
+                sample_rate_hz,
+            ),
+            output: OutputSpec {
+                mode,
+                gain_db: 0.0,
+                impulse_response,
+            },
+            pitch: Default::default(),
+            bowing: Default::default(),
+        }
+    }
 }
 
 /// The friction curve `name` (fc-h, fc-sw, fc-wg).

@@ -8,8 +8,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rosin::output::OutputMode;
 use rosin::performer::Event;
-use rosin::render::PerformanceSetup;
-use rosin::score::{InstrumentSpec, OutputSpec};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Player>()
@@ -94,12 +92,7 @@ impl Player {
         sample_rate: f64,
         output_mode: &str,
     ) -> PyResult<Self> {
-        let set = options::set(strings)?;
-        let (body_name, modes) = match body {
-            Some(b) => options::body(b)?,
-            None => options::body(&pyo3::types::PyString::new(py, "cello").into_any())?,
-        };
-        let kind = options::friction_kind(friction)?;
+        let musician = options::Musician::parse(py, strings, body, friction)?;
         let mode = OutputMode::by_name(output_mode).ok_or_else(|| {
             bad(format!(
                 "output_mode `{}`: one of radiated, bridge-force, body-velocity",
@@ -112,17 +105,7 @@ impl Player {
                 "sample_rate: a whole number of Hz in {lo}..={hi}"
             )));
         }
-        let setup = PerformanceSetup {
-            sample_rate_hz: sample_rate,
-            instrument: InstrumentSpec::musician(set, body_name, modes, kind, sample_rate),
-            output: OutputSpec {
-                mode,
-                gain_db: 0.0,
-                impulse_response: None,
-            },
-            pitch: Default::default(),
-            bowing: Default::default(),
-        };
+        let setup = musician.setup(sample_rate, mode, None);
         let config = setup.player_config();
         let player = py.detach(|| rosin::player::Player::new(&config));
         Ok(Self {

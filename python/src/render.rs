@@ -9,7 +9,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rosin::output::{Convolver, ImpulseResponse, OutputMode};
 use rosin::performer::Event;
 use rosin::render::{PerformanceSetup, Probes, RenderedPerformance};
-use rosin::score::{InstrumentSpec, OutputSpec, Score, ScoreKind, parse_score};
+use rosin::score::{Score, ScoreKind, parse_score};
 use std::path::{Path, PathBuf};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -265,12 +265,7 @@ fn render_midi<'py>(
     impulse_response: Option<PathBuf>,
     probes: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let set = options::set(strings)?;
-    let (body_name, modes) = match body {
-        Some(b) => options::body(b)?,
-        None => options::body(&pyo3::types::PyString::new(py, "cello").into_any())?,
-    };
-    let kind = options::friction_kind(friction)?;
+    let musician = options::Musician::parse(py, strings, body, friction)?;
     let mode = output_mode_of(output_mode)?;
     check_rate_and_tail(sample_rate, tail_s)?;
     let impulse_response = match &impulse_response {
@@ -286,17 +281,7 @@ fn render_midi<'py>(
         None => None,
     };
     let (midi, duration_s) = read_midi(py, &path, tail_s)?;
-    let setup = PerformanceSetup {
-        sample_rate_hz: sample_rate,
-        instrument: InstrumentSpec::musician(set, body_name, modes, kind, sample_rate),
-        output: OutputSpec {
-            mode,
-            gain_db: 0.0,
-            impulse_response,
-        },
-        pitch: Default::default(),
-        bowing: Default::default(),
-    };
+    let setup = musician.setup(sample_rate, mode, impulse_response);
     let r = play(py, &setup, &midi.events, duration_s, probes);
     performance_result(py, r)
 }
