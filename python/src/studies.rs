@@ -250,24 +250,11 @@ fn schelleng_cells<'py>(
         lowest_beta,
         highest.is_finite().then_some(highest),
     )?;
-    require(
-        bow_speed_mps > 0.0 && bow_speed_mps <= 5.0,
-        "bow_speed_mps: must be in (0, 5] m/s",
+    check_schelleng_bowing(
+        bow_speed_mps,
+        &forces,
+        [prime_periods, discard_periods, analyse_periods],
     )?;
-    require(
-        forces.iter().all(|&f| f > 0.0 && f.is_finite()),
-        "force: values must be > 0",
-    )?;
-    for (name, n) in [
-        ("prime_periods", prime_periods),
-        ("discard_periods", discard_periods),
-        ("analyse_periods", analyse_periods),
-    ] {
-        require(
-            n <= MAX_PERIODS,
-            &format!("{name}: at most {MAX_PERIODS} periods"),
-        )?;
-    }
     let study = SchellengStudy::new(SchellengConfig {
         instrument: inst,
         bow_speed_mps,
@@ -301,6 +288,29 @@ fn schelleng_cells<'py>(
         PyArray1::from_vec(py, out.iter().map(|o| nan_or(o.pitch_cents)).collect()),
     )?;
     Ok(d)
+}
+
+/// The Schelleng study's bowing options: the bow speed in (0, 5] m/s, every force > 0, and
+/// the prime, discard and analyse periods at most [`MAX_PERIODS`] each.
+fn check_schelleng_bowing(bow_speed_mps: f64, forces: &[f64], periods: [usize; 3]) -> PyResult<()> {
+    require(
+        bow_speed_mps > 0.0 && bow_speed_mps <= 5.0,
+        "bow_speed_mps: must be in (0, 5] m/s",
+    )?;
+    require(
+        forces.iter().all(|&f| f > 0.0 && f.is_finite()),
+        "force: values must be > 0",
+    )?;
+    for (name, n) in ["prime_periods", "discard_periods", "analyse_periods"]
+        .into_iter()
+        .zip(periods)
+    {
+        require(
+            n <= MAX_PERIODS,
+            &format!("{name}: at most {MAX_PERIODS} periods"),
+        )?;
+    }
+    Ok(())
 }
 
 /// The distinct values of `v`, sorted.
@@ -346,6 +356,34 @@ fn attacks_cells<'py>(
             rosin::util::shown::text(body)
         ))
     })?;
+    let cases = attack_cases(&transition, &key, &velocity, &beta)?;
+    let (hair, memory) = options::bow_options(bow_hair, contact_memory)?;
+    let mut config = AttackConfig::new(rate);
+    config.player.engine.friction.hair = hair;
+    config.player.engine.friction.memory = memory;
+    config.player.engine.string_set = set;
+    config.player.engine.body_modes = preset.modes.to_vec();
+    config.player.output.body_modes = preset.modes.to_vec();
+    config.note_s = note_s;
+    config.lead_s = lead_s;
+    config.loudness_window_s = config.loudness_window_s.min(0.5 * note_s);
+    config.check().map_err(|e| bad(e.to_string()))?;
+    let study = py
+        .detach(|| AttackStudy::new(config))
+        .map_err(|e| bad(e.to_string()))?;
+    let out = run_interruptible(py, &cases, threads, |c| study.run_case(c))?;
+    attack_columns(py, &out, set)
+}
+
+/// The attack cases `(transition[i], key[i], velocity[i] (1..=127), beta[i])`, checked
+/// one by one (the arrays have one length).
+fn attack_cases(
+    transition: &[String],
+    key: &[i64],
+    velocity: &[i64],
+    beta: &[f64],
+) -> PyResult<Vec<AttackCase>> {
+    let n = transition.len();
     let mut cases = Vec::with_capacity(n);
     for i in 0..n {
         let t = Transition::by_name(transition[i].trim()).ok_or_else(|| {
@@ -370,21 +408,15 @@ fn attacks_cells<'py>(
             transition: t,
         });
     }
-    let (hair, memory) = options::bow_options(bow_hair, contact_memory)?;
-    let mut config = AttackConfig::new(rate);
-    config.player.engine.friction.hair = hair;
-    config.player.engine.friction.memory = memory;
-    config.player.engine.string_set = set;
-    config.player.engine.body_modes = preset.modes.to_vec();
-    config.player.output.body_modes = preset.modes.to_vec();
-    config.note_s = note_s;
-    config.lead_s = lead_s;
-    config.loudness_window_s = config.loudness_window_s.min(0.5 * note_s);
-    config.check().map_err(|e| bad(e.to_string()))?;
-    let study = py
-        .detach(|| AttackStudy::new(config))
-        .map_err(|e| bad(e.to_string()))?;
-    let out = run_interruptible(py, &cases, threads, |c| study.run_case(c))?;
+    Ok(cases)
+}
+
+/// The columns of the attack outcomes `out` on the strings of `set`.
+fn attack_columns<'py>(
+    py: Python<'py>,
+    out: &[rosin::study::attacks::AttackOutcome],
+    set: &rosin::string::StringSet,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(
         "string",
