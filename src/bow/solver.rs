@@ -129,54 +129,63 @@ impl SlipCurve {
                 stuck: false,
             };
         }
-        // Largest root in [lo, U]: Newton from U, bracketed by [lo, U].
-        let (mut lo, mut hi) = (lo, big_u);
-        let mut u = big_u;
-        // The curve at the last evaluated point: (u, μ, μ′).
-        let mut last = (f64::NAN, 0.0, 0.0);
-        for _ in 0..MAX_SLIP_ITERATIONS {
-            // g and g′ at u from one evaluation of the curve (one `powf` for a power law).
-            let (mu_u, dmu_u) = curve.mu_dmu(u);
-            last = (u, mu_u, dmu_u);
-            let gu = big_u - u - load * mu_u;
-            if gu == 0.0 {
-                break;
-            }
-            if gu > 0.0 {
-                lo = u;
-            } else {
-                hi = u;
-            }
-            let dg = -1.0 - load * dmu_u;
-            let mut next = if dg < 0.0 {
-                u - gu / dg
-            } else {
-                0.5 * (lo + hi)
-            };
-            if !(next >= lo && next <= hi) {
-                next = 0.5 * (lo + hi);
-            }
-            let step = (next - u).abs();
-            u = next;
-            if step < SLIP_TOLERANCE_MPS {
-                break;
-            }
-        }
-        // μ(u) at the root: the last evaluation's first-order Taylor step when the final
-        // Newton step was below TAYLOR_STEP_MPS (error ½|μ″|δ² < 1e-14 for the built-in
-        // curves), else a fresh evaluation.
-        let (u_eval, mu_eval, dmu_eval) = last;
-        let mu_root = if (u - u_eval).abs() < TAYLOR_STEP_MPS {
-            mu_eval + dmu_eval * (u - u_eval)
-        } else {
-            curve.mu(u)
-        };
+        let (u, mu_root) = largest_slip_root(curve, big_u, load, lo);
         ContactSolution {
             force_n: -s * normal_force_n * mu_root,
             dv_mps: s * u,
             stuck: false,
         }
     }
+}
+
+/// The largest slip root u of g(u) = U − u − load μ(u) in [lo, U] (`big_u` = U, m/s)
+/// for any curve, and μ at it: Newton from U, bracketed by [lo, U], at most
+/// [`MAX_SLIP_ITERATIONS`] steps to [`SLIP_TOLERANCE_MPS`].
+#[inline]
+fn largest_slip_root(curve: &FrictionCurve, big_u: f64, load: f64, lo: f64) -> (f64, f64) {
+    // Largest root in [lo, U]: Newton from U, bracketed by [lo, U].
+    let (mut lo, mut hi) = (lo, big_u);
+    let mut u = big_u;
+    // The curve at the last evaluated point: (u, μ, μ′).
+    let mut last = (f64::NAN, 0.0, 0.0);
+    for _ in 0..MAX_SLIP_ITERATIONS {
+        // g and g′ at u from one evaluation of the curve (one `powf` for a power law).
+        let (mu_u, dmu_u) = curve.mu_dmu(u);
+        last = (u, mu_u, dmu_u);
+        let gu = big_u - u - load * mu_u;
+        if gu == 0.0 {
+            break;
+        }
+        if gu > 0.0 {
+            lo = u;
+        } else {
+            hi = u;
+        }
+        let dg = -1.0 - load * dmu_u;
+        let mut next = if dg < 0.0 {
+            u - gu / dg
+        } else {
+            0.5 * (lo + hi)
+        };
+        if !(next >= lo && next <= hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let step = (next - u).abs();
+        u = next;
+        if step < SLIP_TOLERANCE_MPS {
+            break;
+        }
+    }
+    // μ(u) at the root: the last evaluation's first-order Taylor step when the final
+    // Newton step was below TAYLOR_STEP_MPS (error ½|μ″|δ² < 1e-14 for the built-in
+    // curves), else a fresh evaluation.
+    let (u_eval, mu_eval, dmu_eval) = last;
+    let mu_root = if (u - u_eval).abs() < TAYLOR_STEP_MPS {
+        mu_eval + dmu_eval * (u - u_eval)
+    } else {
+        curve.mu(u)
+    };
+    (u, mu_root)
 }
 
 /// The largest root of g(u) = U − u − load μ(u) for the hyperbolic curve μ(u) = μ_d +
