@@ -2,8 +2,9 @@
 //! docs/physics.md §5.3 "changing the note", §5.5 gestures, §7.5 attacks).
 //!
 //! [`Performer::handle`] takes [`Event`]s; [`Performer::controls_at`] gives the
-//! [`BowControls`] targets at a time (the [`crate::player::Player`] asks once per sub-block
-//! of at most 32 samples, at its last sample, and the engine ramps to them), and
+//! [`BowControls`](crate::controls::BowControls) targets at a time (the
+//! [`crate::player::Player`] asks once per sub-block of at most 32 samples, at its last
+//! sample, and the engine ramps to them), and
 //! [`Performer::take_plucks`] the pizzicato plucks due. Real-time safe: fixed-size arrays,
 //! no allocation. Every default is listed in `docs/performer.md`.
 

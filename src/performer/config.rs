@@ -28,9 +28,10 @@ pub struct LiveControls {
     /// Output gain, dB (applied by the player after the output stage).
     pub gain_db: f64,
     /// Dynamics mode (issue 15): one controller drives speed, force and β together
-    /// ([`dynamics`]); off by default (the separate CC mappings).
+    /// ([`dynamics`](super::dynamics)); off by default (the separate CC mappings).
     pub dynamics: DynamicsMode,
-    /// Spiccato and tremolo stroke rates ([`articulation`]), read at each note on.
+    /// Spiccato and tremolo stroke rates ([`articulation`](super::articulation)), read at
+    /// each note on.
     pub stroke_rates: StrokeRates,
 }
 

@@ -8,8 +8,8 @@
 //! consecutive Helmholtz periods make a success, and the transient length is the time from
 //! the first slip to the start of that run. A run that does not settle is judged at the end
 //! of the record by the §6.2 rule (Helmholtz from some onset to the end, at least
-//! [`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS) periods), and a failure is classified over its last
-//! [`ANALYSIS_PERIODS`] periods.
+//! [`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS) periods), and
+//! a failure is classified over its last [`ANALYSIS_PERIODS`] periods.
 
 use super::sweep::{StudyInstrument, SweepError};
 use crate::analysis::motion::{
@@ -25,7 +25,8 @@ pub const DEFAULT_DURATION_S: f64 = 0.25;
 
 /// Consecutive Helmholtz periods that settle a cell as a success (early exit). The §9.5
 /// T-SIM-4 prototype used the same criterion ("success = 10 consecutive Helmholtz
-/// periods"); it is stricter than the end-of-record minimum of 5 ([`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS)).
+/// periods"); it is stricter than the end-of-record minimum of 5
+/// ([`MIN_HELMHOLTZ_PERIODS`](crate::analysis::motion::MIN_HELMHOLTZ_PERIODS)).
 pub const DEFAULT_SETTLE_PERIODS: usize = 10;
 
 /// Samples between housekeeping calls (denormal flush and finiteness check).

@@ -88,7 +88,8 @@ pub fn scan(src_dir: &Path, layers: &[&[&str]]) -> Result<Vec<Violation>> {
         };
         let Some(top_rank) = rank(top) else {
             bail!(
-                "{}: top-level module `{top}` is not in the layer table (xtask/src/checks/layers.rs)",
+                "{}: top-level module `{top}` is not in the layer table \
+                 (xtask/src/checks/layers.rs)",
                 file.display()
             );
         };
