@@ -217,33 +217,7 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
             }; NUM_SHELVES],
         )
     } else {
-        // Harmonics (n ≤ 10 weighted 1, the 5 % target; then 0.15), then guard points from
-        // above the last fitted harmonic to near Nyquist, where the Valette loss (its
-        // bending term) must keep corners rounded: an undamped top octave makes the bowed
-        // string slip several times per period.
-        let nl = n.min(LOSS_FIT_HARMONICS);
-        let mut lw = [0.0; LOSS_POINTS];
-        let mut lt = [0.0; LOSS_POINTS];
-        let mut lwt = [0.0; LOSS_POINTS];
-        for i in 0..nl {
-            lw[i] = w[i];
-            lt[i] = target[i];
-            lwt[i] = if i < 10 { 1.0 } else { 0.15 };
-        }
-        let (g_lo, g_hi) = (1.3 * w[nl - 1], 0.9 * PI);
-        let mut m = nl;
-        for g in 0..NUM_GUARD_POINTS {
-            let wg = g_lo * (g_hi / g_lo).powf(g as f64 / (NUM_GUARD_POINTS - 1) as f64);
-            if wg <= w[nl - 1] {
-                continue;
-            }
-            lw[m] = wg;
-            lt[m] = valette_loop_log_mag(spec, wg * fs).max(-MAX_GUARD_LOSS_NEPERS)
-                - bridge_loss.log_mag(wg);
-            lwt[m] = GUARD_WEIGHT;
-            m += 1;
-        }
-        design_loss(spec, &lw[..m], &lt[..m], &lwt[..m])
+        fit_loss(spec, n, &w, &target, &bridge_loss)
     };
     let mut design = LoopDesign {
         gain,
@@ -272,46 +246,7 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
     // low-pass's falling phase delay).
     if best.0 > DISPERSION_TARGET_CENTS && nd > 1 {
         for m in 1..=MAX_DISPERSION_SECTIONS {
-            // Coarse scan of a (denser near 0), then golden-section refinement.
-            let eval = |a: f64, err: &mut [f64]| {
-                dispersion_errors(m, a, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
-                max_abs(err, judge)
-            };
-            const GRID: usize = 48;
-            let mag = |g: usize| (g as f64 / GRID as f64).powf(0.7) * 0.98;
-            let (mut g_best, mut sign_best, mut c_best) = (1usize, -1.0, f64::INFINITY);
-            for g in 1..GRID {
-                for sign in [-1.0, 1.0] {
-                    let a = sign * mag(g) * if sign > 0.0 { 0.9 } else { 1.0 };
-                    let c = eval(a, &mut err);
-                    if c < c_best {
-                        (g_best, sign_best, c_best) = (g, sign, c);
-                    }
-                }
-            }
-            let scale = if sign_best > 0.0 { 0.9 } else { 1.0 };
-            let lo_m = mag(g_best - 1) * scale;
-            let hi_m = mag((g_best + 1).min(GRID)) * scale;
-            let (mut lo, mut hi) = if sign_best < 0.0 {
-                (-hi_m, -lo_m)
-            } else {
-                (lo_m, hi_m)
-            };
-            lo = lo.max(-0.985);
-            hi = hi.min(0.9);
-            let gr = 0.618_033_988_749_895;
-            for _ in 0..40 {
-                let x1 = hi - gr * (hi - lo);
-                let x2 = lo + gr * (hi - lo);
-                if eval(x1, &mut err) < eval(x2, &mut err) {
-                    hi = x2;
-                } else {
-                    lo = x1;
-                }
-            }
-            let a = 0.5 * (lo + hi);
-            eval(a, &mut err);
-            let worst = max_abs(&err, judge);
+            let (worst, a) = fit_dispersion_sections(m, &w[..nd], &need[..nd], &total[..nd], judge);
             if worst < best.0 {
                 best = (worst, m, a);
             }
@@ -335,4 +270,98 @@ pub fn design_loop(spec: &LoopSpec) -> LoopDesign {
         design.loss_phase_delay(w[0]) + design.dispersion_phase_delay(w[0]);
     let _ = design.filter_delay_fundamental; // NOTE: the bridge filter's delay is counted in set_beta
     design
+}
+
+/// The loss filter's gain and shelves fitted to the `n` harmonics at `w` (rad/sample)
+/// with their `target` log magnitudes (after the bridge side's share `bridge_loss`), and
+/// guard points above them.
+fn fit_loss(
+    spec: &LoopSpec,
+    n: usize,
+    w: &[f64; MAX_FIT_HARMONICS],
+    target: &[f64; MAX_FIT_HARMONICS],
+    bridge_loss: &BridgeLoss,
+) -> (f64, [Shelf; NUM_SHELVES]) {
+    let fs = spec.sample_rate_hz;
+    // Harmonics (n ≤ 10 weighted 1, the 5 % target; then 0.15), then guard points from
+    // above the last fitted harmonic to near Nyquist, where the Valette loss (its
+    // bending term) must keep corners rounded: an undamped top octave makes the bowed
+    // string slip several times per period.
+    let nl = n.min(LOSS_FIT_HARMONICS);
+    let mut lw = [0.0; LOSS_POINTS];
+    let mut lt = [0.0; LOSS_POINTS];
+    let mut lwt = [0.0; LOSS_POINTS];
+    for i in 0..nl {
+        lw[i] = w[i];
+        lt[i] = target[i];
+        lwt[i] = if i < 10 { 1.0 } else { 0.15 };
+    }
+    let (g_lo, g_hi) = (1.3 * w[nl - 1], 0.9 * PI);
+    let mut m = nl;
+    for g in 0..NUM_GUARD_POINTS {
+        let wg = g_lo * (g_hi / g_lo).powf(g as f64 / (NUM_GUARD_POINTS - 1) as f64);
+        if wg <= w[nl - 1] {
+            continue;
+        }
+        lw[m] = wg;
+        lt[m] = valette_loop_log_mag(spec, wg * fs).max(-MAX_GUARD_LOSS_NEPERS)
+            - bridge_loss.log_mag(wg);
+        lwt[m] = GUARD_WEIGHT;
+        m += 1;
+    }
+    design_loss(spec, &lw[..m], &lt[..m], &lwt[..m])
+}
+
+/// The best coefficient a of `m` dispersion sections for the harmonics at `w` with the
+/// delays `need` and loop totals `total`, and its worst error over the first `judge`
+/// harmonics, cents: a coarse scan of a (denser near 0), then golden-section refinement.
+fn fit_dispersion_sections(
+    m: usize,
+    w: &[f64],
+    need: &[f64],
+    total: &[f64],
+    judge: usize,
+) -> (f64, f64) {
+    let nd = w.len();
+    let mut err = [0.0; MAX_FIT_HARMONICS];
+    // Coarse scan of a (denser near 0), then golden-section refinement.
+    let eval = |a: f64, err: &mut [f64]| {
+        dispersion_errors(m, a, &w[..nd], &need[..nd], &total[..nd], &mut err[..nd]);
+        max_abs(err, judge)
+    };
+    const GRID: usize = 48;
+    let mag = |g: usize| (g as f64 / GRID as f64).powf(0.7) * 0.98;
+    let (mut g_best, mut sign_best, mut c_best) = (1usize, -1.0, f64::INFINITY);
+    for g in 1..GRID {
+        for sign in [-1.0, 1.0] {
+            let a = sign * mag(g) * if sign > 0.0 { 0.9 } else { 1.0 };
+            let c = eval(a, &mut err);
+            if c < c_best {
+                (g_best, sign_best, c_best) = (g, sign, c);
+            }
+        }
+    }
+    let scale = if sign_best > 0.0 { 0.9 } else { 1.0 };
+    let lo_m = mag(g_best - 1) * scale;
+    let hi_m = mag((g_best + 1).min(GRID)) * scale;
+    let (mut lo, mut hi) = if sign_best < 0.0 {
+        (-hi_m, -lo_m)
+    } else {
+        (lo_m, hi_m)
+    };
+    lo = lo.max(-0.985);
+    hi = hi.min(0.9);
+    let gr = 0.618_033_988_749_895;
+    for _ in 0..40 {
+        let x1 = hi - gr * (hi - lo);
+        let x2 = lo + gr * (hi - lo);
+        if eval(x1, &mut err) < eval(x2, &mut err) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    let a = 0.5 * (lo + hi);
+    eval(a, &mut err);
+    (max_abs(&err, judge), a)
 }
