@@ -9,10 +9,10 @@ use crate::runner::run_interruptible;
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rosin::analysis::attacks::{AttackCase, AttackConfig, AttackStudy, Transition};
-use rosin::analysis::guettler::{Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy};
-use rosin::analysis::schelleng::{SchellengCell, SchellengConfig, SchellengStudy};
-use rosin::analysis::sweep::{RangeSpec, check_cells, parse_notes};
+use rosin::study::attacks::{AttackCase, AttackConfig, AttackStudy, Transition};
+use rosin::study::guettler::{Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy};
+use rosin::study::schelleng::{SchellengCell, SchellengConfig, SchellengStudy};
+use rosin::study::sweep::{RangeSpec, check_cells, parse_notes};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(range_linear, m)?)?;
@@ -22,7 +22,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(note_to_midi, m)?)?;
     m.add(
         "DEFAULT_ATTACK_KEYS",
-        rosin::analysis::attacks::DEFAULT_KEYS.to_vec(),
+        rosin::study::attacks::DEFAULT_KEYS.to_vec(),
     )?;
     m.add_function(wrap_pyfunction!(resolve_instrument, m)?)?;
     m.add_function(wrap_pyfunction!(guettler_cells, m)?)?;
@@ -155,7 +155,7 @@ fn guettler_cells<'py>(
         "class",
         out.iter().map(|o| o.class.name()).collect::<Vec<_>>(),
     )?;
-    let col = |f: &dyn Fn(&rosin::analysis::guettler::GuettlerOutcome) -> f64| {
+    let col = |f: &dyn Fn(&rosin::study::guettler::GuettlerOutcome) -> f64| {
         PyArray1::from_vec(py, out.iter().map(f).collect())
     };
     d.set_item("transient_periods", col(&|o| nan_or(o.transient_periods)))?;
@@ -250,24 +250,11 @@ fn schelleng_cells<'py>(
         lowest_beta,
         highest.is_finite().then_some(highest),
     )?;
-    require(
-        bow_speed_mps > 0.0 && bow_speed_mps <= 5.0,
-        "bow_speed_mps: must be in (0, 5] m/s",
+    check_schelleng_bowing(
+        bow_speed_mps,
+        &forces,
+        [prime_periods, discard_periods, analyse_periods],
     )?;
-    require(
-        forces.iter().all(|&f| f > 0.0 && f.is_finite()),
-        "force: values must be > 0",
-    )?;
-    for (name, n) in [
-        ("prime_periods", prime_periods),
-        ("discard_periods", discard_periods),
-        ("analyse_periods", analyse_periods),
-    ] {
-        require(
-            n <= MAX_PERIODS,
-            &format!("{name}: at most {MAX_PERIODS} periods"),
-        )?;
-    }
     let study = SchellengStudy::new(SchellengConfig {
         instrument: inst,
         bow_speed_mps,
@@ -301,6 +288,29 @@ fn schelleng_cells<'py>(
         PyArray1::from_vec(py, out.iter().map(|o| nan_or(o.pitch_cents)).collect()),
     )?;
     Ok(d)
+}
+
+/// The Schelleng study's bowing options: the bow speed in (0, 5] m/s, every force > 0, and
+/// the prime, discard and analyse periods at most [`MAX_PERIODS`] each.
+fn check_schelleng_bowing(bow_speed_mps: f64, forces: &[f64], periods: [usize; 3]) -> PyResult<()> {
+    require(
+        bow_speed_mps > 0.0 && bow_speed_mps <= 5.0,
+        "bow_speed_mps: must be in (0, 5] m/s",
+    )?;
+    require(
+        forces.iter().all(|&f| f > 0.0 && f.is_finite()),
+        "force: values must be > 0",
+    )?;
+    for (name, n) in ["prime_periods", "discard_periods", "analyse_periods"]
+        .into_iter()
+        .zip(periods)
+    {
+        require(
+            n <= MAX_PERIODS,
+            &format!("{name}: at most {MAX_PERIODS} periods"),
+        )?;
+    }
+    Ok(())
 }
 
 /// The distinct values of `v`, sorted.
@@ -346,6 +356,34 @@ fn attacks_cells<'py>(
             rosin::util::shown::text(body)
         ))
     })?;
+    let cases = attack_cases(&transition, &key, &velocity, &beta)?;
+    let (hair, memory) = options::bow_options(bow_hair, contact_memory)?;
+    let mut config = AttackConfig::new(rate);
+    config.player.engine.friction.hair = hair;
+    config.player.engine.friction.memory = memory;
+    config.player.engine.string_set = set;
+    config.player.engine.body_modes = preset.modes.to_vec();
+    config.player.output.body_modes = preset.modes.to_vec();
+    config.note_s = note_s;
+    config.lead_s = lead_s;
+    config.loudness_window_s = config.loudness_window_s.min(0.5 * note_s);
+    config.check().map_err(|e| bad(e.to_string()))?;
+    let study = py
+        .detach(|| AttackStudy::new(config))
+        .map_err(|e| bad(e.to_string()))?;
+    let out = run_interruptible(py, &cases, threads, |c| study.run_case(c))?;
+    attack_columns(py, &out, set)
+}
+
+/// The attack cases `(transition[i], key[i], velocity[i] (1..=127), beta[i])`, checked
+/// one by one (the arrays have one length).
+fn attack_cases(
+    transition: &[String],
+    key: &[i64],
+    velocity: &[i64],
+    beta: &[f64],
+) -> PyResult<Vec<AttackCase>> {
+    let n = transition.len();
     let mut cases = Vec::with_capacity(n);
     for i in 0..n {
         let t = Transition::by_name(transition[i].trim()).ok_or_else(|| {
@@ -370,21 +408,15 @@ fn attacks_cells<'py>(
             transition: t,
         });
     }
-    let (hair, memory) = options::bow_options(bow_hair, contact_memory)?;
-    let mut config = AttackConfig::new(rate);
-    config.player.engine.friction.hair = hair;
-    config.player.engine.friction.memory = memory;
-    config.player.engine.string_set = set;
-    config.player.engine.body_modes = preset.modes.to_vec();
-    config.player.output.body_modes = preset.modes.to_vec();
-    config.note_s = note_s;
-    config.lead_s = lead_s;
-    config.loudness_window_s = config.loudness_window_s.min(0.5 * note_s);
-    config.check().map_err(|e| bad(e.to_string()))?;
-    let study = py
-        .detach(|| AttackStudy::new(config))
-        .map_err(|e| bad(e.to_string()))?;
-    let out = run_interruptible(py, &cases, threads, |c| study.run_case(c))?;
+    Ok(cases)
+}
+
+/// The columns of the attack outcomes `out` on the strings of `set`.
+fn attack_columns<'py>(
+    py: Python<'py>,
+    out: &[rosin::study::attacks::AttackOutcome],
+    set: &rosin::string::StringSet,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(
         "string",
@@ -392,7 +424,7 @@ fn attacks_cells<'py>(
             .map(|o| o.string.map(|i| set.strings[i].name).unwrap_or_default())
             .collect::<Vec<_>>(),
     )?;
-    let col = |f: &dyn Fn(&rosin::analysis::attacks::AttackOutcome) -> f64| {
+    let col = |f: &dyn Fn(&rosin::study::attacks::AttackOutcome) -> f64| {
         PyArray1::from_vec(py, out.iter().map(f).collect())
     };
     d.set_item("freq_hz", col(&|o| o.freq_hz))?;

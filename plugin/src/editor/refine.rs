@@ -1,7 +1,7 @@
 //! The playability map refined by simulation (issue 16 item 2, optional part): a coarse
 //! grid of [`CELLS_PER_AXIS`] × [`CELLS_PER_AXIS`] cells of the Schelleng plane for the
 //! note shown, each a steady bowing run of the core's Schelleng study
-//! (`rosin::analysis::schelleng`, `SchellengStudy::run_cell`: primed Helmholtz motion,
+//! (`rosin::study::schelleng`, `SchellengStudy::run_cell`: primed Helmholtz motion,
 //! then the friction law, the last periods classified, docs/physics.md §5.5, §6.2, §6.4),
 //! the same code as `rosin schelleng`. The map draws each finished cell in its motion
 //! class's colour under the analytic curves (`super::map`).
@@ -24,11 +24,11 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 
 use rosin::analysis::motion::MotionClass;
-use rosin::analysis::schelleng::{
+use rosin::study::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
     SchellengConfig, SchellengStudy,
 };
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::body::Mode;
 use rosin::bow::FrictionConfig;
 use rosin::string::StringParams;

@@ -5,10 +5,10 @@
 use crate::io::study::{MAX_STUDY_RATE_HZ, check_pitch, usage_bail};
 use anyhow::Result;
 use clap::Args;
-use rosin::analysis::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::body::{BODY_PRESETS, body_preset};
 use rosin::bow::{ContactLaw, ContactParams, FrictionConfig, FrictionCurve, FrictionKind};
 use rosin::string::{STRING_SETS, StringParams, string_set};
+use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
 use rosin::util::shown;
 
 /// The friction models by command-line name (the score's `friction-curve` and the thermal
@@ -193,31 +193,17 @@ impl InstrumentArgs {
 
     /// The score's `[contact]` ranges (docs/score-format.md).
     fn check_contact(&self) -> Result<()> {
-        for (name, v, (lo, hi)) in [
-            (
+        if let Err(message) = rosin::score::check_contact_ranges(
+            [
                 "--contact-area-scale",
-                self.contact_area_scale,
-                rosin::score::AREA_SCALE_RANGE,
-            ),
-            (
                 "--aspect-ratio",
-                self.aspect_ratio,
-                rosin::score::ASPECT_RATIO_RANGE,
-            ),
-            (
                 "--rosin-thickness-m",
-                self.rosin_thickness_m,
-                rosin::score::ROSIN_THICKNESS_RANGE_M,
-            ),
-        ] {
-            if !(v >= lo && v <= hi) {
-                usage_bail!(
-                    "{name} {}: must be from {} to {}",
-                    shown::num(v),
-                    shown::num(lo),
-                    shown::num(hi)
-                );
-            }
+            ],
+            self.contact_area_scale,
+            self.aspect_ratio,
+            self.rosin_thickness_m,
+        ) {
+            usage_bail!("{message}");
         }
         Ok(())
     }
