@@ -151,20 +151,7 @@ impl Engine {
                 self.strings
             )));
         }
-        for (name, v, ok) in [
-            (
-                "bow_force_n",
-                &force,
-                (|x: f64| x >= 0.0) as fn(f64) -> bool,
-            ),
-            ("bow_speed_mps", &speed, |x: f64| x.abs() <= 10.0),
-            ("beta", &beta, |x: f64| x > 0.0 && x < 0.5),
-            ("pitch_hz", &pitch, |x: f64| (0.0..=20_000.0).contains(&x)),
-        ] {
-            if let Some(i) = v.iter().position(|&x| !(x.is_finite() && ok(x))) {
-                return Err(bad(format!("{name}[{i}] = {}: out of range", v[i])));
-            }
-        }
+        check_controls(&force, &speed, &beta, &pitch)?;
         let block = self.block;
         let engine = &mut self.engine;
         let (out, probe_rows) = py.detach(|| {
@@ -194,22 +181,43 @@ impl Engine {
         let d = PyDict::new(py);
         d.set_item("bridge_force_n", PyArray1::from_vec(py, out))?;
         if probes {
-            let col =
-                |f: fn(&Probe) -> f64| PyArray1::from_vec(py, probe_rows.iter().map(f).collect());
-            d.set_item(
-                "string_velocity_at_bow_mps",
-                col(|p| p.bow_point_velocity_mps),
-            )?;
-            d.set_item("friction_force_n", col(|p| p.friction_force_n))?;
-            d.set_item(
-                "stuck",
-                PyArray1::from_vec(py, probe_rows.iter().map(|p| p.stuck).collect()),
-            )?;
-            d.set_item(
-                "temperature_k",
-                col(|p| p.temperature_k.unwrap_or(f64::NAN)),
-            )?;
+            set_probe_columns(py, &d, &probe_rows)?;
         }
         Ok(d)
     }
+}
+
+/// Every per-sample control in range (finite; force ≥ 0, |speed| ≤ 10 m/s, 0 < β < ½,
+/// 0 ≤ pitch ≤ 20 kHz), or the error naming the first sample that is not.
+fn check_controls(force: &[f64], speed: &[f64], beta: &[f64], pitch: &[f64]) -> PyResult<()> {
+    for (name, v, ok) in [
+        ("bow_force_n", force, (|x: f64| x >= 0.0) as fn(f64) -> bool),
+        ("bow_speed_mps", speed, |x: f64| x.abs() <= 10.0),
+        ("beta", beta, |x: f64| x > 0.0 && x < 0.5),
+        ("pitch_hz", pitch, |x: f64| (0.0..=20_000.0).contains(&x)),
+    ] {
+        if let Some(i) = v.iter().position(|&x| !(x.is_finite() && ok(x))) {
+            return Err(bad(format!("{name}[{i}] = {}: out of range", v[i])));
+        }
+    }
+    Ok(())
+}
+
+/// The probe columns of `rows` into `d` (the temperature NaN where no thermal model runs).
+fn set_probe_columns(py: Python<'_>, d: &Bound<'_, PyDict>, rows: &[Probe]) -> PyResult<()> {
+    let col = |f: fn(&Probe) -> f64| PyArray1::from_vec(py, rows.iter().map(f).collect());
+    d.set_item(
+        "string_velocity_at_bow_mps",
+        col(|p| p.bow_point_velocity_mps),
+    )?;
+    d.set_item("friction_force_n", col(|p| p.friction_force_n))?;
+    d.set_item(
+        "stuck",
+        PyArray1::from_vec(py, rows.iter().map(|p| p.stuck).collect()),
+    )?;
+    d.set_item(
+        "temperature_k",
+        col(|p| p.temperature_k.unwrap_or(f64::NAN)),
+    )?;
+    Ok(())
 }

@@ -26,6 +26,7 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2, pos2};
 use rosin::body::{Mode, admittance};
 use rosin::bow::FrictionConfig;
 use rosin::playability::{Bowing, DeltaMu, MinForceSolver, SlipSpeed, Torsion};
+use rosin::string::StringParams;
 
 use super::refine::{self, Refiner};
 use super::scope::motion_colour;
@@ -198,52 +199,14 @@ impl PlayabilityMap {
             .computed
             .is_none_or(|t| t.elapsed().as_secs_f64() >= RECOMPUTE_S);
         if self.key.is_none_or(|k| !k.close(&key)) && due {
-            if self.key.is_some_and(|k| {
-                k.string != key.string || (k.pitch_hz / key.pitch_hz).ln().abs() > 0.03
-            }) {
-                self.trail.clear();
-            }
-            let modes =
-                rosin::body::body_preset(structure.body.preset_name()).map_or(&[][..], |b| b.modes);
-            let t0 = Instant::now();
-            self.curves = curves(
-                &mut self.solver,
-                string.z0_kg_s(),
-                pitch_hz,
-                speed_mps,
-                modes,
-            );
-            self.compute_time = t0.elapsed();
-            RECOMPUTES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            RECOMPUTE_NS.fetch_add(
-                self.compute_time.as_nanos() as u64,
-                std::sync::atomic::Ordering::Relaxed,
-            );
-            self.key = Some(key);
-            self.computed = Some(Instant::now());
-            self.version += 1;
+            self.recompute(key, string, structure);
         }
         let check_job = self
             .job_checked
             .is_none_or(|t| t.elapsed().as_secs_f64() >= RECOMPUTE_S);
         if check_job {
             self.job_checked = Some(Instant::now());
-            let engine = crate::config::voice_config(structure, 48_000.0).engine;
-            let job = refine::Job {
-                string: *string,
-                // The study stops the string's preset, which cannot sound below its open
-                // pitch: an open string tuned lower (the Tuning parameters) is simulated
-                // at the preset's (a few cents apart).
-                pitch_hz: pitch_hz.max(string.open_freq_hz),
-                speed_mps,
-                body_modes: engine.body_modes,
-                friction: engine.friction,
-                stiffness: engine.stiffness,
-                finger_stopped: engine.finger_stopped,
-            };
-            if self.refiner.request(job) {
-                self.version += 1;
-            }
+            self.request_cells(string, structure, pitch_hz, speed_mps);
         }
         if self.refiner.poll() {
             self.version += 1;
@@ -255,6 +218,62 @@ impl PlayabilityMap {
                 self.trail.pop_front();
             }
             self.trail.push_back((st.beta, st.force_n, m));
+        }
+    }
+
+    /// The curves for `key` (the trail restarts on another string or a note more than
+    /// 3 % away).
+    fn recompute(&mut self, key: Key, string: &StringParams, structure: &Structure) {
+        if self.key.is_some_and(|k| {
+            k.string != key.string || (k.pitch_hz / key.pitch_hz).ln().abs() > 0.03
+        }) {
+            self.trail.clear();
+        }
+        let modes =
+            rosin::body::body_preset(structure.body.preset_name()).map_or(&[][..], |b| b.modes);
+        let t0 = Instant::now();
+        self.curves = curves(
+            &mut self.solver,
+            string.z0_kg_s(),
+            key.pitch_hz,
+            key.speed_mps,
+            modes,
+        );
+        self.compute_time = t0.elapsed();
+        RECOMPUTES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        RECOMPUTE_NS.fetch_add(
+            self.compute_time.as_nanos() as u64,
+            std::sync::atomic::Ordering::Relaxed,
+        );
+        self.key = Some(key);
+        self.computed = Some(Instant::now());
+        self.version += 1;
+    }
+
+    /// Ask the worker for the simulated cells of this note, speed and instrument
+    /// (`refine`; a job it already runs is kept).
+    fn request_cells(
+        &mut self,
+        string: &StringParams,
+        structure: &Structure,
+        pitch_hz: f64,
+        speed_mps: f64,
+    ) {
+        let engine = crate::config::voice_config(structure, 48_000.0).engine;
+        let job = refine::Job {
+            string: *string,
+            // The study stops the string's preset, which cannot sound below its open
+            // pitch: an open string tuned lower (the Tuning parameters) is simulated
+            // at the preset's (a few cents apart).
+            pitch_hz: pitch_hz.max(string.open_freq_hz),
+            speed_mps,
+            body_modes: engine.body_modes,
+            friction: engine.friction,
+            stiffness: engine.stiffness,
+            finger_stopped: engine.finger_stopped,
+        };
+        if self.refiner.request(job) {
+            self.version += 1;
         }
     }
 

@@ -24,14 +24,14 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 
 use rosin::analysis::motion::MotionClass;
+use rosin::body::Mode;
+use rosin::bow::FrictionConfig;
+use rosin::string::StringParams;
 use rosin::study::schelleng::{
     DEFAULT_ANALYSE_PERIODS, DEFAULT_DISCARD_PERIODS, DEFAULT_PRIME_PERIODS, SchellengCell,
     SchellengConfig, SchellengStudy,
 };
 use rosin::study::sweep::{DEFAULT_SAMPLE_RATE_HZ, StudyInstrument};
-use rosin::body::Mode;
-use rosin::bow::FrictionConfig;
-use rosin::string::StringParams;
 
 use super::map::{BETA_RANGE, FORCE_RANGE_N};
 

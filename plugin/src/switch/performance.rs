@@ -115,39 +115,12 @@ impl Performance {
     /// Take `event` into account (audio thread; never allocates).
     pub fn track(&mut self, event: &Event) {
         match *event {
-            // Keyswitches as the performer reads them: 24 arco (and détaché), 25 pizzicato,
-            // 26–35 an articulation (arco), 21–23 the harmonics mode.
-            Event::NoteOn { key, .. } if key == KEYSWITCH_ARCO => self.set_style(event, true, true),
-            Event::NoteOn { key, .. } if key == KEYSWITCH_PIZZ => {
-                self.set_style(event, true, false)
-            }
-            Event::NoteOn { key, .. } if Articulation::from_keyswitch(key).is_some() => {
-                // An unassigned keyswitch of the range does nothing.
-                if Articulation::from_keyswitch(key).flatten().is_some() {
-                    self.set_style(event, true, true);
-                }
-            }
-            Event::NoteOn { key, .. } if harmonics::keyswitch(key).is_some() => {
-                self.harmonics = Some(*event);
-            }
             Event::NoteOn {
                 channel,
                 key,
                 note_id,
                 ..
-            } => {
-                if let Some(slot) = self.held.iter_mut().find(|h| h.is_none()) {
-                    *slot = Some(HeldNote {
-                        channel,
-                        key,
-                        note_id,
-                        on: *event,
-                        tuning: None,
-                        pressure: None,
-                        timbre: None,
-                    });
-                }
-            }
+            } => self.note_on(event, channel, key, note_id),
             Event::NoteOff {
                 channel,
                 key,
@@ -181,17 +154,52 @@ impl Performance {
                 self.channel_mut(channel).pressure = Some(value);
             }
             Event::PitchBend { channel, value } => self.channel_mut(channel).bend = Some(value),
-            Event::ControlChange { channel, cc, value } => match cc {
-                1 => self.channel_mut(channel).cc1 = Some(value),
-                2 | 11 => self.channel_mut(channel).breath = Some((cc, value)),
-                74 => self.channel_mut(channel).cc74 = Some(value),
-                CC_SUSTAIN => self.channel_mut(channel).sustain = Some(value),
-                CC_PIZZ => self.set_style(event, true, false),
-                CC_ARTICULATION => self.set_style(event, false, true),
-                CC_RESET_CONTROLLERS => *self.channel_mut(channel) = ChannelControls::default(),
-                CC_ALL_NOTES_OFF | CC_ALL_SOUND_OFF => self.held = [None; MAX_HELD_NOTES],
-                _ => (),
-            },
+            Event::ControlChange { channel, cc, value } => {
+                self.control_change(event, channel, cc, value);
+            }
+        }
+    }
+
+    /// A note on `event`: a keyswitch as the performer reads them (24 arco and détaché,
+    /// 25 pizzicato, 26–35 an articulation (arco), 21–23 the harmonics mode), or a held
+    /// note.
+    fn note_on(&mut self, event: &Event, channel: u8, key: u8, note_id: Option<i32>) {
+        if key == KEYSWITCH_ARCO {
+            self.set_style(event, true, true);
+        } else if key == KEYSWITCH_PIZZ {
+            self.set_style(event, true, false);
+        } else if let Some(articulation) = Articulation::from_keyswitch(key) {
+            // An unassigned keyswitch of the range does nothing.
+            if articulation.is_some() {
+                self.set_style(event, true, true);
+            }
+        } else if harmonics::keyswitch(key).is_some() {
+            self.harmonics = Some(*event);
+        } else if let Some(slot) = self.held.iter_mut().find(|h| h.is_none()) {
+            *slot = Some(HeldNote {
+                channel,
+                key,
+                note_id,
+                on: *event,
+                tuning: None,
+                pressure: None,
+                timbre: None,
+            });
+        }
+    }
+
+    /// A controller `event` (CC `cc` = `value` on `channel`).
+    fn control_change(&mut self, event: &Event, channel: u8, cc: u8, value: f64) {
+        match cc {
+            1 => self.channel_mut(channel).cc1 = Some(value),
+            2 | 11 => self.channel_mut(channel).breath = Some((cc, value)),
+            74 => self.channel_mut(channel).cc74 = Some(value),
+            CC_SUSTAIN => self.channel_mut(channel).sustain = Some(value),
+            CC_PIZZ => self.set_style(event, true, false),
+            CC_ARTICULATION => self.set_style(event, false, true),
+            CC_RESET_CONTROLLERS => *self.channel_mut(channel) = ChannelControls::default(),
+            CC_ALL_NOTES_OFF | CC_ALL_SOUND_OFF => self.held = [None; MAX_HELD_NOTES],
+            _ => (),
         }
     }
 

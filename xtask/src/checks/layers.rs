@@ -147,106 +147,135 @@ fn module_path(relative: &Path) -> Vec<String> {
 fn blank_comments_and_literals(text: &str) -> String {
     let chars: Vec<char> = text.chars().collect();
     let mut out = String::with_capacity(text.len());
-    let blank = |c: char| if c == '\n' { '\n' } else { ' ' };
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
         let next = chars.get(i + 1).copied();
-        if c == '/' && next == Some('/') {
-            while i < chars.len() && chars[i] != '\n' {
-                out.push(' ');
-                i += 1;
-            }
+        i = if c == '/' && next == Some('/') {
+            blank_line_comment(&chars, i, &mut out)
         } else if c == '/' && next == Some('*') {
-            let mut depth = 0;
-            while i < chars.len() {
-                if chars[i] == '/' && chars.get(i + 1) == Some(&'*') {
-                    depth += 1;
-                    out.push_str("  ");
-                    i += 2;
-                } else if chars[i] == '*' && chars.get(i + 1) == Some(&'/') {
-                    depth -= 1;
-                    out.push_str("  ");
-                    i += 2;
-                    if depth == 0 {
-                        break;
-                    }
-                } else {
-                    out.push(blank(chars[i]));
-                    i += 1;
-                }
-            }
+            blank_block_comment(&chars, i, &mut out)
         } else if c == 'r'
             && (next == Some('"') || next == Some('#'))
             && !is_ident_char(i.checked_sub(1).map(|j| chars[j]))
         {
-            // raw string r"…" or r#"…"#
-            let mut j = i + 1;
-            let mut hashes = 0;
-            while chars.get(j) == Some(&'#') {
-                hashes += 1;
-                j += 1;
-            }
-            if chars.get(j) != Some(&'"') {
-                out.push(c);
-                i += 1;
-                continue;
-            }
-            out.push('"');
-            i = j + 1;
-            while i < chars.len() {
-                let closes =
-                    chars[i] == '"' && (1..=hashes).all(|k| chars.get(i + k) == Some(&'#'));
-                if closes {
-                    out.push('"');
-                    i += 1 + hashes;
-                    break;
-                }
-                out.push(blank(chars[i]));
-                i += 1;
-            }
+            blank_raw_string(&chars, i, &mut out)
         } else if c == '"' {
-            out.push('"');
-            i += 1;
-            while i < chars.len() && chars[i] != '"' {
-                if chars[i] == '\\' && i + 1 < chars.len() {
-                    out.push(' ');
-                    out.push(blank(chars[i + 1]));
-                    i += 2;
-                } else {
-                    out.push(blank(chars[i]));
-                    i += 1;
-                }
-            }
-            out.push('"');
-            i += 1;
+            blank_string(&chars, i, &mut out)
         } else if c == '\'' {
-            // a character literal ('x', '\n', '\u{..}'), or a lifetime ('a) left as it is
-            let close = if next == Some('\\') {
-                (i + 2..chars.len().min(i + 12)).find(|&j| chars[j] == '\'')
-            } else if chars.get(i + 2) == Some(&'\'') {
-                Some(i + 2)
-            } else {
-                None
-            };
-            match close {
-                Some(end) => {
-                    out.push('\'');
-                    (i + 1..end).for_each(|_| out.push(' '));
-                    out.push('\'');
-                    i = end + 1;
-                }
-                None => {
-                    out.push(c);
-                    i += 1;
-                }
-            }
+            blank_char(&chars, i, &mut out)
         } else {
             out.push(c);
+            i + 1
+        };
+    }
+    out
+}
+
+/// A blank in place of `c`: newlines stay.
+fn blank(c: char) -> char {
+    if c == '\n' { '\n' } else { ' ' }
+}
+
+/// `// …` from `i` to the end of its line; returns the index after it.
+fn blank_line_comment(chars: &[char], mut i: usize, out: &mut String) -> usize {
+    while i < chars.len() && chars[i] != '\n' {
+        out.push(' ');
+        i += 1;
+    }
+    i
+}
+
+/// `/* … */` from `i`, nested; returns the index after it.
+fn blank_block_comment(chars: &[char], mut i: usize, out: &mut String) -> usize {
+    let mut depth = 0;
+    while i < chars.len() {
+        if chars[i] == '/' && chars.get(i + 1) == Some(&'*') {
+            depth += 1;
+            out.push_str("  ");
+            i += 2;
+        } else if chars[i] == '*' && chars.get(i + 1) == Some(&'/') {
+            depth -= 1;
+            out.push_str("  ");
+            i += 2;
+            if depth == 0 {
+                break;
+            }
+        } else {
+            out.push(blank(chars[i]));
             i += 1;
         }
     }
-    out
+    i
+}
+
+/// A raw string `r"…"` or `r#"…"#` at `i` (or a plain `r` when no quote follows the
+/// hashes); returns the index after it.
+fn blank_raw_string(chars: &[char], i: usize, out: &mut String) -> usize {
+    let mut j = i + 1;
+    let mut hashes = 0;
+    while chars.get(j) == Some(&'#') {
+        hashes += 1;
+        j += 1;
+    }
+    if chars.get(j) != Some(&'"') {
+        out.push(chars[i]);
+        return i + 1;
+    }
+    out.push('"');
+    let mut i = j + 1;
+    while i < chars.len() {
+        let closes = chars[i] == '"' && (1..=hashes).all(|k| chars.get(i + k) == Some(&'#'));
+        if closes {
+            out.push('"');
+            return i + 1 + hashes;
+        }
+        out.push(blank(chars[i]));
+        i += 1;
+    }
+    i
+}
+
+/// A string literal `"…"` at `i`, escapes included; returns the index after it.
+fn blank_string(chars: &[char], i: usize, out: &mut String) -> usize {
+    out.push('"');
+    let mut i = i + 1;
+    while i < chars.len() && chars[i] != '"' {
+        if chars[i] == '\\' && i + 1 < chars.len() {
+            out.push(' ');
+            out.push(blank(chars[i + 1]));
+            i += 2;
+        } else {
+            out.push(blank(chars[i]));
+            i += 1;
+        }
+    }
+    out.push('"');
+    i + 1
+}
+
+/// A character literal ('x', '\n', '\u{..}') at `i`, or a lifetime ('a) left as it is;
+/// returns the index after it.
+fn blank_char(chars: &[char], i: usize, out: &mut String) -> usize {
+    let close = if chars.get(i + 1) == Some(&'\\') {
+        (i + 2..chars.len().min(i + 12)).find(|&j| chars[j] == '\'')
+    } else if chars.get(i + 2) == Some(&'\'') {
+        Some(i + 2)
+    } else {
+        None
+    };
+    match close {
+        Some(end) => {
+            out.push('\'');
+            (i + 1..end).for_each(|_| out.push(' '));
+            out.push('\'');
+            end + 1
+        }
+        None => {
+            out.push(chars[i]);
+            i + 1
+        }
+    }
 }
 
 fn is_ident_char(c: Option<char>) -> bool {
@@ -298,37 +327,9 @@ fn reached_modules(code: &str, file_module: &[String]) -> Vec<(usize, String)> {
             }
         }
         if word == "crate" || word == "super" {
-            // walk the path: crate::X… or super::super::X…
-            let mut supers = 0;
-            let mut from_crate = word == "crate";
-            if !from_crate {
-                supers = 1;
-            }
-            let mut j = after;
-            let mut target = None;
-            while chars.get(j) == Some(&':') && chars.get(j + 1) == Some(&':') {
-                let (next, end) = ident_at(&chars, j + 2);
-                j = end;
-                if next == "super" && !from_crate {
-                    supers += 1;
-                    continue;
-                }
-                if !from_crate {
-                    let mut module: Vec<String> = file_module.to_vec();
-                    module.extend(inline.iter().map(|(n, _)| n.clone()));
-                    if supers >= module.len() {
-                        from_crate = true;
-                    } else {
-                        // stays inside the file's own top-level module
-                        target = module.first().cloned();
-                        break;
-                    }
-                }
-                if from_crate && !next.is_empty() {
-                    target = Some(next);
-                }
-                break;
-            }
+            let mut module: Vec<String> = file_module.to_vec();
+            module.extend(inline.iter().map(|(n, _)| n.clone()));
+            let (target, j) = path_target(&chars, after, word == "crate", &module);
             if let Some(t) = target {
                 found.push((line, t));
             }
@@ -338,6 +339,42 @@ fn reached_modules(code: &str, file_module: &[String]) -> Vec<(usize, String)> {
         i = after;
     }
     found
+}
+
+/// The top-level module a path reaches that starts with `crate` (`from_crate`) or `super`
+/// just before `after`, in a file (or inline module) whose module path is `module`;
+/// `None` when it stays inside the file's own top-level module's namespace without
+/// naming one. Returns it with the index after the path's last segment read.
+fn path_target(
+    chars: &[char],
+    after: usize,
+    mut from_crate: bool,
+    module: &[String],
+) -> (Option<String>, usize) {
+    // walk the path: crate::X… or super::super::X…
+    let mut supers = usize::from(!from_crate);
+    let mut j = after;
+    while chars.get(j) == Some(&':') && chars.get(j + 1) == Some(&':') {
+        let (next, end) = ident_at(chars, j + 2);
+        j = end;
+        if next == "super" && !from_crate {
+            supers += 1;
+            continue;
+        }
+        if !from_crate {
+            if supers >= module.len() {
+                from_crate = true;
+            } else {
+                // stays inside the file's own top-level module
+                return (module.first().cloned(), j);
+            }
+        }
+        if from_crate && !next.is_empty() {
+            return (Some(next), j);
+        }
+        break;
+    }
+    (None, j)
 }
 
 fn ident_at(chars: &[char], start: usize) -> (String, usize) {
