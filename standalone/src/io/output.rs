@@ -286,7 +286,7 @@ impl PendingFile {
     }
 
     /// Flush and close `writer`, then rename the temporary onto the target.
-    pub fn commit(mut self, writer: BufWriter<File>) -> Result<()> {
+    pub fn commit(self, writer: BufWriter<File>) -> Result<()> {
         let temp = self.temp.clone().expect("not yet committed");
         let file = writer
             .into_inner()
@@ -295,16 +295,7 @@ impl PendingFile {
         file.sync_all()
             .with_context(|| format!("cannot write `{}`", temp.display()))?;
         drop(file);
-        std::fs::rename(&temp, &self.target).with_context(|| {
-            format!(
-                "cannot move `{}` to `{}`",
-                temp.display(),
-                self.target.display()
-            )
-        })?;
-        deregister(&temp);
-        self.temp = None;
-        Ok(())
+        self.commit_path()
     }
 }
 
