@@ -174,22 +174,28 @@ impl Stderr {
 /// is installed by then).
 const HEADLESS_RUNNING: &str = "blocking indefinitely";
 
+/// `rosin play` on the dummy backend with its editor on `display`, once the window has
+/// announced itself on stderr.
+fn play_with_window(display: &str) -> (Child, Stderr) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rosin"))
+        .args(["play", "--backend", "dummy", "--period-size", "256"])
+        .env("DISPLAY", display)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting rosin play");
+    let stderr = Stderr::collect(&mut child);
+    stderr.wait_for(&mut child, "editor window open", Duration::from_secs(30));
+    (child, stderr)
+}
+
 #[test]
 fn play_opens_the_editor_on_a_virtual_display_and_stops_on_sigint() {
     let Some(xvfb) = start_xvfb() else {
         eprintln!("SKIPPED: Xvfb is not installed (Debian package `xvfb`)");
         return;
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rosin"))
-        .args(["play", "--backend", "dummy", "--period-size", "256"])
-        .env("DISPLAY", &xvfb.display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting rosin play");
-    // The window announces itself on stderr.
-    let stderr = Stderr::collect(&mut child);
-    stderr.wait_for(&mut child, "editor window open", Duration::from_secs(30));
+    let (mut child, stderr) = play_with_window(&xvfb.display);
     std::thread::sleep(Duration::from_secs(3));
     assert!(
         child.try_wait().unwrap().is_none(),
@@ -416,15 +422,7 @@ fn play_paints_its_whole_window_and_stops_when_it_is_closed() {
         eprintln!("SKIPPED: Xvfb is not installed (Debian package `xvfb`)");
         return;
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rosin"))
-        .args(["play", "--backend", "dummy", "--period-size", "256"])
-        .env("DISPLAY", &xvfb.display)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting rosin play");
-    let stderr = Stderr::collect(&mut child);
-    stderr.wait_for(&mut child, "editor window open", Duration::from_secs(30));
+    let (mut child, stderr) = play_with_window(&xvfb.display);
     let (conn, screen_num) = x11rb::connect(Some(&xvfb.display)).expect("X connection");
     let screen = &conn.setup().roots[screen_num];
     let (root, screen_w, screen_h) = (screen.root, screen.width_in_pixels, screen.height_in_pixels);

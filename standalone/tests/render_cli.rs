@@ -15,6 +15,15 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// `rosin render SCORE -o OUT.wav --probes OUT.csv [extra]` in `dir`.
+/// The command succeeded (its stderr shown when not).
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn render(dir: &Path, score: &Path, extra: &[&str]) -> Output {
     let wav = dir.join("out.wav");
     let csv = dir.join("out.csv");
@@ -100,11 +109,7 @@ fn good_score_writes_wav_and_probes() {
     )
     .unwrap();
     let out = render(&dir, &score, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let audio = check_wav(&dir.join("out.wav"), 44_100, 22_050);
     check_csv(&dir.join("out.csv"), 44_100.0, 22_050, false);
     // The bowed D3 sounds: the bridge force of Helmholtz motion at 0.8 N, 0.1 m/s, β 0.1
@@ -128,11 +133,7 @@ fn a_thermal_law_writes_its_temperature_to_the_probes() {
     )
     .unwrap();
     let out = render(&dir, &score, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     check_csv(&dir.join("out.csv"), 44_100.0, 4_410, true);
 }
 
@@ -157,11 +158,7 @@ fn wav_length_is_the_render_duration_times_rate() {
 fn normalize_keeps_the_peak_at_or_below_minus_1_dbfs() {
     let dir = scratch("normalize");
     let out = render(&dir, &example("helmholtz_d3.toml"), &["--normalize"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let samples = check_wav(&dir.join("out.wav"), 48_000, 48_000);
     let peak = samples.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
     // Silence (the renderer stub) stays silent; a real render peaks at −1 dBFS.
@@ -181,11 +178,7 @@ fn wav_only_without_probes() {
         "-o".as_ref(),
         wav.as_os_str(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert_eq!(files_in(&dir), ["only.wav"]);
 }
 
@@ -482,11 +475,7 @@ fn good_midi_renders_a_stereo_wav() {
     let file = dir.join("two.mid");
     fs::write(&file, good_midi()).unwrap();
     let out = render(&dir, &file, &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let (left, right) = check_stereo_wav(&dir.join("out.wav"), 48_000, 144_000);
     check_csv(&dir.join("out.csv"), 48_000.0, 144_000, false);
     // The notes sound, below 0 dBFS, and decay after the last note-off (1.0 s): the last
@@ -502,11 +491,7 @@ fn good_midi_renders_a_stereo_wav() {
         &file,
         &["--output-mode", "bridge-force", "--tail-s", "0.5"],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     check_stereo_wav(&dir.join("out.wav"), 48_000, 72_000);
 }
 
@@ -586,11 +571,7 @@ fn impulse_response_from_wav() {
         let file = dir.join(name);
         fs::write(&file, score(ir)).unwrap();
         let out = render(&dir, &file, &[]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_success(&out);
         check_stereo_wav(&dir.join("out.wav"), 48_000, 28_800)
     };
     let (plain, _) = read("plain.toml", None);
@@ -626,11 +607,7 @@ fn impulse_response_from_wav() {
     fs::write(&mid, good_midi()).unwrap();
     let ir = dir.join("room.wav");
     let out = render(&dir, &mid, &["--impulse-response", ir.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let bad = dir.join("bad.wav");
     fs::write(&bad, b"not a wav").unwrap();
     let _ = fs::remove_file(dir.join("out.wav"));
@@ -792,11 +769,7 @@ fn midi_render_ends_with_the_fade() {
     fs::write(&file, good_midi()).unwrap();
     let tail = |s: &str| {
         let out = render(&dir, &file, &["--tail-s", s]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_success(&out);
         let frames = (48_000.0 * (1.0 + s.parse::<f64>().unwrap())).round() as usize;
         check_stereo_wav(&dir.join("out.wav"), 48_000, frames)
     };
@@ -833,11 +806,7 @@ fn bowing_table_reaches_the_player() {
 fn the_example_articulations_render() {
     let dir = scratch("articulations");
     let out = render(&dir, &example("articulations.toml"), &[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let (left, _) = check_stereo_wav(&dir.join("out.wav"), 48_000, 528_000);
     let peak = left.iter().fold(0.0f32, |m, v| m.max(v.abs()));
     assert!(peak > 1e-3 && peak < 1.0, "peak {peak}");
