@@ -278,9 +278,61 @@ pub fn phase_delay_at(a: f64, f: &Frequency) -> f64 {
     -phase / f.w
 }
 
+/// Highest w (rad/sample) at which [`thiran_phase_delay`] uses its series.
+const THIRAN_SERIES_MAX_W: f64 = 0.1;
+
+/// Phase delay of the first-order Thiran section for a delay of `delay` samples
+/// (coefficient [`thiran_coefficient`]) at `f`, samples: [`phase_delay_at`] without its
+/// atan2 where w is small. `[ENG]` At w ≤ 0.1 rad/sample (every fundamental at the
+/// internal rates but the highest violin notes at 88.2 kHz) the power series in w of
+/// −arg H/w, d + c₂w² + c₄w⁴ + c₆w⁶ with c₂ = d(1 − d²)/12, c₄ = c₂(2 − 3d²)/20 and c₆
+/// below (derived from the section's phase, in r = (1 − d)/2), which is within 2e-10
+/// samples of the exact phase delay for 0.3 ≤ d ≤ 1.7 (unit test); above it the exact
+/// one. The glide path evaluates this several times per output sample (§5.3).
+pub fn thiran_phase_delay(delay: f64, f: &Frequency) -> f64 {
+    if f.w > THIRAN_SERIES_MAX_W {
+        return phase_delay_at(thiran_coefficient(delay), f);
+    }
+    let d = delay;
+    let w2 = f.w * f.w;
+    let c2 = d * (1.0 - d * d) * (1.0 / 12.0);
+    let c4 = c2 * (2.0 - 3.0 * d * d) * (1.0 / 20.0);
+    let r = 0.5 * (1.0 - d);
+    let c6 = r
+        * (r - 1.0)
+        * (2.0 * r - 1.0)
+        * (1.0 + r * (-60.0 + r * (420.0 + r * (-720.0 + 360.0 * r))))
+        * (1.0 / 2520.0);
+    d + w2 * (c2 + w2 * (c4 + w2 * c6))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The series of `thiran_phase_delay` is the exact phase delay within 2e-10 samples
+    /// wherever it is used (0.3 ≤ d ≤ 1.7, w ≤ 0.1), and above w = 0.1 it is the exact one.
+    #[test]
+    fn thiran_series_is_the_phase_delay() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=140 {
+            let d = 0.3 + i as f64 * 0.01;
+            for j in 1..=100 {
+                let f = Frequency::new(0.001 * j as f64);
+                let exact = phase_delay_at(thiran_coefficient(d), &f);
+                worst = worst.max((thiran_phase_delay(d, &f) - exact).abs());
+            }
+            let f = Frequency::new(0.2);
+            assert_eq!(
+                thiran_phase_delay(d, &f),
+                phase_delay_at(thiran_coefficient(d), &f)
+            );
+        }
+        assert!(worst < 2e-10, "worst {worst}");
+        // The series does correct the DC delay (the w² term matters at these w).
+        let f = Frequency::new(0.1);
+        assert!((thiran_phase_delay(1.7, &f) - 1.7).abs() > 1e-3);
+    }
 
     #[test]
     fn phase_delay_matches_response() {

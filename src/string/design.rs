@@ -123,8 +123,18 @@ impl Shelf {
 
     /// [`Self::phase_delay`] at a [`Frequency`] whose sine and cosine are known.
     fn phase_delay_at(&self, f: &Frequency) -> f64 {
-        let arg = |x: f64| (x * f.sin_w).atan2(1.0 - x * f.cos_w);
-        -(arg(self.zero) - arg(self.pole)) / f.w
+        let (re, im) = self.phase_factor(f);
+        -im.atan2(re) / f.w
+    }
+
+    /// arg H(e^{iw}) as the argument of one complex number (re, im): H's numerator
+    /// 1 − q e^{−iw} times the conjugate of its denominator 1 − p e^{−iw}. Both have
+    /// positive real parts (|p|, |q| < 1), so the argument of the product is the
+    /// difference of theirs, within (−π, π): one atan2 where there were two.
+    fn phase_factor(&self, f: &Frequency) -> (f64, f64) {
+        let (nr, ni) = (1.0 - self.zero * f.cos_w, self.zero * f.sin_w);
+        let (dr, di) = (1.0 - self.pole * f.cos_w, self.pole * f.sin_w);
+        (nr * dr + ni * di, ni * dr - nr * di)
     }
 
     /// Frequency response (tests).
@@ -430,8 +440,23 @@ impl LoopDesign {
     }
 
     /// [`Self::loss_phase_delay`] at a [`Frequency`] whose sine and cosine are known.
+    ///
+    /// The shelves' phases add, so their sum is the argument of the product of their
+    /// phase factors (`Shelf::phase_factor`) — one atan2 for all [`NUM_SHELVES`] (the glide path
+    /// evaluates this every output sample, §5.3). The product's argument is the sum only
+    /// while the sum stays within (−π, π): taken when every shelf's phase is below
+    /// atan(1/4) (|im| ≤ re/4; at most 8 × 0.245 = 1.96 rad in all), as at and near the
+    /// fundamental; otherwise the shelves' phases are summed one by one.
     pub fn loss_phase_delay_at(&self, f: &Frequency) -> f64 {
-        self.shelves.iter().map(|s| s.phase_delay_at(f)).sum()
+        let (mut re, mut im) = (1.0, 0.0);
+        for s in &self.shelves {
+            let (r, i) = s.phase_factor(f);
+            if i.abs() > 0.25 * r {
+                return self.shelves.iter().map(|s| s.phase_delay_at(f)).sum();
+            }
+            (re, im) = (re * r - im * i, re * i + im * r);
+        }
+        -im.atan2(re) / f.w
     }
 
     /// ln|H_loss(e^{iw})|.
@@ -561,6 +586,55 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The loss shelves' phase delay as one atan2 of the product of their phase factors
+    /// (`LoopDesign::loss_phase_delay_at`) is the sum of the shelves' own phase delays to
+    /// rounding, near the fundamental (the glide path) and over the whole band (where the
+    /// product may fall back to the sum), for several strings, rates and stopped lengths.
+    #[test]
+    fn loss_phase_delay_product_is_the_sum() {
+        let mut product_taken = 0;
+        for p in [&CELLO_C2, &CELLO_D3, &VIOLIN_E5] {
+            for fs in [44_100.0, 96_000.0, 192_000.0] {
+                for stopped in [false, true] {
+                    let mut s = spec(p, fs, true, stopped);
+                    if stopped {
+                        s.length_m /= 2f64.powf(7.0 / 12.0);
+                    }
+                    let d = design_loop(&s);
+                    let near = (0..=40).map(|i| d.w1 * 2f64.powf((i as f64 - 20.0) / 40.0));
+                    let band = (1..200).map(|i| i as f64 * PI / 200.0);
+                    for w in near.chain(band) {
+                        let f = Frequency::new(w);
+                        let sum: f64 = d.shelves.iter().map(|s| s.phase_delay_at(&f)).sum();
+                        let two = d.shelves.iter().map(|s| {
+                            let arg = |x: f64| (x * f.sin_w).atan2(1.0 - x * f.cos_w);
+                            -(arg(s.zero) - arg(s.pole)) / w
+                        });
+                        let got = d.loss_phase_delay_at(&f);
+                        let scale = 1.0 + sum.abs();
+                        assert!(
+                            (got - sum).abs() < 1e-12 * scale,
+                            "{} at w {w}: {got} vs {sum}",
+                            p.name
+                        );
+                        assert!((two.sum::<f64>() - sum).abs() < 1e-12 * scale);
+                        let fits = d.shelves.iter().all(|s| {
+                            let (r, i) = s.phase_factor(&f);
+                            i.abs() <= 0.25 * r
+                        });
+                        product_taken += fits as usize;
+                    }
+                }
+            }
+        }
+        // The product is what the glide path takes: at least every point near the
+        // fundamental (18 designs × 41 points).
+        assert!(
+            product_taken >= 18 * 41,
+            "product taken at {product_taken} points"
+        );
     }
 
     /// The bridge shelf of `BridgeLoss::design` (most bisection steps decided by the

@@ -205,6 +205,13 @@ pub struct Waveguide {
     touch: Option<Touch>,
     /// The tuned open pitch, Hz ([`Self::set_open_pitch`]; the nominal one until set).
     open_pitch_hz: f64,
+    /// Samples per metre of travel at the internal rate, f_s/c (transverse) and f_s/c_R
+    /// (torsional): fixed for the string, kept so the glide path (every output sample,
+    /// §5.3) needs no square root for them.
+    samples_per_m: f64,
+    torsion_samples_per_m: f64,
+    /// Shortest bow–bridge distance the rate allows, m ([`Self::min_beta`] × L).
+    min_bow_distance_m: f64,
 }
 
 impl Waveguide {
@@ -230,6 +237,16 @@ impl Waveguide {
                 + 4
         } else {
             0
+        };
+        let samples_per_m = sample_rate_hz / params.wave_speed_mps();
+        let torsion_samples_per_m = sample_rate_hz / params.torsion_speed_mps();
+        // The transverse bridge side ≥ 2 samples and, with torsion, the torsional one ≥
+        // MIN_TORSION_ROUND_TRIP samples (§5.4).
+        let transverse = MIN_BRIDGE_ROUND_TRIP / (2.0 * samples_per_m);
+        let min_bow_distance_m = if options.torsion {
+            transverse.max(MIN_TORSION_ROUND_TRIP / (2.0 * torsion_samples_per_m))
+        } else {
+            transverse
         };
         let y_transverse = 0.5 / params.z0_kg_s();
         let y_torsion = 0.5 / params.torsion_impedance_kg_s;
@@ -284,6 +301,9 @@ impl Waveguide {
             bowed_since_housekeeping: false,
             touch: None,
             open_pitch_hz: params.open_freq_hz,
+            samples_per_m,
+            torsion_samples_per_m,
+            min_bow_distance_m,
         };
         s.set_pitch(params.open_freq_hz);
         s

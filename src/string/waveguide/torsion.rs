@@ -134,15 +134,7 @@ impl Waveguide {
     /// samples and, with torsion, the torsional bridge side ≥ [`MIN_TORSION_ROUND_TRIP`]
     /// samples (§5.4). [`Self::set_beta`] clamps to it.
     pub fn min_beta(&self) -> f64 {
-        let transverse = MIN_BRIDGE_ROUND_TRIP * self.params.wave_speed_mps()
-            / (2.0 * self.length_m * self.sample_rate_hz);
-        if self.options.torsion {
-            let torsion = MIN_TORSION_ROUND_TRIP * self.params.torsion_speed_mps()
-                / (2.0 * self.length_m * self.sample_rate_hz);
-            transverse.max(torsion)
-        } else {
-            transverse
-        }
+        self.min_bow_distance_m / self.length_m
     }
 
     /// True when torsional waves are modelled.

@@ -90,7 +90,7 @@ impl Waveguide {
         let Some(t) = self.touch.as_mut() else {
             return;
         };
-        let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
+        let samples_per_m = self.samples_per_m;
         let span = (2.0 * t.from_finger * self.length_m * samples_per_m).round() as usize;
         // The bow reads at the tap index (and the Thiran section behind it).
         let last = self.finger_tap.idx().saturating_sub(1);

@@ -57,6 +57,9 @@ pub(super) struct TunedAtW1 {
     pub(super) pure_delay: f64,
     /// The bridge shelf's phase delay at w_1, samples.
     pub(super) bridge_loss_delay: f64,
+    /// The design's pure delay plus its bridge shelf's phase delay at the design's
+    /// fundamental, samples (fixed for a design; NaN until first needed).
+    pub(super) design_pure_delay: f64,
 }
 
 impl TunedAtW1 {
@@ -69,6 +72,7 @@ impl TunedAtW1 {
         },
         pure_delay: f64::NAN,
         bridge_loss_delay: f64::NAN,
+        design_pure_delay: f64::NAN,
     };
 }
 
@@ -331,7 +335,7 @@ impl Waveguide {
     pub(super) fn retune(&mut self, force: bool) {
         let x_b = self.beta * self.length_m;
         self.retune_bridge_shelf(force, x_b);
-        let samples_per_m = self.sample_rate_hz / self.params.wave_speed_mps();
+        let samples_per_m = self.samples_per_m;
         // The bridge side's round trip, samples.
         let rb = 2.0 * x_b * samples_per_m;
         self.retune_taps(force, rb);
@@ -339,7 +343,7 @@ impl Waveguide {
         if self.options.torsion {
             // Torsional round trips 2βL f_s/c_R and 2(1−β)L f_s/c_R (§5.2).
             let beta = self.beta;
-            let trip = 2.0 * self.length_m * self.sample_rate_hz / self.params.torsion_speed_mps();
+            let trip = 2.0 * self.length_m * self.torsion_samples_per_m;
             let (q, lossless) = (self.params.torsion_q, self.options.lossless);
             self.torsion_bridge
                 .set_round_trip(beta * trip, q, lossless, per_sample);
@@ -365,8 +369,13 @@ impl Waveguide {
         // What depends only on w_1, the design and the shelf (`TunedAtW1`).
         let w1 = self.w1;
         if self.tuned.w1.w != w1 {
+            if self.tuned.design_pure_delay.is_nan() {
+                let d = &self.design;
+                self.tuned.design_pure_delay =
+                    d.pure_delay_samples + d.bridge_loss.phase_delay(d.w1);
+            }
             self.tuned.w1 = Frequency::new(w1);
-            self.tuned.pure_delay = self.pure_delay_target();
+            self.tuned.pure_delay = self.pure_delay_target(&self.tuned.w1);
             shelf_moved = true;
         }
         if shelf_moved {
@@ -400,15 +409,27 @@ impl Waveguide {
         // Finger loop: with the bridge side, the pure delay the loop needs at ω_1.
         let bridge_pd = d_b1 as f64
             + k as f64
-            + allpass::phase_delay_at(self.from_bridge_tap.allpass().coefficient(), &at_w1)
+            // The tap's delay as it holds it (clamped; the coefficient map is its own inverse).
+            + allpass::thiran_phase_delay(
+                allpass::thiran_coefficient(self.from_bridge_tap.allpass().coefficient()),
+                &at_w1,
+            )
             + self.tuned.bridge_loss_delay;
         let finger_pd = self.tuned.pure_delay - bridge_pd;
         let int = tap::split(finger_pd, self.finger_tap.idx() + 1, 1, !force);
         let mut frac = finger_pd - int as f64;
         // The Thiran phase delay at w_1 differs slightly from its DC delay: iterate.
+        // Its error changes with frac only by O(w_1²) (∂/∂d of the series' w² term), so
+        // each step shrinks the residual by a factor ~w_1²/4 < 1e-3: two or three steps
+        // bring it below 1e-13 samples, where the loop stops.
         for _ in 0..4 {
-            let err = allpass::phase_delay_at(allpass::thiran_coefficient(frac), &at_w1) - frac;
-            frac = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
+            let err = allpass::thiran_phase_delay(frac, &at_w1) - frac;
+            let next = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
+            let settled = (next - frac).abs() < 1e-13;
+            frac = next;
+            if settled {
+                break;
+            }
         }
         self.finger_tap
             .set((int - 1).min(self.finger.max_delay()), frac);
@@ -442,14 +463,15 @@ impl Waveguide {
     /// the design's value; gliding, the change of the loop target 2π/ω_1 less the change
     /// of the design filters' phase delay at ω_1 (the design's deliberate offset at the
     /// fundamental, which balances the partial errors, is kept).
-    pub(super) fn pure_delay_target(&self) -> f64 {
+    /// `at` is ω_1 (the current [`Self::current_w1`]) with its sine and cosine; the
+    /// design's own pure delay comes from [`TunedAtW1::design_pure_delay`], set first.
+    pub(super) fn pure_delay_target(&self, at: &Frequency) -> f64 {
         let d = &self.design;
-        let mut pure = d.pure_delay_samples + d.bridge_loss.phase_delay(d.w1);
-        if self.w1 != d.w1 {
+        let mut pure = self.tuned.design_pure_delay;
+        if at.w != d.w1 {
             let two_pi = 2.0 * std::f64::consts::PI;
-            let at = Frequency::new(self.w1);
-            let filters = d.loss_phase_delay_at(&at) + d.dispersion_phase_delay_at(&at);
-            pure += two_pi / self.w1 - two_pi / d.w1 - (filters - d.filter_delay_fundamental);
+            let filters = d.loss_phase_delay_at(at) + d.dispersion_phase_delay_at(at);
+            pure += two_pi / at.w - two_pi / d.w1 - (filters - d.filter_delay_fundamental);
         }
         pure
     }
