@@ -383,7 +383,8 @@ def attacks(*, threads: int = 0, **kwargs: Any) -> pd.DataFrame:
     """The instrument's attacks through the player, as ``rosin attacks``: ``notes`` (MIDI
     keys or names; default the CLI's 17), ``velocities`` (32, 80, 120), ``betas`` (0.1,),
     ``transitions`` (detached, legato, bow-change), ``rate``, ``strings``, ``body``,
-    ``note_s``, ``lead_s``, ``bow_hair``, ``contact_memory`` (as :func:`guettler`). Rows:
+    ``note_s``, ``lead_s``, ``friction`` (friction-curve, thermal-original,
+    thermal-enhanced), ``bow_hair``, ``contact_memory`` (as :func:`guettler`). Rows:
     transition, key, velocity, beta, string (empty on none), freq_hz,
     first_slip_ms, steady_ms, class, loudness_lkfs, peak_dbfs, first_slip_target_ms,
     steady_target_ms."""

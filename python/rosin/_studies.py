@@ -201,6 +201,7 @@ def attacks_plan(
     body: str = "cello",
     note_s: float = 0.8,
     lead_s: float = 0.6,
+    friction: str = "friction-curve",
     bow_hair: str = "off",
     contact_memory: str = "capped",
 ) -> Plan:
@@ -229,13 +230,15 @@ def attacks_plan(
         ("lead-s", _rosin.fmt_num(lead_s)),
     ]
     # As the CLI: only when not at the defaults.
+    if friction.lower() != "friction-curve":
+        params.append(("friction", friction.lower()))
     if bow_hair.lower() != "off":
         params.append(("bow-hair", bow_hair.lower()))
     if contact_memory.lower() != "capped":
         params.append(("contact-memory", contact_memory.lower()))
     kwargs = dict(
         rate=rate, strings=strings, body=body, note_s=note_s, lead_s=lead_s,
-        bow_hair=bow_hair, contact_memory=contact_memory,
+        friction=friction, bow_hair=bow_hair, contact_memory=contact_memory,
     )
     return Plan("attacks", "attacks_cells", None, keys, kwargs, params)
 

@@ -326,7 +326,8 @@ fn unique(v: &[f64]) -> Vec<f64> {
 /// `first_slip_ms`, `steady_ms` (NaN where none), `class`, `loudness_lkfs`, `peak_dbfs`.
 #[pyfunction]
 #[pyo3(signature = (transition, key, velocity, beta, *, rate=48000.0, strings="cello",
-    body="cello", note_s=0.8, lead_s=0.6, bow_hair="off", contact_memory="capped", threads=0))]
+    body="cello", note_s=0.8, lead_s=0.6, friction="friction-curve", bow_hair="off",
+    contact_memory="capped", threads=0))]
 #[allow(clippy::too_many_arguments)]
 fn attacks_cells<'py>(
     py: Python<'py>,
@@ -339,6 +340,7 @@ fn attacks_cells<'py>(
     body: &str,
     note_s: f64,
     lead_s: f64,
+    friction: &str,
     bow_hair: &str,
     contact_memory: &str,
     threads: usize,
@@ -357,8 +359,10 @@ fn attacks_cells<'py>(
         ))
     })?;
     let cases = attack_cases(&transition, &key, &velocity, &beta)?;
+    let kind = options::friction_kind(friction)?;
     let (hair, memory) = options::bow_options(bow_hair, contact_memory)?;
     let mut config = AttackConfig::new(rate);
+    config.player.engine.friction.kind = kind;
     config.player.engine.friction.hair = hair;
     config.player.engine.friction.memory = memory;
     config.player.engine.string_set = set;

@@ -55,6 +55,10 @@ fn a_small_study_writes_csv_plots_and_summary() {
     assert!(meta.contains("\"notes\": \"50,57\""), "{meta}");
     assert!(meta.contains("\"velocities\": \"90\""), "{meta}");
     assert!(meta.contains("\"cells\": 4"), "{meta}");
+    assert!(
+        !meta.contains("friction"),
+        "the default friction is not a parameter: {meta}"
+    );
     assert_eq!(
         lines[0],
         "transition,key,velocity,beta,note,string,freq_hz,first_slip_ms,steady_ms,class,\
@@ -112,6 +116,41 @@ fn a_small_study_writes_csv_plots_and_summary() {
     for p in [&pdf, &dir.join("a-loudness.pdf")] {
         support::assert_pdf(p);
     }
+    // The same D3 with the thermal friction model (`--friction`, the plugin's "Friction
+    // model"): its own parameters, and a different contact, so a different row.
+    let thermal_csv = dir.join("thermal.csv");
+    let thermal = rosin(&[
+        "attacks",
+        "--notes",
+        "D3",
+        "--velocities",
+        "90",
+        "--transitions",
+        "detached",
+        "--note-s",
+        "0.4",
+        "--friction",
+        "thermal-enhanced",
+        "--csv",
+        thermal_csv.to_str().unwrap(),
+    ]);
+    assert!(
+        thermal.status.success(),
+        "{}",
+        String::from_utf8_lossy(&thermal.stderr)
+    );
+    let meta = fs::read_to_string(dir.join("thermal.csv.json")).unwrap();
+    assert!(
+        meta.contains("\"friction\": \"thermal-enhanced\""),
+        "{meta}"
+    );
+    let thermal_text = fs::read_to_string(&thermal_csv).unwrap();
+    let row = thermal_text.lines().nth(1).unwrap();
+    assert!(row.starts_with("detached,50,90,0.1,D3,D,"), "{row}");
+    assert_ne!(row, lines[1], "the friction model changed nothing");
+    for f in ["thermal.csv", "thermal.csv.json"] {
+        fs::remove_file(dir.join(f)).unwrap();
+    }
     let files = files_in(&dir);
     let pdfs: Vec<&String> = files.iter().filter(|f| f.ends_with(".pdf")).collect();
     assert_eq!(pdfs, ["a-loudness.pdf", "a.pdf"], "{files:?}");
@@ -126,6 +165,7 @@ fn bad_options_exit_2_and_write_nothing() {
         ("transition", ["--transitions", "spiccato"]),
         ("beta", ["--betas", "0.6"]),
         ("body", ["--body", "guitar"]),
+        ("friction", ["--friction", "coulomb"]),
     ] {
         let dir = scratch(what);
         let csv = dir.join("a.csv");

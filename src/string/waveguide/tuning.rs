@@ -419,13 +419,14 @@ impl Waveguide {
         let int = tap::split(finger_pd, self.finger_tap.idx() + 1, 1, !force);
         let mut frac = finger_pd - int as f64;
         // The Thiran phase delay at w_1 differs slightly from its DC delay: iterate.
-        // Its error changes with frac only by O(w_1²) (∂/∂d of the series' w² term), so
-        // each step shrinks the residual by a factor ~w_1²/4 < 1e-3: two or three steps
-        // bring it below 1e-13 samples, where the loop stops.
+        // Its error changes with frac only by a factor L = O(w_1²) (∂/∂d of the series'
+        // w² term; L < 0.007 at w_1 ≤ 0.1), so after a step of Δ the fraction is within
+        // L·Δ of the fixed point: a step below 1e-9 samples leaves it within 1e-11, and
+        // the loop stops there (two steps at every fundamental of the internal rates).
         for _ in 0..4 {
             let err = allpass::thiran_phase_delay(frac, &at_w1) - frac;
             let next = (finger_pd - int as f64 - err).clamp(0.3, 1.7);
-            let settled = (next - frac).abs() < 1e-13;
+            let settled = (next - frac).abs() < 1e-9;
             frac = next;
             if settled {
                 break;

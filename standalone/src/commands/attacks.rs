@@ -8,7 +8,7 @@ mod results;
 
 pub use results::Results;
 
-use crate::io::instrument::{bow_options, bow_params};
+use crate::io::instrument::{FRICTION_NAMES, bow_options, bow_params};
 use crate::io::study::{
     AxisLabels, Column, Record, RunArgs, Study, StudySpec, columns, key_value, require, shard,
     usage, usage_bail,
@@ -54,6 +54,10 @@ pub struct AttacksArgs {
     /// Length of the note before a legato change or bow change, s.
     #[arg(long, default_value_t = DEFAULT_LEAD_S)]
     pub lead_s: f64,
+    /// Friction model (the plugin's "Friction model"): friction-curve (FC-H, the
+    /// default), thermal-original or thermal-enhanced (default contact, §4).
+    #[arg(long, default_value = "friction-curve")]
+    pub friction: String,
     /// Bow hair in the bowing direction (docs/physics.md §3.5): off, ribbon, ribbon:F,
     /// ribbon:F:X or resistive:R, as `rosin guettler --bow-hair`.
     #[arg(long, default_value = "off")]
@@ -208,8 +212,18 @@ impl AttacksArgs {
                 shown::text(&self.body)
             );
         };
+        let Some(&(_, kind)) = FRICTION_NAMES
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(&self.friction))
+        else {
+            usage_bail!(
+                "--friction `{}`: unknown; valid: friction-curve, thermal-original, thermal-enhanced",
+                shown::text(&self.friction)
+            );
+        };
         let (hair, memory) = bow_options(&self.bow_hair, &self.contact_memory)?;
         let mut config = AttackConfig::new(self.rate);
+        config.player.engine.friction.kind = kind;
         config.player.engine.friction.hair = hair;
         config.player.engine.friction.memory = memory;
         config.player.engine.string_set = set;
@@ -277,6 +291,10 @@ impl AttacksArgs {
             ("note-s".to_owned(), key_value(self.note_s)),
             ("lead-s".to_owned(), key_value(self.lead_s)),
         ];
+        // As the bow options: in the parameters only when not the default.
+        if !self.friction.eq_ignore_ascii_case("friction-curve") {
+            params.push(("friction".to_owned(), self.friction.to_ascii_lowercase()));
+        }
         params.extend(bow_params(&self.bow_hair, &self.contact_memory));
         params
     }
