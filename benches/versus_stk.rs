@@ -8,8 +8,9 @@
 //! - `rosin_player_defaults`: `Player` at `PlayerConfig::new(48_000.0)` (four cello
 //!   strings, torsion, stiffness, finger-stopped damping, cello body, radiated stereo),
 //!   one note bowed (D3, velocity 0.7) and three strings ringing with it;
-//! - `rosin_player_vibrato`: the same Player bowing the stopped E3 on the D string with
-//!   the performer's vibrato at 20 cents, 5.5 Hz (the finger moves every output sample).
+//! - `rosin_player_stopped`, `rosin_player_vibrato`: the same Player bowing the stopped
+//!   E3 on the D string, held still and with the performer's vibrato at 20 cents, 5.5 Hz
+//!   (the finger moves every output sample).
 //!
 //! Every case is timed in **CPU time of the rendering thread** (`CLOCK_THREAD_CPUTIME_ID`,
 //! criterion's `iter_custom`), on both sides: the 2-core development machines are shared
@@ -158,24 +159,30 @@ fn bench(c: &mut Criterion) {
         b.iter_custom(|iters| cpu_timed(iters, || second(&mut player)))
     });
 
-    // A stopped note with the performer's vibrato (20 cents at 5.5 Hz): the finger
-    // moves every output sample, so the string's glide retune runs every sample.
-    let mut player = Player::new(&PlayerConfig::new(RATE));
-    player.set_vibrato(&Vibrato {
-        depth_cents: 20.0,
-        delay_s: 0.0,
-        rise_s: 0.0,
-        ..Vibrato::default()
-    });
-    let note = [TimedEvent {
-        sample: 0,
-        event: Event::note_on(52, 0.7),
-    }];
-    player.process(&note, &mut [0.0; BLOCK], &mut [0.0; BLOCK]);
-    second(&mut player);
-    group.bench_function("rosin_player_vibrato", |b| {
-        b.iter_custom(|iters| cpu_timed(iters, || second(&mut player)))
-    });
+    // A stopped note (E3 on the D string) held still, then with the performer's vibrato
+    // (20 cents at 5.5 Hz): the finger moves every output sample, so the string's glide
+    // retune runs every sample; the difference is the vibrato's cost.
+    for (name, depth_cents) in [
+        ("rosin_player_stopped", 0.0),
+        ("rosin_player_vibrato", 20.0),
+    ] {
+        let mut player = Player::new(&PlayerConfig::new(RATE));
+        player.set_vibrato(&Vibrato {
+            depth_cents,
+            delay_s: 0.0,
+            rise_s: 0.0,
+            ..Vibrato::default()
+        });
+        let note = [TimedEvent {
+            sample: 0,
+            event: Event::note_on(52, 0.7),
+        }];
+        player.process(&note, &mut [0.0; BLOCK], &mut [0.0; BLOCK]);
+        second(&mut player);
+        group.bench_function(name, |b| {
+            b.iter_custom(|iters| cpu_timed(iters, || second(&mut player)))
+        });
+    }
     group.finish();
 }
 
