@@ -378,15 +378,50 @@ pub fn xvfb_pid(display: &str) -> Option<u32> {
     None
 }
 
-/// An open editor window.
-#[allow(dead_code)] // Held for its drop: closing the window.
+/// An open editor window; dropping it closes the window and waits (up to 10 s) until the
+/// threads the window started have exited.
+///
+/// The window thread (it inherits the opener's name) and Mesa's `llvmpipe-*` threads end
+/// a moment after the window closes, running their thread-local destructors on the way
+/// out. If the process exits meanwhile — the test harness returning after the last test —
+/// libEGL's exit-time destructor frees the same per-thread state a second time: a
+/// "double free or corruption" abort after every test has passed (seen in about one run
+/// of four). Waiting here keeps the process from exiting with a window thread alive.
 pub struct OpenEditor {
-    spawned:
+    spawned: Option<
         nice_plug::editor::SpawnedEditor<<rosin_plugin::editor::RosinEditor as Editor>::Handle>,
+    >,
+    /// The threads alive before the window opened (by id), and the opener's name.
+    before: std::collections::BTreeSet<u32>,
+    name: String,
+}
+
+impl Drop for OpenEditor {
+    fn drop(&mut self) {
+        drop(self.spawned.take());
+        let start = Instant::now();
+        loop {
+            let lingering = task_cpu().into_iter().any(|(tid, (name, _))| {
+                !self.before.contains(&tid) && (name == self.name || name.starts_with("llvmpipe"))
+            });
+            if !lingering {
+                return;
+            }
+            if start.elapsed() > Duration::from_secs(10) {
+                eprintln!("a window's thread is still alive 10 s after it closed");
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
 }
 
 pub fn open(editor: &rosin_plugin::editor::RosinEditor) -> OpenEditor {
     use nice_plug::editor::EditorHandle;
+    let before = task_cpu().into_keys().collect();
+    let name = std::fs::read_to_string("/proc/thread-self/comm")
+        .map(|s| s.trim().to_owned())
+        .unwrap_or_default();
     // A safety net: a server still starting (or resetting) refuses a connection.
     let mut tries = 0;
     let spawned = loop {
@@ -401,7 +436,11 @@ pub fn open(editor: &rosin_plugin::editor::RosinEditor) -> OpenEditor {
         }
     };
     spawned.handle.show(&spawned.window).expect("shown");
-    OpenEditor { spawned }
+    OpenEditor {
+        spawned: Some(spawned),
+        before,
+        name,
+    }
 }
 
 /// The layout file's rectangles (logical px) and pixels per point, once `name` is in it.
