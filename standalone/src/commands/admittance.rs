@@ -162,11 +162,11 @@ pub fn check_finite(rows: &[Row]) -> Result<()> {
 
 /// Run `rosin admittance`.
 pub fn run(args: &AdmittanceArgs) -> Result<()> {
-    crate::io::output::check_paths(
+    crate::io::output::check_csv_plot(
         &[("--body-file", args.body.body_file.as_deref())],
-        &[("--csv", Some(&args.csv)), ("--plot", args.plot.as_deref())],
+        &args.csv,
+        args.plot.as_deref(),
     )?;
-    crate::plot::check("--plot", args.plot.as_deref())?;
     let body = args.body.resolve()?;
     let grid = Grid::new(args.from, args.to, args.step)?;
     let bow = bow_point(args)?;

@@ -398,14 +398,7 @@ impl Study for Prepared {
 
 /// Run `rosin attacks`.
 pub fn run(args: &AttacksArgs) -> Result<()> {
-    crate::io::output::check_paths(
-        &[],
-        &[
-            ("--csv", Some(&args.run.csv)),
-            ("--plot", args.run.plot.as_deref()),
-        ],
-    )?;
-    crate::plot::check("--plot", args.run.plot.as_deref())?;
+    crate::io::output::check_csv_plot(&[], &args.run.csv, args.run.plot.as_deref())?;
     let p = args.prepare()?;
     let rows = crate::io::study::compute(&p, shard(&args.run)?, args.run.threads, &args.run.csv)?;
     let results = Results::from_rows(&rows)?;

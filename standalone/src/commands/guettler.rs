@@ -209,14 +209,11 @@ fn row(labels: &[AxisLabels; 2], c: &GuettlerCell, o: &GuettlerOutcome) -> Recor
 
 /// Run `rosin guettler`.
 pub fn run(args: &GuettlerArgs) -> Result<()> {
-    crate::io::output::check_paths(
+    crate::io::output::check_csv_plot(
         &[("--compare", args.compare.as_deref())],
-        &[
-            ("--csv", Some(&args.run.csv)),
-            ("--plot", args.run.plot.as_deref()),
-        ],
+        &args.run.csv,
+        args.run.plot.as_deref(),
     )?;
-    crate::plot::check("--plot", args.run.plot.as_deref())?;
     let prepared = args.prepare()?;
     if let Some(other) = &args.compare {
         require(

@@ -201,11 +201,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         .iter()
         .map(|s| ("SHARD", Some(s.as_path())))
         .collect();
-    crate::io::output::check_paths(
-        &shards,
-        &[("--csv", Some(&args.csv)), ("--plot", args.plot.as_deref())],
-    )?;
-    crate::plot::check("--plot", args.plot.as_deref())?;
+    crate::io::output::check_csv_plot(&shards, &args.csv, args.plot.as_deref())?;
     let (study, mut by_key) = load(&args.shards[0])?;
     let spec = study.spec();
     for path in &args.shards[1..] {

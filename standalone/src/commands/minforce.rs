@@ -156,11 +156,11 @@ impl Sweep {
 
 /// Run `rosin minforce`.
 pub fn run(args: &MinforceArgs) -> Result<()> {
-    crate::io::output::check_paths(
+    crate::io::output::check_csv_plot(
         &[("--body-file", args.body.body_file.as_deref())],
-        &[("--csv", Some(&args.csv)), ("--plot", args.plot.as_deref())],
+        &args.csv,
+        args.plot.as_deref(),
     )?;
-    crate::plot::check("--plot", args.plot.as_deref())?;
     let sweep = Sweep::from_args(args)?;
     let points = sweep.run(true);
     for p in &points {

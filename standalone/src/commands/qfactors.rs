@@ -106,11 +106,11 @@ pub fn table(args: &QfactorsArgs) -> Result<Table> {
 
 /// Run `rosin qfactors`.
 pub fn run(args: &QfactorsArgs) -> Result<()> {
-    crate::io::output::check_paths(
+    crate::io::output::check_csv_plot(
         &[("--body-file", args.body.body_file.as_deref())],
-        &[("--csv", Some(&args.csv)), ("--plot", args.plot.as_deref())],
+        &args.csv,
+        args.plot.as_deref(),
     )?;
-    crate::plot::check("--plot", args.plot.as_deref())?;
     let t = table(args)?;
     let csv = write_csv(&args.csv, &t.modes, args.finger_stopped)?;
     let png = match &args.plot {

@@ -257,12 +257,8 @@ fn midi_setup(args: &RenderArgs) -> Result<PerformanceSetup> {
     )?;
     let impulse_response = match &args.impulse_response {
         Some(path) => Some(
-            ImpulseResponse::from_wav(path, rate).map_err(|e| InputError {
-                path: Some(path.clone()),
-                line: None,
-                key: None,
-                message: e.to_string(),
-            })?,
+            ImpulseResponse::from_wav(path, rate)
+                .map_err(|e| InputError::file(path, e.to_string()))?,
         ),
         None => None,
     };
@@ -355,29 +351,25 @@ fn run_midi(args: &RenderArgs) -> Result<()> {
         .filter(|(_, e)| matches!(e, Event::NoteOn { .. }))
         .count();
     if notes > rosin::score::MAX_NOTES {
-        return Err(InputError {
-            path: Some(args.score.clone()),
-            line: None,
-            key: None,
-            message: format!(
+        return Err(InputError::file(
+            &args.score,
+            format!(
                 "{notes} notes: a render takes at most {}",
                 rosin::score::MAX_NOTES
             ),
-        }
+        )
         .into());
     }
     let duration_s = midi.end_s + tail_s;
     if !(duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
-        return Err(InputError {
-            path: Some(args.score.clone()),
-            line: None,
-            key: None,
-            message: format!(
+        return Err(InputError::file(
+            &args.score,
+            format!(
                 "the file lasts {:.3} s (+ {} s tail): a render must be above 0 s and at most {MAX_DURATION_S} s",
                 midi.end_s,
                 rosin::util::shown::num(tail_s)
             ),
-        }
+        )
         .into());
     }
     run_performance(args, &setup, &midi.events, duration_s)
@@ -425,14 +417,14 @@ fn run_performance(
 /// the read stops past the limit (a device or pipe has no size), so a wrong file is refused
 /// (exit 2) without being read. An unreadable file is an I/O error (exit 1).
 pub fn read_bounded(path: &Path, what: &str) -> Result<Vec<u8>> {
-    let too_big = || InputError {
-        path: Some(path.to_path_buf()),
-        line: None,
-        key: None,
-        message: format!(
-            "the {what} is larger than {} MiB: not a {what} rosin can render",
-            MAX_INPUT_BYTES >> 20
-        ),
+    let too_big = || {
+        InputError::file(
+            path,
+            format!(
+                "the {what} is larger than {} MiB: not a {what} rosin can render",
+                MAX_INPUT_BYTES >> 20
+            ),
+        )
     };
     let file = std::fs::File::open(path)
         .with_context(|| format!("cannot read the {what} `{}`", path.display()))?;

@@ -186,14 +186,7 @@ fn row(labels: &[AxisLabels; 3], c: &SchellengCell, o: &SchellengOutcome) -> Rec
 
 /// Run `rosin schelleng`.
 pub fn run(args: &SchellengArgs) -> Result<()> {
-    crate::io::output::check_paths(
-        &[],
-        &[
-            ("--csv", Some(&args.run.csv)),
-            ("--plot", args.run.plot.as_deref()),
-        ],
-    )?;
-    crate::plot::check("--plot", args.run.plot.as_deref())?;
+    crate::io::output::check_csv_plot(&[], &args.run.csv, args.run.plot.as_deref())?;
     let prepared = args.prepare()?;
     let rows = crate::io::study::run(&prepared, &args.run)?;
     if let Some(plot) = &args.run.plot {

@@ -30,6 +30,16 @@ impl InputError {
             message: message.into(),
         }
     }
+
+    /// An error in the file `path` as a whole (no line or key known), e.g. a score too long.
+    pub fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Self {
+            path: Some(path.into()),
+            line: None,
+            key: None,
+            message: message.into(),
+        }
+    }
 }
 
 impl fmt::Display for InputError {
@@ -63,11 +73,7 @@ impl From<rosin::midi_file::MidiFileError> for InputError {
     fn from(e: rosin::midi_file::MidiFileError) -> Self {
         let shown = e.to_string();
         let prefix = format!("{}: ", e.path.display());
-        Self {
-            message: shown.strip_prefix(&prefix).unwrap_or(&shown).to_owned(),
-            path: Some(e.path),
-            line: None,
-            key: None,
-        }
+        let message = shown.strip_prefix(&prefix).unwrap_or(&shown).to_owned();
+        Self::file(e.path, message)
     }
 }

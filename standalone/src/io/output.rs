@@ -210,6 +210,18 @@ pub fn check_paths(
     Ok(())
 }
 
+/// [`check_paths`] for a command that writes `--csv` and maybe `--plot` from `inputs`,
+/// then the plot's format ([`crate::plot::check`]): what every such command refuses
+/// before any work.
+pub fn check_csv_plot(
+    inputs: &[(&str, Option<&Path>)],
+    csv: &Path,
+    plot: Option<&Path>,
+) -> Result<()> {
+    check_paths(inputs, &[("--csv", Some(csv)), ("--plot", plot)])?;
+    crate::plot::check("--plot", plot)
+}
+
 /// A file being written at a temporary path, renamed to its target on commit.
 #[derive(Debug)]
 pub struct PendingFile {
