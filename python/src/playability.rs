@@ -44,6 +44,26 @@ fn same_len(lens: &[usize]) -> PyResult<usize> {
     }
 }
 
+/// `f` of the arrays `args` (each named for its error), element by element: they must be
+/// contiguous and of one length.
+fn elementwise<'py, const N: usize>(
+    py: Python<'py>,
+    args: [(&PyReadonlyArray1<'py, f64>, &str); N],
+    f: impl Fn([f64; N]) -> f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let cols = args
+        .iter()
+        .map(|&(a, what)| v(a, what))
+        .collect::<PyResult<Vec<_>>>()?;
+    let n = same_len(&cols.iter().map(Vec::len).collect::<Vec<_>>())?;
+    Ok(PyArray1::from_vec(
+        py,
+        (0..n)
+            .map(|i| f(std::array::from_fn(|k| cols[k][i])))
+            .collect(),
+    ))
+}
+
 /// Schelleng's minimum bow force, Eq. 3, N, element by element (torsion ignored).
 #[pyfunction]
 fn schelleng_fmin<'py>(
@@ -54,20 +74,17 @@ fn schelleng_fmin<'py>(
     beta: PyReadonlyArray1<'py, f64>,
     dmu: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (a, b, c, d, e) = (
-        v(&bow_speed_mps, "bow_speed_mps")?,
-        v(&z0_kg_s, "z0_kg_s")?,
-        v(&r_kg_s, "r_kg_s")?,
-        v(&beta, "beta")?,
-        v(&dmu, "dmu")?,
-    );
-    let n = same_len(&[a.len(), b.len(), c.len(), d.len(), e.len()])?;
-    Ok(PyArray1::from_vec(
+    elementwise(
         py,
-        (0..n)
-            .map(|i| schelleng_min_force_n(a[i], b[i], c[i], d[i], e[i], Torsion::Ignored))
-            .collect(),
-    ))
+        [
+            (&bow_speed_mps, "bow_speed_mps"),
+            (&z0_kg_s, "z0_kg_s"),
+            (&r_kg_s, "r_kg_s"),
+            (&beta, "beta"),
+            (&dmu, "dmu"),
+        ],
+        |[a, b, c, d, e]| schelleng_min_force_n(a, b, c, d, e, Torsion::Ignored),
+    )
 }
 
 /// Schelleng's maximum bow force, Eq. 4, N, element by element (torsion ignored).
@@ -79,19 +96,16 @@ fn schelleng_fmax<'py>(
     beta: PyReadonlyArray1<'py, f64>,
     dmu: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (a, b, d, e) = (
-        v(&bow_speed_mps, "bow_speed_mps")?,
-        v(&z0_kg_s, "z0_kg_s")?,
-        v(&beta, "beta")?,
-        v(&dmu, "dmu")?,
-    );
-    let n = same_len(&[a.len(), b.len(), d.len(), e.len()])?;
-    Ok(PyArray1::from_vec(
+    elementwise(
         py,
-        (0..n)
-            .map(|i| schelleng_max_force_n(a[i], b[i], d[i], e[i], Torsion::Ignored))
-            .collect(),
-    ))
+        [
+            (&bow_speed_mps, "bow_speed_mps"),
+            (&z0_kg_s, "z0_kg_s"),
+            (&beta, "beta"),
+            (&dmu, "dmu"),
+        ],
+        |[a, b, d, e]| schelleng_max_force_n(a, b, d, e, Torsion::Ignored),
+    )
 }
 
 /// The apex of Schelleng's wedge β = Z_0/(4R), element by element.
@@ -101,12 +115,11 @@ fn wedge_apex<'py>(
     z0_kg_s: PyReadonlyArray1<'py, f64>,
     r_kg_s: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (a, b) = (v(&z0_kg_s, "z0_kg_s")?, v(&r_kg_s, "r_kg_s")?);
-    let n = same_len(&[a.len(), b.len()])?;
-    Ok(PyArray1::from_vec(
+    elementwise(
         py,
-        (0..n).map(|i| wedge_apex_beta(a[i], b[i])).collect(),
-    ))
+        [(&z0_kg_s, "z0_kg_s"), (&r_kg_s, "r_kg_s")],
+        |[a, b]| wedge_apex_beta(a, b),
+    )
 }
 
 fn check_beta(beta: f64) -> PyResult<()> {

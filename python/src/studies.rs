@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use rosin::study::attacks::{AttackCase, AttackConfig, AttackStudy, Transition};
 use rosin::study::guettler::{Gesture, GuettlerCell, GuettlerConfig, GuettlerStudy};
 use rosin::study::schelleng::{SchellengCell, SchellengConfig, SchellengStudy};
-use rosin::study::sweep::{RangeSpec, check_cells, parse_notes};
+use rosin::study::sweep::{RangeSpec, SweepError, check_cells, parse_notes};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(range_linear, m)?)?;
@@ -31,29 +31,32 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// The points `parse` reads in `spec`, as an array (a malformed spec: `RosinError`).
+fn points<'py>(
+    py: Python<'py>,
+    spec: &str,
+    parse: impl FnOnce(&str) -> Result<Vec<f64>, SweepError>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let v = parse(spec).map_err(|e| bad(e.to_string()))?;
+    Ok(PyArray1::from_vec(py, v))
+}
+
 /// The points of a `FROM:TO:COUNT` range, linearly spaced (the CLI's `--accel`, `--force`).
 #[pyfunction]
 fn range_linear<'py>(py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let v = RangeSpec::parse(spec)
-        .and_then(|r| r.linear())
-        .map_err(|e| bad(e.to_string()))?;
-    Ok(PyArray1::from_vec(py, v))
+    points(py, spec, |s| RangeSpec::parse(s).and_then(|r| r.linear()))
 }
 
 /// The points of a `FROM:TO:COUNT` range, log-spaced (the CLI's Schelleng `--beta`, `--force`).
 #[pyfunction]
 fn range_log<'py>(py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let v = RangeSpec::parse(spec)
-        .and_then(|r| r.log())
-        .map_err(|e| bad(e.to_string()))?;
-    Ok(PyArray1::from_vec(py, v))
+    points(py, spec, |s| RangeSpec::parse(s).and_then(|r| r.log()))
 }
 
 /// The notes of `START:STEP:COUNT` (STEP in Hz, or cents with a `c`), as `--notes`.
 #[pyfunction]
 fn notes<'py>(py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let v = parse_notes(spec).map_err(|e| bad(e.to_string()))?;
-    Ok(PyArray1::from_vec(py, v))
+    points(py, spec, parse_notes)
 }
 
 /// `x` as the CLI writes a parameter (Rust's shortest round-trip form: `96000`, `0.000001`).
