@@ -8,7 +8,7 @@ mod results;
 
 pub use results::Results;
 
-use crate::io::instrument::{FRICTION_NAMES, bow_options, bow_params};
+use crate::io::instrument::{bow_options, bow_params, friction_kind};
 use crate::io::study::{
     AxisLabels, Column, Record, RunArgs, Study, StudySpec, columns, key_value, require, shard,
     usage, usage_bail,
@@ -212,15 +212,7 @@ impl AttacksArgs {
                 shown::text(&self.body)
             );
         };
-        let Some(&(_, kind)) = FRICTION_NAMES
-            .iter()
-            .find(|(n, _)| n.eq_ignore_ascii_case(&self.friction))
-        else {
-            usage_bail!(
-                "--friction `{}`: unknown; valid: friction-curve, thermal-original, thermal-enhanced",
-                shown::text(&self.friction)
-            );
-        };
+        let kind = friction_kind(&self.friction)?;
         let (hair, memory) = bow_options(&self.bow_hair, &self.contact_memory)?;
         let mut config = AttackConfig::new(self.rate);
         config.player.engine.friction.kind = kind;

@@ -152,16 +152,7 @@ impl InstrumentArgs {
                 names_of(BODY_PRESETS.iter().map(|b| b.name))
             );
         };
-        let Some(&(_, kind)) = FRICTION_NAMES
-            .iter()
-            .find(|(n, _)| n.eq_ignore_ascii_case(&self.friction))
-        else {
-            usage_bail!(
-                "--friction `{}`: unknown; valid: {}",
-                shown::text(&self.friction),
-                names_of(FRICTION_NAMES.iter().map(|f| f.0))
-            );
-        };
+        let kind = friction_kind(&self.friction)?;
         let Some(curve) = FrictionCurve::by_name(&self.friction_curve) else {
             usage_bail!(
                 "--friction-curve `{}`: unknown; valid: fc-h, fc-sw, fc-wg",
@@ -304,6 +295,22 @@ pub fn bow_params(hair: &str, memory: &str) -> Vec<(String, String)> {
         p.push(("contact-memory".into(), memory.to_ascii_lowercase()));
     }
     p
+}
+
+/// The friction model `--friction NAME` names ([`FRICTION_NAMES`]), or a usage error
+/// listing them.
+pub fn friction_kind(name: &str) -> Result<FrictionKind> {
+    let Some(&(_, kind)) = FRICTION_NAMES
+        .iter()
+        .find(|(n, _)| n.eq_ignore_ascii_case(name))
+    else {
+        usage_bail!(
+            "--friction `{}`: unknown; valid: {}",
+            shown::text(name),
+            names_of(FRICTION_NAMES.iter().map(|f| f.0))
+        );
+    };
+    Ok(kind)
 }
 
 fn names_of<'a>(it: impl Iterator<Item = &'a str>) -> String {
