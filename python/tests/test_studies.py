@@ -96,6 +96,22 @@ def test_attacks_equal_the_cli_csv(tmp):
         assert _fmt(df[col], d) == list(cli[col].astype(str)), col
 
 
+def test_attacks_friction_equals_the_cli_csv(tmp):
+    """`friction=` is the CLI's `--friction` (the player's friction model): the same
+    parameters and results, and a different contact from the default friction curve."""
+    run_cli("attacks", "--notes", "D3", "--velocities", "80", "--transitions", "detached",
+            "--note-s", "0.3", "--friction", "thermal-enhanced", "--csv", tmp / "t.csv")
+    cli = rosin.read_study_csv(tmp / "t.csv", keep_default_na=False, dtype=str)
+    kw = dict(notes=["D3"], velocities=[80], transitions=["detached"], note_s=0.3)
+    df = rosin.attacks(friction="thermal-enhanced", **kw)
+    assert df.attrs["params"] == cli.attrs["params"]
+    assert df.attrs["params"]["friction"] == "thermal-enhanced"
+    assert _fmt(df["loudness_lkfs"], 2) == list(cli["loudness_lkfs"].astype(str))
+    plain = rosin.attacks(**kw)
+    assert "friction" not in plain.attrs["params"]
+    assert _fmt(plain["loudness_lkfs"], 2) != _fmt(df["loudness_lkfs"], 2)
+
+
 def test_study_csvs_load_with_default_settings(tmp):
     """pandas.read_csv and csv.DictReader with no options read every study CSV right:
     the header, one row per cell, empty fields where a quantity does not apply, grid
