@@ -426,10 +426,3 @@ fn open_close_fifty_times_with_audio_running() {
     // 60 fps would cost), never in a timed test on a shared machine.
     assert!(fps > 4.0, "the editor repaints continuously: {fps:.1} fps");
 }
-
-/// This thread's name as the kernel has it (15 characters at most).
-fn thread_name() -> String {
-    std::fs::read_to_string("/proc/thread-self/comm")
-        .map(|s| s.trim().to_owned())
-        .unwrap_or_default()
-}

@@ -378,6 +378,13 @@ pub fn xvfb_pid(display: &str) -> Option<u32> {
     None
 }
 
+/// This thread's name as the kernel has it (15 characters at most).
+pub fn thread_name() -> String {
+    std::fs::read_to_string("/proc/thread-self/comm")
+        .map(|s| s.trim().to_owned())
+        .unwrap_or_default()
+}
+
 /// An open editor window; dropping it closes the window and waits (up to 10 s) until the
 /// threads the window started have exited.
 ///
@@ -419,9 +426,7 @@ impl Drop for OpenEditor {
 pub fn open(editor: &rosin_plugin::editor::RosinEditor) -> OpenEditor {
     use nice_plug::editor::EditorHandle;
     let before = task_cpu().into_keys().collect();
-    let name = std::fs::read_to_string("/proc/thread-self/comm")
-        .map(|s| s.trim().to_owned())
-        .unwrap_or_default();
+    let name = thread_name();
     // A safety net: a server still starting (or resetting) refuses a connection.
     let mut tries = 0;
     let spawned = loop {

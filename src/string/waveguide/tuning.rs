@@ -58,7 +58,7 @@ pub(super) struct TunedAtW1 {
     /// The bridge shelf's phase delay at w_1, samples.
     pub(super) bridge_loss_delay: f64,
     /// The design's pure delay plus its bridge shelf's phase delay at the design's
-    /// fundamental, samples (fixed for a design; NaN until first needed).
+    /// fundamental, samples (fixed for a design: set by [`Waveguide::install`]).
     pub(super) design_pure_delay: f64,
 }
 
@@ -303,7 +303,11 @@ impl Waveguide {
             self.current_w1()
         };
         self.bridge_loss_x_b = f64::NAN;
-        self.tuned = TunedAtW1::STALE;
+        let d = &self.design;
+        self.tuned = TunedAtW1 {
+            design_pure_delay: d.pure_delay_samples + d.bridge_loss.phase_delay(d.w1),
+            ..TunedAtW1::STALE
+        };
         self.loss.set(&self.design);
         self.num_dispersion = self.design.num_dispersion;
         for ap in &mut self.dispersion[..self.num_dispersion] {
@@ -369,11 +373,6 @@ impl Waveguide {
         // What depends only on w_1, the design and the shelf (`TunedAtW1`).
         let w1 = self.w1;
         if self.tuned.w1.w != w1 {
-            if self.tuned.design_pure_delay.is_nan() {
-                let d = &self.design;
-                self.tuned.design_pure_delay =
-                    d.pure_delay_samples + d.bridge_loss.phase_delay(d.w1);
-            }
             self.tuned.w1 = Frequency::new(w1);
             self.tuned.pure_delay = self.pure_delay_target(&self.tuned.w1);
             shelf_moved = true;
@@ -465,7 +464,7 @@ impl Waveguide {
     /// of the design filters' phase delay at ω_1 (the design's deliberate offset at the
     /// fundamental, which balances the partial errors, is kept).
     /// `at` is ω_1 (the current [`Self::current_w1`]) with its sine and cosine; the
-    /// design's own pure delay comes from [`TunedAtW1::design_pure_delay`], set first.
+    /// design's own pure delay is [`TunedAtW1::design_pure_delay`].
     pub(super) fn pure_delay_target(&self, at: &Frequency) -> f64 {
         let d = &self.design;
         let mut pure = self.tuned.design_pure_delay;
